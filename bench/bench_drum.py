@@ -1,76 +1,172 @@
-"""Drum benchmark (not a test): the paper-preset drum (4 baffles of L_b/R = 0.5, cohesion on),
-built and settled once, then N rotation steps timed with
+"""Drum benchmark (not a test). The paper-preset drum (cohesion 4500 J/m^3, 4 baffles of
+L_b/R = 0.5), settled and turned for --spin-up seconds once, then the same saved state timed
+for a fixed number of rotation steps with
 
-  (a) YADE's own Law2_ScGeom_MindlinPhys_Mindlin (betan = betas = EDEM value, no cohesion),
-  (b) our Law2_ScGeom_CohHertzMindlinPhys_CohHertzMindlin (cohesion on),
+  yade          InteractionLoop        + YADE's Law2_ScGeom_MindlinPhys_Mindlin (EDEM damping, no cohesion)
+  ours          InteractionLoop        + our Law2_ScGeom_CohHertzMindlinPhys_CohHertzMindlin (YADE's functor path)
+  ours-verlet   VerletInteractionLoop  + our law (the optimised path; what drum scenes use)
+  yade-verlet   VerletInteractionLoop  + YADE's law (how much of the gain is the loop's)
 
-on the same settled state and thread count. Prints particle-steps/s, microseconds per
-contact per step and the ratio of (b) to (a).
+Every variant starts from the loaded state with its interactions cleared, so all rebuild their
+contact network alike in the warm-up. Variants are interleaved over --repeats rounds (this
+machine is a VM with noisy neighbours); the best round is the figure, the median is printed too.
+With --check, ours and ours-verlet are also run side by side from one state and the largest
+difference of positions and angular velocities after --check steps is reported (0 expected:
+both visit the real contacts in the same order with the same functors).
 
-    bin/yade -n -j THREADS -x bench/bench_drum.py [--steps 2000] [--length-factor 1] [--out FILE]
+--length-factor m builds a drum m times longer with m times the particles, placed by tiling the
+settled 1x bed along the (periodic) axis, for the scaling series.
+
+    bin/yade -n -j THREADS -x bench/bench_drum.py [--steps 1000] [--repeats 3] [--length-factor 1] [--out FILE]
 """
 import argparse
+import hashlib
 import math
 import os
+import statistics
 import sys
-import tempfile
 import time
+from pathlib import Path
 
 from yade import O
-from yade.wrapper import Ip2_FrictMat_FrictMat_MindlinPhys, Law2_ScGeom_MindlinPhys_Mindlin
+from yade.wrapper import (InteractionLoop, Ip2_FrictMat_FrictMat_MindlinPhys, Law2_ScGeom_MindlinPhys_Mindlin,
+                          VerletInteractionLoop)
 
 from drummix import scene
 from drummix.presets import paper_preset
 from drummix.recorder import atomic_write_json, provenance
 
+VARIANTS = ("yade", "ours", "ours-verlet", "yade-verlet")
+
 ap = argparse.ArgumentParser(prog="bench_drum.py")
-ap.add_argument("--steps", type=int, default=2000, help="timed rotation steps per law")
-ap.add_argument("--warmup", type=int, default=300, help="untimed steps after loading, per law")
-ap.add_argument("--spin-up", type=float, default=1.0, help="rotation before timing, so the bed flows [s]")
+ap.add_argument("--steps", type=int, default=1000, help="timed rotation steps per variant and round")
+ap.add_argument("--warmup", type=int, default=200, help="untimed steps after loading, per variant and round")
+ap.add_argument("--repeats", type=int, default=3, help="interleaved rounds over the variants")
+ap.add_argument("--variants", default=",".join(VARIANTS), help=f"comma-separated subset of {','.join(VARIANTS)}")
+ap.add_argument("--spin-up", type=float, default=1.0, help="rotation of the 1x drum before the state is saved [s]")
 ap.add_argument("--length-factor", type=int, default=1, help="drum length and particle count times this (scaling series)")
+ap.add_argument("--check", type=int, default=0, help="also compare ours and ours-verlet trajectories over this many steps")
+ap.add_argument("--cache", default=os.path.join(os.environ.get("DRUMMIX_CACHE", os.path.expanduser("~/.cache/drummix")), "bench"),
+                help="folder for the settled states (keyed by plugin, scripts and parameters)")
 ap.add_argument("--out", default=None, help="also write the figures as JSON here")
 args = ap.parse_args(sys.argv[1:])
+variants = [v for v in args.variants.split(",") if v]
+for v in variants:
+    if v not in VARIANTS:
+        sys.exit(f"bench_drum.py: --variants: unknown variant '{v}' (allowed: {', '.join(VARIANTS)})")
+if args.length_factor < 1 or args.steps < 1 or args.repeats < 1:
+    sys.exit("bench_drum.py: --length-factor, --steps and --repeats must be >= 1")
 
-preset = paper_preset(4500.0)
-preset = preset.with_overrides(drum_length=preset.drum_length * args.length_factor,
-                               n_particles=preset.n_particles * args.length_factor)
-t0 = time.time()
-ds = scene.build(preset, progress=lambda s: None)
-O.run(int(args.spin_up / O.dt), True)
-prep = time.time() - t0
-state = os.path.join(tempfile.mkdtemp(), "drum.yade.bz2")
-O.save(state)
-beta = math.log(preset.particle.restitution) / math.sqrt(math.log(preset.particle.restitution) ** 2 + math.pi**2)
+REPO = Path(__file__).resolve().parents[1]
+PRESET = paper_preset(4500.0)
 
 
-def timed(law):
+def state_key(*parts) -> str:
+    """Settled states depend on the plugin binary, the scene code and the parameters."""
+    h = hashlib.sha256()
+    plugin = Path(os.environ.get("YADE_PREFIX", "")).rglob("libdrummix.so")
+    for f in [*plugin, *sorted((REPO / "scripts" / "drummix").glob("*.py"))]:
+        h.update(f.read_bytes())
+    h.update(repr((PRESET, *parts)).encode())
+    return h.hexdigest()[:16]
+
+
+def settled_state(factor: int) -> str:
+    os.makedirs(args.cache, exist_ok=True)
+    path = os.path.join(args.cache, f"drum-x{factor}-{state_key(factor, args.spin_up)}.yade.bz2")
+    if os.path.exists(path):
+        return path
+    t0 = time.time()
+    if factor == 1:
+        scene.build(PRESET, progress=lambda s: None)
+        O.run(max(1, int(args.spin_up / O.dt)), True)
+    else:
+        O.load(settled_state(1))
+        spheres = [(b.state.pos, b.state.vel, b.state.angVel) for b in O.bodies if b.shape.__class__.__name__ == "Sphere"]
+        L = PRESET.drum_length
+        long = PRESET.with_overrides(drum_length=L * factor, n_particles=len(spheres) * factor)
+        ds = scene.build(long, settle=False, axial_segments=scene.PERIODIC_AXIAL_SEGMENTS * factor)
+        if len(ds.particle_ids) != len(spheres) * factor:
+            sys.exit(f"bench_drum.py: the {factor}x drum got {len(ds.particle_ids)} particles, not {len(spheres) * factor}")
+        for k in range(factor):
+            for j, (p, v, w) in enumerate(spheres):
+                s = O.bodies[ds.particle_ids[k * len(spheres) + j]].state
+                s.pos, s.vel, s.angVel = (p[0], p[1] + k * L, p[2]), v, w
+        scene.start_rotation(ds)
+        O.run(max(1, int(0.05 / O.dt)), True)  # let the tiles' seams relax
+    tmp = path + ".tmp.yade.bz2"
+    O.save(tmp)
+    os.replace(tmp, path)
+    print(f"prepared the {factor}x state in {time.time() - t0:.0f} s: {path}", flush=True)
+    return path
+
+
+def configure(state: str, variant: str) -> None:
     O.load(state)
-    loop = next(e for e in O.engines if e.__class__.__name__ == "InteractionLoop")
-    if law == "yade":
-        loop.physDispatcher.functors = [Ip2_FrictMat_FrictMat_MindlinPhys(betan=math.sqrt(5 / 6) * abs(beta),
-                                                                         betas=math.sqrt(5 / 6) * abs(beta))]
-        loop.lawDispatcher.functors = [Law2_ScGeom_MindlinPhys_Mindlin()]
-    # Contacts cache their functors: drop them (for both laws alike) and let a full re-sort
-    # find them again; the warm-up steps rebuild the contact network.
+    engines = O.engines
+    i = next(k for k, e in enumerate(engines) if isinstance(e, InteractionLoop))
+    old = engines[i]
+    phys, law = old.physDispatcher.functors, old.lawDispatcher.functors
+    if variant.startswith("yade"):
+        e = PRESET.particle.restitution
+        beta = math.sqrt(5 / 6) * abs(math.log(e) / math.sqrt(math.log(e) ** 2 + math.pi**2))
+        phys, law = [Ip2_FrictMat_FrictMat_MindlinPhys(betan=beta, betas=beta)], [Law2_ScGeom_MindlinPhys_Mindlin()]
+    cls = VerletInteractionLoop if variant.endswith("verlet") else InteractionLoop
+    engines[i] = cls(old.geomDispatcher.functors, phys, law)
+    O.engines = engines
+    # Contacts cache their functors: drop them (for every variant alike) and let a full re-sort
+    # find them again; the warm-up rebuilds the contact network.
     O.interactions.clear()
     next(e for e in O.engines if e.__class__.__name__ == "InsertionSortCollider").doSort = True
+
+
+def timed(state: str, variant: str) -> dict:
+    configure(state, variant)
     O.run(args.warmup, True)
     start = time.time()
     O.run(args.steps, True)
     wall = time.time() - start
-    contacts = sum(1 for i in O.interactions if i.isReal)
-    n = len(ds.particle_ids)
-    return dict(seconds=wall, particle_steps_per_second=n * args.steps / wall, contacts=contacts,
-                us_per_contact_step=wall / args.steps / max(contacts, 1) * 1e6)
+    contacts = O.interactions.countReal()
+    n = sum(1 for b in O.bodies if b.shape.__class__.__name__ == "Sphere")
+    return dict(seconds=wall, particles=n, particle_steps_per_second=n * args.steps / wall, contacts=contacts,
+                interactions=len(O.interactions), us_per_contact_step=wall / args.steps / max(contacts, 1) * 1e6)
 
 
-results = {law: timed(law) for law in ("yade", "ours")}
-for law, r in results.items():
-    print(f"{law:5s}: {r['particle_steps_per_second']:10.4g} particle-steps/s, {r['us_per_contact_step']:.3f} us per "
-          f"contact-step, {r['contacts']} contacts", flush=True)
-ratio = results["ours"]["seconds"] / results["yade"]["seconds"]
-print(f"time ratio ours / YADE Mindlin = {ratio:.3f}; throughput ratio = {1 / ratio:.3f} "
-      f"(threads {O.numThreads}, particles {len(ds.particle_ids)}, steps {args.steps}; preparation {prep:.0f} s)")
+def trajectory_difference(state: str, steps: int) -> float:
+    def run(variant):
+        configure(state, variant)
+        O.run(steps, True)
+        return [tuple(b.state.pos) + tuple(b.state.angVel) for b in O.bodies]
+    a, b = run("ours"), run("ours-verlet")
+    return max(abs(x - y) for p, q in zip(a, b) for x, y in zip(p, q))
+
+
+state = settled_state(args.length_factor)
+rounds = {v: [] for v in variants}
+for r in range(args.repeats):
+    for v in variants:
+        res = timed(state, v)
+        rounds[v].append(res)
+        print(f"round {r + 1}/{args.repeats} {v:12s} {res['particle_steps_per_second']:10.4g} particle-steps/s", flush=True)
+
+best = {v: max(rs, key=lambda x: x["particle_steps_per_second"]) for v, rs in rounds.items()}
+median = {v: statistics.median(x["particle_steps_per_second"] for x in rs) for v, rs in rounds.items()}
+print(f"threads {O.numThreads}, {best[variants[0]]['particles']} particles, {args.steps} steps, best of {args.repeats}:")
+for v in variants:
+    b = best[v]
+    print(f"  {v:12s} {b['particle_steps_per_second']:10.4g} particle-steps/s (median {median[v]:.4g}), "
+          f"{b['us_per_contact_step']:.3f} us per contact-step, {b['contacts']} contacts of {b['interactions']} interactions")
+ratios = {}
+if "yade" in best:
+    base = best["yade"]["particle_steps_per_second"]
+    ratios = {v: best[v]["particle_steps_per_second"] / base for v in variants}
+    print("  throughput / yade: " + ", ".join(f"{v} {x:.2f}" for v, x in ratios.items()))
+diff = None
+if args.check:
+    diff = trajectory_difference(state, args.check)
+    print(f"  ours vs ours-verlet after {args.check} steps: max |difference| of positions [m] and angular velocities [rad/s] = {diff:.3g}")
 if args.out:
-    atomic_write_json(args.out, dict(provenance(sys.argv), results=results, time_ratio=ratio, threads=O.numThreads,
-                                     particles=len(ds.particle_ids), steps=args.steps))
+    atomic_write_json(args.out, dict(provenance(sys.argv), threads=O.numThreads, length_factor=args.length_factor,
+                                     steps=args.steps, warmup=args.warmup, repeats=args.repeats, best=best, median=median,
+                                     rounds=rounds, ratios=ratios, trajectory_check_steps=args.check,
+                                     trajectory_max_difference=diff))

@@ -39,13 +39,15 @@ def critical_time_step(p: ParticleMaterial, radius: float, fraction: float = 0.2
     return fraction * p.rayleigh_time(radius)
 
 
-def interaction_loop(area_law: str = "EdemV1", **law_options: Any) -> Any:
-    """An ``InteractionLoop`` for spheres, facets and walls with the cohesive Hertz-Mindlin law."""
+def interaction_loop(area_law: str = "EdemV1", verlet: bool = True, **law_options: Any) -> Any:
+    """The interaction loop for spheres, facets and walls with the cohesive Hertz-Mindlin law:
+    ``VerletInteractionLoop`` (same contacts and forces, far fewer visits of potential contacts)
+    or, with ``verlet=False``, YADE's plain ``InteractionLoop``."""
     from yade.wrapper import (Ig2_Facet_Sphere_ScGeom, Ig2_Sphere_Sphere_ScGeom, Ig2_Wall_Sphere_ScGeom,
                               Ip2_CohHertzMindlinMat_CohHertzMindlinMat_CohHertzMindlinPhys,
-                              InteractionLoop, Law2_ScGeom_CohHertzMindlinPhys_CohHertzMindlin)
+                              InteractionLoop, Law2_ScGeom_CohHertzMindlinPhys_CohHertzMindlin, VerletInteractionLoop)
 
-    return InteractionLoop(
+    return (VerletInteractionLoop if verlet else InteractionLoop)(
         [Ig2_Sphere_Sphere_ScGeom(), Ig2_Facet_Sphere_ScGeom(), Ig2_Wall_Sphere_ScGeom()],
         [Ip2_CohHertzMindlinMat_CohHertzMindlinMat_CohHertzMindlinPhys()],
         [Law2_ScGeom_CohHertzMindlinPhys_CohHertzMindlin(areaLaw=area_law, **law_options)])

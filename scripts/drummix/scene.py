@@ -111,13 +111,19 @@ def validate(preset: DrumPreset, dt: float | None = None) -> float:
     return dt
 
 
+# Collision masks: facets share bit 1 with the particles (mask 1) and carry bit 2, which the
+# collider's avoidSelfInteractionMask excludes among equal masks, so no facet-facet pair (they never
+# interact) is ever listed: 6.5 k of 47 k interactions in the paper drum.
+PARTICLE_MASK, FACET_MASK, AVOID_SELF_MASK = 1, 3, 2
+
+
 def _add_mesh(mesh: Mesh, material, center_offset) -> tuple[list[int], list[int]]:
     from yade import O, utils
     ids, baffles = [], []
     for tri, part in zip(mesh.triangles, mesh.parts):
         v = [tuple(p + center_offset) for p in tri]
         color = (0.6, 0.6, 0.6) if part == "shell" else (0.8, 0.2, 0.2)
-        i = O.bodies.append(utils.facet(v, material=material, fixed=True, wire=False, color=color))
+        i = O.bodies.append(utils.facet(v, material=material, fixed=True, wire=False, color=color, mask=FACET_MASK))
         ids.append(i)
         if part.startswith("baffle"):
             baffles.append(i)
@@ -232,7 +238,7 @@ def build(preset: DrumPreset, dt: float | None = None, settle: bool = True, coll
     O.materials.append(pmat)
     O.materials.append(wmat)
     facet_ids, baffle_ids = _add_mesh(mesh, wmat, np.array(center))
-    particle_ids = [O.bodies.append(utils.sphere(c, 0.5 * preset.particle_diameter, material=pmat))
+    particle_ids = [O.bodies.append(utils.sphere(c, 0.5 * preset.particle_diameter, material=pmat, mask=PARTICLE_MASK))
                     for c in _cloud(preset, geometry, center)]
     drum = DrumRotationEngine(ids=facet_ids, rpm=preset.rpm, rampTime=preset.ramp_time, axis=(0, 1, 0), center=center,
                               startTime=1e30, label="drum")
@@ -246,7 +252,7 @@ def build(preset: DrumPreset, dt: float | None = None, settle: bool = True, coll
         rollingFriction=pair(preset.particle.rolling_friction, w.rolling_friction),
         cohesionEnergyDensity=pair(preset.particle.cohesion, w.cohesion))
     loop.physDispatcher.functors = [ip2]
-    opts = dict(verletDist=0.25 * 0.5 * preset.particle_diameter)
+    opts = dict(verletDist=0.25 * 0.5 * preset.particle_diameter, avoidSelfInteractionMask=AVOID_SELF_MASK)
     if preset.periodic and axial_segments == 1:
         opts["allowBiggerThanPeriod"] = True  # only on explicit request: see PERIODIC_AXIAL_SEGMENTS
     opts.update(collider_options or {})

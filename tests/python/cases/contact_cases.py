@@ -82,7 +82,7 @@ def case_pair_override(p):
     m1, m2 = material(restitution=0.8, static_friction=0.4), material(restitution=0.6, static_friction=0.2)
     O.materials.append(m1)
     O.materials.append(m2)
-    loop = [e for e in O.engines if e.__class__.__name__ == "InteractionLoop"][0]
+    loop = [e for e in O.engines if e.__class__.__name__.endswith("InteractionLoop")][0]
     ip2 = loop.physDispatcher.functors[0]
     ip2.restitution = MatchMaker(matches=[(m1.id, m2.id, p["e12"])], algo="min")
     ip2.cohesionEnergyDensity = MatchMaker(matches=[(m1.id, m2.id, p["k12"])], algo="min")
