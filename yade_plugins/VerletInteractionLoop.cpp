@@ -96,27 +96,6 @@ void VerletInteractionLoop::rebuild()
 	nRebuilds++;
 }
 
-void VerletInteractionLoop::prefetchObjects(const Entry& e) const
-{
-	if (e.reach2 >= 0) return;
-	__builtin_prefetch(e.I.get());
-	__builtin_prefetch(body_[e.id1]);
-	__builtin_prefetch(body_[e.id2]);
-}
-
-void VerletInteractionLoop::prefetchMembers(const Entry& e) const
-{
-	if (e.reach2 >= 0) return;
-	const Interaction* I = e.I.get();
-	__builtin_prefetch(I->geom.get());
-	__builtin_prefetch(I->phys.get());
-	for (const Body* b : { body_[e.id1], body_[e.id2] }) {
-		if (!b) continue;
-		__builtin_prefetch(b->state.get());
-		__builtin_prefetch(b->shape.get());
-	}
-}
-
 // One interaction, exactly as InteractionLoop::action treats it.
 void VerletInteractionLoop::visit(const shared_ptr<Interaction>& I, const Matrix3r& cellHsize)
 {
@@ -189,10 +168,8 @@ void VerletInteractionLoop::action()
 	// Centres in one array: the out-of-reach test reads two of them, not three objects per body.
 	const size_t nb = scene->bodies->size();
 	pos_.resize(nb);
-	body_.resize(nb);
 	for (size_t id = 0; id < nb; id++) {
 		const shared_ptr<Body>& b = (*scene->bodies)[id];
-		body_[id]                 = b.get();
 		pos_[id]                  = b ? b->state->pos : Vector3r::Constant(std::numeric_limits<Real>::quiet_NaN());
 	}
 
@@ -204,10 +181,6 @@ void VerletInteractionLoop::action()
         num_threads(ompThreads > 0 ? std::min(ompThreads, omp_get_max_threads()) : omp_get_max_threads())
 #endif
 	for (long i = 0; i < n; i++) {
-		// The loop waits on memory (interactions and bodies are scattered on the heap): fetch the
-		// objects a visit touches some entries ahead, the pointers they hold a few entries later.
-		if (i + prefetchFar < n) prefetchObjects(entries_[i + prefetchFar]);
-		if (i + prefetchNear < n) prefetchMembers(entries_[i + prefetchNear]);
 		Entry& e = entries_[i];
 		if (e.reach2 >= 0) {
 			checked++;

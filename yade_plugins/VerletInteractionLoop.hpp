@@ -23,8 +23,6 @@ private:
 	};
 	std::vector<Entry>    entries_;
 	std::vector<Vector3r> pos_;
-	std::vector<const Body*> body_;
-	static constexpr long prefetchFar = 16, prefetchNear = 8;
 	// What the lists were built from; any change rebuilds them.
 	const Scene*          keyScene_ = nullptr;
 	long                  keyIter_ = -1, keyColliderRuns_ = -1;
@@ -35,8 +33,6 @@ private:
 	bool canUseVerlet();
 	bool listsStale() const;
 	void rebuild();
-	void prefetchObjects(const Entry& e) const;
-	void prefetchMembers(const Entry& e) const;
 	void visit(const shared_ptr<Interaction>& I, const Matrix3r& cellHsize);
 
 	// clang-format off

@@ -1,0 +1,247 @@
+"""Tiny YADE scenes for the VerletInteractionLoop tests; run as
+``bin/yade -n -x verlet_cases.py CASE OUT.json '{"param": value}'``.
+
+A scene is built, brought to a state with many contacts forming and breaking, and saved with
+O.save; each "run" then loads that same file, optionally changes the loop (plain InteractionLoop
+with the same functor objects, verlet=False, the collider moved after the loop, ...), runs and
+records the full state. The pytest side compares the runs."""
+import builtins
+import json
+import os
+import sys
+import tempfile
+
+from yade import O, geom, pack, utils
+from yade.wrapper import (Bo1_Facet_Aabb, Bo1_Sphere_Aabb, ForceResetter, InsertionSortCollider, InteractionLoop,
+                          NewtonIntegrator, PyRunner, SumIntrForcesCb)
+
+from drummix import materials, scene
+from drummix.presets import ParticleMaterial, paper_preset
+
+
+# --- scenes -------------------------------------------------------------------------------------
+def drum_preset(p):
+    """The paper preset (Table 1, k = 4500 J/m^3, four baffles of L_b/R = 0.5) shrunk to a tiny drum."""
+    return paper_preset(4500.0).with_overrides(drum_radius=p.get("radius", 0.07), drum_length=p.get("length", 0.035),
+                                               n_particles=p.get("n", 300), rpm=p.get("rpm", 10.0),
+                                               periodic=p.get("periodic", True), seed=p.get("seed", 1))
+
+
+def build_drum(p):
+    """A drum from scene.build without settling: rotation starts at once and the loose cloud
+    falls into the turning drum, so during the warm-up and the compared steps contacts form,
+    last and break (particle-particle and particle-facet)."""
+    ds = scene.build(drum_preset(p), settle=False, collider_options=p.get("collider_options"))
+    scene.start_rotation(ds)
+    return ds
+
+
+def build_box(p):
+    """Aperiodic: polydisperse cohesive spheres falling into an open box of facets (no masks, so
+    the collider also lists facet-facet pairs, which no functor handles). The spheres are
+    appended before the facets, so every sphere-facet pair has the sphere as id1 and InteractionLoop
+    swaps it on the first visit."""
+    O.reset()
+    mat = materials.yade_material(ParticleMaterial(cohesion=4500.0))
+    O.materials.append(mat)
+    r = 3.5e-3
+    sp = pack.SpherePack()
+    sp.makeCloud((0.0, 0.0, 0.0), (0.06, 0.06, 0.12), rMean=r, rRelFuzz=0.3, num=p.get("n", 300), seed=p.get("seed", 1))
+    for c, rad in sp:
+        O.bodies.append(utils.sphere(c, rad, material=mat))
+    O.bodies.append(geom.facetBox((0.03, 0.03, 0.06), (0.03, 0.03, 0.06), wallMask=31, material=mat, fixed=True))
+    rmin = min(rad for _, rad in sp)
+    O.engines = [ForceResetter(),
+                 InsertionSortCollider([Bo1_Sphere_Aabb(), Bo1_Facet_Aabb()], verletDist=0.25 * r),
+                 materials.interaction_loop("EdemV1"),
+                 NewtonIntegrator(gravity=(0, 0, -9.81), damping=0.0)]
+    O.dt = 0.2 * mat.rayleighTime(rmin)
+
+
+def prepare(p, path):
+    if p["scene"] == "box":
+        build_box(p)
+    else:
+        build_drum(dict(p, periodic=p["scene"] == "drum_periodic"))
+    O.run(p["warm"], True)
+    O.save(path)
+
+
+# --- engine surgery ---------------------------------------------------------------------------
+def loop_index():
+    ix = [k for k, e in enumerate(O.engines) if isinstance(e, InteractionLoop)]
+    assert len(ix) == 1, [type(e).__name__ for e in O.engines]
+    return ix[0]
+
+
+def collider_index():
+    return [k for k, e in enumerate(O.engines) if isinstance(e, InsertionSortCollider)][0]
+
+
+def set_up(spec):
+    """spec = kind[+mod...]: kind 'plain' (YADE's InteractionLoop with the saved loop's functor
+    objects), 'verlet' (the saved VerletInteractionLoop) or 'verlet_off' (it, with verlet=False);
+    mods: 'collider_after', 'sorted' (loopOnSortedInteractions), 'callback' (SumIntrForcesCb)."""
+    kind, *mods = spec.split("+")
+    engines = list(O.engines)
+    k = loop_index()
+    saved = engines[k]
+    assert type(saved).__name__ == "VerletInteractionLoop", type(saved).__name__
+    if kind == "plain":
+        loop = InteractionLoop(list(saved.geomDispatcher.functors), list(saved.physDispatcher.functors),
+                               list(saved.lawDispatcher.functors))
+        assert type(loop).__name__ == "InteractionLoop"
+    else:
+        loop = saved
+        loop.verlet = kind != "verlet_off"
+    engines[k] = loop
+    for m in mods:
+        if m == "collider_after":
+            c = engines.pop([j for j, e in enumerate(engines) if isinstance(e, InsertionSortCollider)][0])
+            engines.insert(engines.index(loop) + 1, c)
+        elif m == "sorted":
+            loop.loopOnSortedInteractions = True
+        elif m == "callback":
+            loop.callbacks = [SumIntrForcesCb()]
+        else:
+            raise ValueError(m)
+    # Counters after the integrator, once per step: what this step's loop visited and checked.
+    engines.append(PyRunner(iterPeriod=1, command="_verlet_count()"))
+    O.engines = engines
+    return loop
+
+
+def counters(loop):
+    c = dict(steps=0, visited=0, checked=0, container=0, max_skipped=0)
+    is_verlet = hasattr(loop, "nVisited")
+
+    def count():
+        c["steps"] += 1
+        c["container"] += len(O.interactions)  # what InteractionLoop visits
+        if is_verlet:
+            c["visited"] += loop.nVisited
+            c["checked"] += loop.nChecked
+            c["max_skipped"] = max(c["max_skipped"], loop.nSkipped)
+
+    builtins._verlet_count = count
+    return c
+
+
+# --- measurements -----------------------------------------------------------------------------
+def body_state():
+    """Every body (particles and facets): id, position, velocity, angular velocity, orientation."""
+    out = []
+    for b in O.bodies:
+        if b is None:
+            continue
+        s = b.state
+        out.append([b.id, *s.pos, *s.vel, *s.angVel, *s.ori])
+    return out
+
+
+def contact_state():
+    """Every real interaction in container order: ids, normal and shear force; and the sums."""
+    rows, fn_sum, fn_abs = [], [0.0, 0.0, 0.0], 0.0
+    for i in O.interactions:
+        if not i.isReal:
+            continue
+        fn, fs = i.phys.normalForce, i.phys.shearForce
+        rows.append([i.id1, i.id2, *fn, *fs])
+        for j in range(3):
+            fn_sum[j] += fn[j]
+        fn_abs += fn.norm()
+    return rows, fn_sum, fn_abs
+
+
+def shape_pairs(only_real=False):
+    out = {}
+    for i in O.interactions.all(only_real):
+        a, b = sorted((O.bodies[i.id1].shape.__class__.__name__, O.bodies[i.id2].shape.__class__.__name__))
+        out[f"{a}-{b}"] = out.get(f"{a}-{b}", 0) + 1
+    return out
+
+
+def erase(plan):
+    """Python-side erasure between runs, chosen deterministically from the current state.
+    plan: contacts (real sphere-sphere contacts to erase), facet_contacts (real sphere-facet),
+    potential (non-real interactions), bodies (particles with the most real contacts)."""
+    real = sorted((i for i in O.interactions if i.isReal), key=lambda i: (i.id1, i.id2))
+    kind = lambda i: {O.bodies[i.id1].shape.__class__.__name__, O.bodies[i.id2].shape.__class__.__name__}  # noqa: E731
+    ss = [i for i in real if kind(i) == {"Sphere"}][: plan.get("contacts", 0)]
+    sf = [i for i in real if kind(i) == {"Sphere", "Facet"}][: plan.get("facet_contacts", 0)]
+    pot = sorted((i for i in O.interactions.all(False) if not i.isReal and kind(i) == {"Sphere"}),
+                 key=lambda i: (i.id1, i.id2))[: plan.get("potential", 0)]
+    done = dict(interactions=[[i.id1, i.id2] for i in ss + sf + pot], bodies=[])
+    for a, b in done["interactions"]:
+        O.interactions.erase(a, b)
+    if plan.get("bodies"):
+        n_real = {}
+        for i in real:
+            for j in (i.id1, i.id2):
+                if O.bodies[j].shape.__class__.__name__ == "Sphere":
+                    n_real[j] = n_real.get(j, 0) + 1
+        victims = sorted(n_real, key=lambda j: (-n_real[j], j))[: plan["bodies"]]
+        for j in victims:
+            assert O.bodies.erase(j)
+        done["bodies"] = victims
+    done["size_after"] = len(O.interactions)
+    return done
+
+
+def run_one(p, path, spec):
+    O.load(path)
+    loop = set_up(spec)
+    if p.get("energy"):
+        O.trackEnergy = True
+    if "detection_factor" in p:  # set in every run the same way, as YADE scripts do after the first step
+        ss = [f for f in loop.geomDispatcher.functors if type(f).__name__ == "Ig2_Sphere_Sphere_ScGeom"][0]
+        ss.interactionDetectionFactor = p["detection_factor"]
+    c = counters(loop)
+    collider = O.engines[collider_index()]
+    runs0 = collider.numAction
+    start_real = {(i.id1, i.id2) for i in O.interactions if i.isReal}
+    erased = []
+    done = 0
+    for at, plan in p.get("erase", []):
+        O.run(at - done, True)
+        done = at
+        erased.append(erase(plan))
+    O.run(p["steps"] - done, True)
+    rows, fn_sum, fn_abs = contact_state()
+    end_real = {(r[0], r[1]) for r in rows}
+    out = dict(spec=spec, loop=type(O.engines[loop_index()]).__name__, bodies=body_state(), contacts=rows,
+               fn_sum=fn_sum, fn_abs=fn_abs, n_real_start=len(start_real), n_real_end=len(end_real),
+               formed=len(end_real - start_real), broken=len(start_real - end_real), collider_runs=collider.numAction - runs0,
+               iter=O.iter, counters=c, erased=erased, pairs=shape_pairs(), time=O.time)
+    if p.get("energy"):
+        out["energy"] = {k: v for k, v in O.energy.items()}
+    if hasattr(loop, "nRebuilds"):
+        out.update(nRebuilds=loop.nRebuilds, nSkipped=loop.nSkipped, nChecked=loop.nChecked, nVisited=loop.nVisited,
+                   verlet=loop.verlet)
+    return out
+
+
+def case_runs(p):
+    """Prepare and save a scene once, then run it once per spec in p["runs"] from the saved file."""
+    with tempfile.TemporaryDirectory() as d:
+        path = os.path.join(d, "state.yade.gz")
+        prepare(p, path)
+        runs = {spec: run_one(p, path, spec) for spec in p["runs"]}
+    return dict(runs=runs, dt=O.dt)
+
+
+def case_pairs(p):
+    """The drum after a short warm-up: interaction counts by shape pair, and the masks."""
+    build_drum(p)
+    O.run(p.get("warm", 50), True)
+    collider = O.engines[collider_index()]
+    masks = {}
+    for b in O.bodies:
+        masks.setdefault(b.shape.__class__.__name__, set()).add(b.mask)
+    return dict(all=shape_pairs(False), real=shape_pairs(True), masks={k: sorted(v) for k, v in masks.items()},
+                avoid=collider.avoidSelfInteractionMask, collider_runs=collider.numAction, n=len(O.interactions))
+
+
+if __name__ == "__main__":
+    from drummix.recorder import atomic_write_json
+    atomic_write_json(sys.argv[2], globals()["case_" + sys.argv[1]](json.loads(sys.argv[3] if len(sys.argv) > 3 else "{}")))
