@@ -144,8 +144,25 @@ void Law2_ScGeom_CohHertzMindlinPhys_CohHertzMindlin::postLoad(Law2_ScGeom_CohHe
 
 bool Law2_ScGeom_CohHertzMindlinPhys_CohHertzMindlin::go(shared_ptr<IGeom>& ig, shared_ptr<IPhys>& ip, Interaction* I)
 {
-	auto*      g     = static_cast<ScGeom*>(ig.get());
-	auto*      p     = static_cast<CohHertzMindlinPhys*>(ip.get());
+	const Body* b1 = Body::byId(I->getId1(), scene).get();
+	const Body* b2 = Body::byId(I->getId2(), scene).get();
+	// A body's interaction count (potential ones included) bounds its contacts, for the shared
+	// rolling cap; the collider does not change it during the interaction loop.
+	const Pair pair { I->getId1(),
+		          I->getId2(),
+		          b1->state.get(),
+		          b2->state.get(),
+		          b1->isDynamic(),
+		          b2->isDynamic(),
+		          static_cast<int>(b1->intrs.size()),
+		          static_cast<int>(b2->intrs.size()),
+		          scene->isPeriodic ? scene->cell->intrShiftPos(I->cellDist) : Vector3r::Zero(),
+		          scene->isPeriodic ? scene->cell->intrShiftVel(I->cellDist) : Vector3r::Zero() };
+	return contact(static_cast<ScGeom*>(ig.get()), static_cast<CohHertzMindlinPhys*>(ip.get()), pair);
+}
+
+bool Law2_ScGeom_CohHertzMindlinPhys_CohHertzMindlin::contact(ScGeom* g, CohHertzMindlinPhys* p, const Pair& b)
+{
 	const Real delta = g->penetrationDepth;
 	if (!(delta > 0)) {
 		if (!neverErase) return false;
@@ -153,15 +170,13 @@ bool Law2_ScGeom_CohHertzMindlinPhys_CohHertzMindlin::go(shared_ptr<IGeom>& ig, 
 		p->kn = p->ks = 0;
 		return true;
 	}
-	const Real      dt  = scene->dt;
-	const Body::id_t id1 = I->getId1(), id2 = I->getId2();
-	State*          s1 = Body::byId(id1, scene)->state.get();
-	State*          s2 = Body::byId(id2, scene)->state.get();
-	const Vector3r& n  = g->normal;
+	const Real       dt  = scene->dt;
+	const Body::id_t id1 = b.id1, id2 = b.id2;
+	State*           s1 = b.s1;
+	State*           s2 = b.s2;
+	const Vector3r&  n  = g->normal;
 
-	const Vector3r shift2   = scene->isPeriodic ? scene->cell->intrShiftPos(I->cellDist) : Vector3r::Zero();
-	const Vector3r shiftVel = scene->isPeriodic ? scene->cell->intrShiftVel(I->cellDist) : Vector3r::Zero();
-	const Vector3r relVel   = g->getIncidentVel(s1, s2, dt, shift2, shiftVel, /*avoidGranularRatcheting*/ false);
+	const Vector3r relVel   = g->getIncidentVel(s1, s2, dt, b.shift2, b.shiftVel, /*avoidGranularRatcheting*/ false);
 	const Real     deltaDot = -n.dot(relVel);
 
 	// Normal: Hertz + EDEM damping, then cohesion.
@@ -198,13 +213,9 @@ bool Law2_ScGeom_CohHertzMindlinPhys_CohHertzMindlin::go(shared_ptr<IGeom>& ig, 
 	Real rollingPower = 0;
 	if (p->rollingFriction > 0) {
 		const Real fr = rollingForce_ == RollingForce::Elastic ? fn.elastic : (rollingForce_ == RollingForce::Net ? fnet : fn.total());
-		// Only dynamic bodies get a rolling torque (facets and walls are kinematic). A body's
-		// interaction count (potential ones included) bounds its contacts, for the shared cap;
-		// the collider does not change it during the interaction loop.
-		const Body* b1 = Body::byId(id1, scene).get();
-		const Body* b2 = Body::byId(id2, scene).get();
-		const bool  dyn1 = b1->isDynamic(), dyn2 = b2->isDynamic();
-		const int   n1 = static_cast<int>(b1->intrs.size()), n2 = static_cast<int>(b2->intrs.size());
+		// Only dynamic bodies get a rolling torque (facets and walls are kinematic).
+		const bool dyn1 = b.dyn1, dyn2 = b.dyn2;
+		const int  n1 = b.n1, n2 = b.n2;
 		if (rolling_ == Rolling::Standard) {
 			if (dyn1) {
 				const Vector3r t1 = k::rollingTorqueStandard(p->rollingFriction, fr, arm1, s1->angVel, s1->inertia.minCoeff(), dt, n1);

@@ -100,7 +100,17 @@ class Law2_ScGeom_CohHertzMindlinPhys_CohHertzMindlin : public LawFunctor {
 public:
 	enum class Rolling { Standard, Relative };
 	enum class RollingForce { ElasticDamping, Elastic, Net };
+	// What the law reads of the two bodies, gathered by go() or by a fused interaction loop.
+	struct Pair {
+		Body::id_t id1, id2;
+		State *    s1, *s2;
+		bool       dyn1, dyn2;
+		int        n1, n2; // interaction counts (potential ones included)
+		Vector3r   shift2, shiftVel;
+	};
 	bool go(shared_ptr<IGeom>& ig, shared_ptr<IPhys>& ip, Interaction* I) override;
+	// The law itself, on an up-to-date ScGeom; false: the contact is over (erase it).
+	bool contact(ScGeom* g, CohHertzMindlinPhys* p, const Pair& b);
 	void postLoad(Law2_ScGeom_CohHertzMindlinPhys_CohHertzMindlin&);
 	FUNCTOR2D(ScGeom, CohHertzMindlinPhys);
 	drummix::kernels::AreaLaw area_ = drummix::kernels::AreaLaw::EdemV1;

@@ -1,8 +1,10 @@
 #include "VerletInteractionLoop.hpp"
+#include "CohHertzMindlin.hpp"
 #include <core/Scene.hpp>
 #include <pkg/common/InsertionSortCollider.hpp>
 #include <pkg/common/Sphere.hpp>
 #include <pkg/dem/Ig2_Sphere_Sphere_ScGeom.hpp>
+#include <algorithm>
 #include <cmath>
 #include <limits>
 #include <typeinfo>
@@ -20,11 +22,9 @@ namespace {
 	{
 		return l.geomDispatcher->functors.size() + l.physDispatcher->functors.size() + l.lawDispatcher->functors.size();
 	}
-	// The functor whose rejection test the list repeats: exactly this class, not a subclass.
-	const Ig2_Sphere_Sphere_ScGeom* asSphereSphere(const IGeomFunctor* f)
-	{
-		return f && typeid(*f) == typeid(Ig2_Sphere_Sphere_ScGeom) ? static_cast<const Ig2_Sphere_Sphere_ScGeom*>(f) : nullptr;
-	}
+	// The functors whose arithmetic the list repeats: exactly these classes, not subclasses.
+	template <class T, class B> T* exactly(B* f) { return f && typeid(*f) == typeid(T) ? static_cast<T*>(f) : nullptr; }
+	const Ig2_Sphere_Sphere_ScGeom* asSphereSphere(const IGeomFunctor* f) { return exactly<const Ig2_Sphere_Sphere_ScGeom>(f); }
 }
 
 bool VerletInteractionLoop::canUseVerlet()
@@ -39,18 +39,28 @@ bool VerletInteractionLoop::canUseVerlet()
 		if (e.get() == this) break;
 		if (auto* c = dynamic_cast<InsertionSortCollider*>(e.get())) collider_ = c;
 	}
-	return collider_ != nullptr;
+	// A dead collider no longer re-runs when bodies move: every potential contact must be checked.
+	return collider_ != nullptr && !collider_->dead;
 }
 
 bool VerletInteractionLoop::listsStale() const
 {
-	return keyScene_ != scene || keyIter_ + 1 != scene->iter || keyColliderRuns_ != collider_->numAction || keyIntrs_ != scene->interactions->size()
+	return keyScene_ != scene || keyIter_ + 1 != scene->iter || keyFuse_ != fuse || !sameDetectionFactors() || keyColliderRuns_ != collider_->numAction || keyIntrs_ != scene->interactions->size()
 	        || keyBodies_ != scene->bodies->size() || keyFunctors_ != functorCount(*this) || (scene->isPeriodic && keyHSize_ != scene->cell->hSize);
+}
+
+// The candidates' reach comes from their functor's factor, which Python may change between steps.
+bool VerletInteractionLoop::sameDetectionFactors() const
+{
+	for (const auto& f : detectionFactors_)
+		if (f.first->interactionDetectionFactor != f.second) return false;
+	return true;
 }
 
 void VerletInteractionLoop::rebuild()
 {
 	entries_.clear();
+	detectionFactors_.clear();
 	nSkipped                  = 0;
 	const Matrix3r cellHsize  = scene->isPeriodic ? scene->cell->hSize : Matrix3r::Zero();
 	const size_t   size       = scene->interactions->size();
@@ -59,10 +69,20 @@ void VerletInteractionLoop::rebuild()
 	for (size_t i = 0; i < size; i++) {
 		const shared_ptr<Interaction>& I = (*scene->interactions)[i];
 		const Vector3r shift2 = scene->isPeriodic ? Vector3r(cellHsize * I->cellDist.cast<Real>()) : Vector3r::Zero();
-		Entry          e { I, I->getId1(), I->getId2(), shift2, -1 };
+		Entry          e { I, I->getId1(), I->getId2(), Kind::Full, I->cellDist, shift2, -1, false, nullptr, nullptr };
 		const shared_ptr<Body>& b1 = Body::byId(e.id1, scene);
 		const shared_ptr<Body>& b2 = Body::byId(e.id2, scene);
-		if (!I->isReal() && b1 && b2 && b1->shape && b2->shape && b1->bound && b2->bound && !b1->isClump() && !b2->isClump()
+		if (fuse && I->isReal() && b1 && b2 && b1->shape && b2->shape && !b1->isClump() && !b2->isClump()) {
+			e.ss  = asSphereSphere(I->functorCache.geom.get());
+			e.law = exactly<Law2_ScGeom_CohHertzMindlinPhys_CohHertzMindlin>(I->functorCache.constLaw.get());
+			if (e.ss && e.law && exactly<Ip2_CohHertzMindlinMat_CohHertzMindlinMat_CohHertzMindlinPhys>(I->functorCache.phys.get())
+			    && exactly<ScGeom>(I->geom.get()) && exactly<CohHertzMindlinPhys>(I->phys.get())) {
+				e.kind           = Kind::Fused;
+				e.fusedAtRebuild = true;
+				e.geom           = I->geom;
+				e.phys = I->phys;
+			}
+		} else if (!I->isReal() && b1 && b2 && b1->shape && b2->shape && b1->bound && b2->bound && !b1->isClump() && !b2->isClump()
 		    && I->functorCache.geomExists) {
 			bool swap = false;
 			if (!I->functorCache.geom) { // resolved as InteractionLoop would on the first visit
@@ -72,7 +92,8 @@ void VerletInteractionLoop::rebuild()
 			const auto* ss = swap ? nullptr : asSphereSphere(I->functorCache.geom.get());
 			if (ss) {
 				const Real r1 = static_cast<const Sphere*>(b1->shape.get())->radius, r2 = static_cast<const Sphere*>(b2->shape.get())->radius;
-				const Real reach = ss->interactionDetectionFactor * (r1 + r2);
+				// The functor squares factor * (r1 + r2): a negative factor (YADE scripts use -1) acts as its magnitude.
+				const Real reach = std::abs(ss->interactionDetectionFactor) * (r1 + r2);
 				// Until the collider runs again each centre stays within sweepLength of refPos per axis.
 				const Real nearest = (b2->bound->refPos + shift2 - b1->bound->refPos).norm() - sqrt3 * (b1->bound->sweepLength + b2->bound->sweepLength);
 				if (nearest > reach * (1 + 1e-9)) {
@@ -80,7 +101,10 @@ void VerletInteractionLoop::rebuild()
 					continue;
 				}
 				// A hair wider than the functor's test: borderline pairs go to the functor, which decides.
-				e.reach2 = std::pow(reach, 2) * (1 + 1e-12);
+				e.reach2 = std::pow(ss->interactionDetectionFactor * (r1 + r2), 2) * (1 + 1e-12);
+				if (std::none_of(detectionFactors_.begin(), detectionFactors_.end(), [ss](const auto& f) { return f.first == ss; }))
+					detectionFactors_.emplace_back(ss, ss->interactionDetectionFactor);
+				e.kind   = Kind::Candidate;
 			} else if (swap) {
 				I->functorCache.geom.reset(); // leave the swap to the visit, as InteractionLoop does it
 			}
@@ -88,12 +112,95 @@ void VerletInteractionLoop::rebuild()
 		entries_.push_back(std::move(e));
 	}
 	keyScene_        = scene;
+	keyFuse_         = fuse;
 	keyColliderRuns_ = collider_->numAction;
 	keyIntrs_        = size;
 	keyBodies_       = scene->bodies->size();
 	keyFunctors_     = functorCount(*this);
 	keyHSize_        = cellHsize;
 	nRebuilds++;
+}
+
+bool VerletInteractionLoop::gatherBodies(bool rebuilding)
+{
+	const size_t nb  = scene->bodies->size();
+	const Real   nan = std::numeric_limits<Real>::quiet_NaN();
+	if (rebuilding) {
+		// Shapes, states and interaction counts change only with the interactions or bodies,
+		// which rebuild the list.
+		state_.assign(nb, nullptr);
+		sphere_.assign(nb, nullptr);
+		nIntrs_.assign(nb, 0);
+		for (size_t id = 0; id < nb; id++) {
+			const shared_ptr<Body>& b = (*scene->bodies)[id];
+			if (!b) continue;
+			state_[id]  = b->state.get();
+			sphere_[id] = dynamic_cast<const Sphere*>(b->shape.get());
+			nIntrs_[id] = static_cast<int>(b->intrs.size());
+		}
+#ifdef YADE_OPENMP
+		const size_t threads = omp_get_max_threads();
+#else
+		const size_t threads = 1;
+#endif
+		while (scratch_.size() < threads)
+			scratch_.push_back(shared_ptr<Interaction>(new Interaction));
+	}
+	pos_.resize(nb);
+	dynamic_.resize(nb);
+	bool resized = false;
+	if (rebuilding) radius_.resize(nb);
+	for (size_t id = 0; id < nb; id++) {
+		const shared_ptr<Body>& b = (*scene->bodies)[id];
+		pos_[id]                  = b ? state_[id]->pos : Vector3r::Constant(nan);
+		dynamic_[id]              = b && b->isDynamic();
+		const Real r              = sphere_[id] ? sphere_[id]->radius : nan;
+		if (!rebuilding && r != radius_[id] && !(std::isnan(r) && std::isnan(radius_[id]))) resized = true;
+		radius_[id] = r;
+	}
+	return resized;
+}
+
+// A real sphere-sphere contact: Ig2_Sphere_Sphere_ScGeom::go on an existing geometry, then the
+// law, in the same order of operations (results are bit-identical to the functor path).
+void VerletInteractionLoop::fused(Entry& e)
+{
+	State* s1 = state_[e.id1];
+	State* s2 = state_[e.id2];
+	auto*  g  = static_cast<ScGeom*>(e.geom.get());
+	auto*  p  = static_cast<CohHertzMindlinPhys*>(e.phys.get());
+	const Real r1 = radius_[e.id1], r2 = radius_[e.id2];
+	Vector3r   normal = (s2->se3.position + e.shift2) - s1->se3.position;
+	const Real norm   = normal.norm();
+	normal /= norm;
+	const Real penetrationDepth = r1 + r2 - norm;
+	g->contactPoint             = s1->se3.position + (r1 - 0.5 * penetrationDepth) * normal;
+	g->penetrationDepth         = penetrationDepth;
+	g->radius1                  = r1;
+	g->radius2                  = r2;
+#ifdef YADE_OPENMP
+	const shared_ptr<Interaction>& scratch = scratch_[omp_get_thread_num()];
+#else
+	const shared_ptr<Interaction>& scratch = scratch_[0];
+#endif
+	scratch->cellDist = e.cellDist;
+	g->precompute(*s1, *s2, scene, scratch, normal, /*isNew*/ false, e.shift2, e.ss->avoidGranularRatcheting);
+	const Law2_ScGeom_CohHertzMindlinPhys_CohHertzMindlin::Pair pair { e.id1,
+		                                                           e.id2,
+		                                                           s1,
+		                                                           s2,
+		                                                           dynamic_[e.id1] != 0,
+		                                                           dynamic_[e.id2] != 0,
+		                                                           nIntrs_[e.id1],
+		                                                           nIntrs_[e.id2],
+		                                                           e.shift2,
+		                                                           scene->isPeriodic ? scene->cell->intrShiftVel(e.cellDist) : Vector3r::Zero() };
+	if (!e.law->contact(g, p, pair)) {
+		scene->interactions->requestErase(e.I);
+		e.kind = Kind::Full; // a potential contact again: the dispatchers take it from here
+		e.geom.reset();
+		e.phys.reset();
+	}
 }
 
 // One interaction, exactly as InteractionLoop::action treats it.
@@ -162,35 +269,47 @@ void VerletInteractionLoop::action()
 	physDispatcher->updateScenePtr();
 	lawDispatcher->updateScenePtr();
 
-	if (listsStale()) rebuild();
+	const bool stale = listsStale();
+	if (stale) rebuild();
 	keyIter_ = scene->iter;
-
-	// Centres in one array: the out-of-reach test reads two of them, not three objects per body.
-	const size_t nb = scene->bodies->size();
-	pos_.resize(nb);
-	for (size_t id = 0; id < nb; id++) {
-		const shared_ptr<Body>& b = (*scene->bodies)[id];
-		pos_[id]                  = b ? b->state->pos : Vector3r::Constant(std::numeric_limits<Real>::quiet_NaN());
+	// Radii grown or shrunk since the rebuild (utils.growParticles does not run the collider)
+	// invalidate the out-of-reach test: list again with the new radii.
+	if (gatherBodies(stale)) {
+		rebuild();
+		gatherBodies(true);
 	}
 
 	const Matrix3r cellHsize = scene->isPeriodic ? scene->cell->hSize : Matrix3r::Zero();
 	const long     n         = static_cast<long>(entries_.size());
-	long           visited = 0, checked = 0;
+	long           visited = 0, checked = 0, nfused = 0;
 #ifdef YADE_OPENMP
-#pragma omp parallel for schedule(guided) reduction(+ : visited, checked)                                                                              \
+#pragma omp parallel for schedule(guided) reduction(+ : visited, checked, nfused)                                                                      \
         num_threads(ompThreads > 0 ? std::min(ompThreads, omp_get_max_threads()) : omp_get_max_threads())
 #endif
 	for (long i = 0; i < n; i++) {
+		// The fused pass reads one field of the interaction (is it still this contact?): fetch it
+		// ahead, the objects are scattered on the heap.
+		if (i + 16 < n && entries_[i + 16].fusedAtRebuild) __builtin_prefetch(&entries_[i + 16].I->geom);
 		Entry& e = entries_[i];
-		if (e.reach2 >= 0) {
+		if (e.kind == Kind::Fused) {
+			// Bodies erased since the rebuild (null state) go to the full visit, which erases.
+			if (state_[e.id1] && state_[e.id2] && e.I->geom == e.geom && e.I->phys == e.phys) {
+				nfused++;
+				fused(e);
+				continue;
+			}
+			e.kind = Kind::Full;
+		}
+		if (e.kind == Kind::Candidate) {
 			checked++;
 			// NaN (an erased body) fails the test and goes to the full visit, which erases.
 			if (e.reach2 - ((pos_[e.id2] + e.shift2) - pos_[e.id1]).squaredNorm() < 0) continue;
-			e.reach2 = -1;
+			e.kind = Kind::Full;
 		}
 		visited++;
 		visit(e.I, cellHsize);
 	}
+	nFused   = nfused;
 	nVisited = visited;
 	nChecked = checked;
 }

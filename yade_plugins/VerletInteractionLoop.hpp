@@ -6,6 +6,9 @@
 namespace yade {
 
 class InsertionSortCollider;
+class Sphere;
+class Ig2_Sphere_Sphere_ScGeom;
+class Law2_ScGeom_CohHertzMindlinPhys_CohHertzMindlin;
 
 class VerletInteractionLoop : public InteractionLoop {
 public:
@@ -13,27 +16,52 @@ public:
 
 private:
 	// One interaction to visit, in the container's order (so forces are summed in the same order
-	// as by InteractionLoop). reach2 >= 0 marks a sphere-sphere potential contact checked against
-	// the compact position array; it turns to -1 (visit in full) once the spheres come in reach.
+	// as by InteractionLoop).
+	enum class Kind : char {
+		Full,      // through the dispatchers, as InteractionLoop
+		Candidate, // sphere-sphere potential contact, checked against the position array first
+		Fused      // real sphere-sphere contact of the cohesive Hertz-Mindlin law, in one pass
+	};
 	struct Entry {
 		shared_ptr<Interaction> I;
 		Body::id_t              id1, id2;
+		Kind                    kind;
+		Vector3i                cellDist;
 		Vector3r                shift2;
-		Real                    reach2;
+		Real                    reach2;   // Candidate: squared reach of the functor's test
+		bool                    fusedAtRebuild = false; // never written during the loop (prefetch hint)
+		shared_ptr<IGeom>       geom;     // Fused: the contact's own geometry and physics
+		shared_ptr<IPhys>       phys;
+		const Ig2_Sphere_Sphere_ScGeom*                  ss  = nullptr;
+		Law2_ScGeom_CohHertzMindlinPhys_CohHertzMindlin* law = nullptr;
 	};
 	std::vector<Entry>    entries_;
+	// Per body, gathered once a step: what the candidates and fused contacts read.
 	std::vector<Vector3r> pos_;
+	std::vector<State*>   state_;
+	std::vector<const Sphere*> sphere_;
+	std::vector<Real>     radius_;
+	std::vector<char>     dynamic_;
+	std::vector<int>      nIntrs_;
+	// precompute() reads only the cell offset of the interaction it is given: one scratch
+	// interaction per thread carries it, so the real one is not fetched from memory.
+	std::vector<shared_ptr<Interaction>> scratch_;
 	// What the lists were built from; any change rebuilds them.
 	const Scene*          keyScene_ = nullptr;
 	long                  keyIter_ = -1, keyColliderRuns_ = -1;
 	size_t                keyIntrs_ = 0, keyBodies_ = 0, keyFunctors_ = 0;
 	Matrix3r              keyHSize_ = Matrix3r::Zero();
 	InsertionSortCollider* collider_ = nullptr;
+	bool                   keyFuse_  = true;
+	std::vector<std::pair<const Ig2_Sphere_Sphere_ScGeom*, Real>> detectionFactors_;
 
 	bool canUseVerlet();
 	bool listsStale() const;
+	bool sameDetectionFactors() const;
 	void rebuild();
+	bool gatherBodies(bool rebuilding); // true: a radius changed since the rebuild
 	void visit(const shared_ptr<Interaction>& I, const Matrix3r& cellHsize);
+	void fused(Entry& e);
 
 	// clang-format off
 	YADE_CLASS_BASE_DOC_ATTRS(VerletInteractionLoop, InteractionLoop,
@@ -43,12 +71,15 @@ private:
 		"out if the spheres cannot come within reach before the collider runs again (each body moves less than its "
 		":yref:`Bound.sweepLength` per axis between runs, which is what triggers the collider), otherwise checked every "
 		"step against a compact array of positions with the same test as the functor; every other interaction is "
-		"visited exactly as by InteractionLoop, in the container's order. Real contacts, geometry, physics, laws, "
+		"visited exactly as by InteractionLoop, in the container's order (real sphere-sphere contacts of the cohesive "
+		"Hertz-Mindlin law in a fused pass, see :yref:`fuse<VerletInteractionLoop.fuse>`). Real contacts, geometry, physics, laws, "
 		"energies and :yref:`O.interactions<Omega.interactions>` are therefore the same as with InteractionLoop. "
 		"Falls back to InteractionLoop's own loop when :yref:`callbacks<InteractionLoop.callbacks>` or "
 		":yref:`loopOnSortedInteractions<InteractionLoop.loopOnSortedInteractions>` are used, when the collider is not an "
 		"InsertionSortCollider placed before this engine, or when :yref:`verlet<VerletInteractionLoop.verlet>` is False.",
 		((bool, verlet, true, , "Use the Verlet list; False makes this engine exactly InteractionLoop [bool]."))
+		((bool, fuse, true, , "Compute real sphere-sphere contacts of :yref:`Law2_ScGeom_CohHertzMindlinPhys_CohHertzMindlin` (with :yref:`Ig2_Sphere_Sphere_ScGeom` and :yref:`Ip2_CohHertzMindlinMat_CohHertzMindlinMat_CohHertzMindlinPhys`) in one pass: the functors' own arithmetic, without dispatch and without reading the interaction object [bool]."))
+		((long, nFused, 0, (Attr::readonly | Attr::noSave), "Real contacts computed in the fused pass in the last step [count]."))
 		((long, nVisited, 0, (Attr::readonly | Attr::noSave), "Interactions visited in full in the last step [count]."))
 		((long, nChecked, 0, (Attr::readonly | Attr::noSave), "Potential sphere-sphere contacts checked against the position array in the last step [count]."))
 		((long, nSkipped, 0, (Attr::readonly | Attr::noSave), "Potential contacts left out of the list at the last rebuild, as out of reach until the next collider run [count]."))

@@ -81,7 +81,8 @@ def collider_index():
 def set_up(spec):
     """spec = kind[+mod...]: kind 'plain' (YADE's InteractionLoop with the saved loop's functor
     objects), 'verlet' (the saved VerletInteractionLoop) or 'verlet_off' (it, with verlet=False);
-    mods: 'collider_after', 'sorted' (loopOnSortedInteractions), 'callback' (SumIntrForcesCb)."""
+    mods: 'collider_after', 'sorted' (loopOnSortedInteractions), 'callback' (SumIntrForcesCb),
+    'nofuse' (fuse=False)."""
     kind, *mods = spec.split("+")
     engines = list(O.engines)
     k = loop_index()
@@ -103,6 +104,9 @@ def set_up(spec):
             loop.loopOnSortedInteractions = True
         elif m == "callback":
             loop.callbacks = [SumIntrForcesCb()]
+        elif m == "nofuse":  # the fused pass for real contacts, where the engine has one
+            if hasattr(loop, "fuse"):
+                loop.fuse = False
         else:
             raise ValueError(m)
     # Counters after the integrator, once per step: what this step's loop visited and checked.
@@ -112,7 +116,7 @@ def set_up(spec):
 
 
 def counters(loop):
-    c = dict(steps=0, visited=0, checked=0, container=0, max_skipped=0)
+    c = dict(steps=0, visited=0, checked=0, fused=0, container=0, max_skipped=0)
     is_verlet = hasattr(loop, "nVisited")
 
     def count():
@@ -121,6 +125,7 @@ def counters(loop):
         if is_verlet:
             c["visited"] += loop.nVisited
             c["checked"] += loop.nChecked
+            c["fused"] += getattr(loop, "nFused", 0)
             c["max_skipped"] = max(c["max_skipped"], loop.nSkipped)
 
     builtins._verlet_count = count
@@ -161,10 +166,11 @@ def shape_pairs(only_real=False):
     return out
 
 
-def erase(plan):
-    """Python-side erasure between runs, chosen deterministically from the current state.
+def between(plan):
+    """Python-side changes between runs, chosen deterministically from the current state.
     plan: contacts (real sphere-sphere contacts to erase), facet_contacts (real sphere-facet),
-    potential (non-real interactions), bodies (particles with the most real contacts)."""
+    potential (non-real interactions), bodies (particles with the most real contacts);
+    grow (utils.growParticles factor), collider_dead (switch the collider off)."""
     real = sorted((i for i in O.interactions if i.isReal), key=lambda i: (i.id1, i.id2))
     kind = lambda i: {O.bodies[i.id1].shape.__class__.__name__, O.bodies[i.id2].shape.__class__.__name__}  # noqa: E731
     ss = [i for i in real if kind(i) == {"Sphere"}][: plan.get("contacts", 0)]
@@ -184,6 +190,10 @@ def erase(plan):
         for j in victims:
             assert O.bodies.erase(j)
         done["bodies"] = victims
+    if plan.get("grow"):
+        utils.growParticles(plan["grow"], updateMass=False)
+    if plan.get("collider_dead"):
+        O.engines[collider_index()].dead = True
     done["size_after"] = len(O.interactions)
     return done
 
@@ -202,22 +212,23 @@ def run_one(p, path, spec):
     start_real = {(i.id1, i.id2) for i in O.interactions if i.isReal}
     erased = []
     done = 0
-    for at, plan in p.get("erase", []):
+    for at, plan in p.get("between", []):
         O.run(at - done, True)
         done = at
-        erased.append(erase(plan))
+        erased.append(between(plan))
     O.run(p["steps"] - done, True)
     rows, fn_sum, fn_abs = contact_state()
     end_real = {(r[0], r[1]) for r in rows}
+    reformed = sum(1 for e in erased for a, b in e["interactions"] if (a, b) in end_real or (b, a) in end_real)
     out = dict(spec=spec, loop=type(O.engines[loop_index()]).__name__, bodies=body_state(), contacts=rows,
                fn_sum=fn_sum, fn_abs=fn_abs, n_real_start=len(start_real), n_real_end=len(end_real),
                formed=len(end_real - start_real), broken=len(start_real - end_real), collider_runs=collider.numAction - runs0,
-               iter=O.iter, counters=c, erased=erased, pairs=shape_pairs(), time=O.time)
+               iter=O.iter, counters=c, erased=erased, reformed=reformed, pairs=shape_pairs(), time=O.time)
     if p.get("energy"):
         out["energy"] = {k: v for k, v in O.energy.items()}
     if hasattr(loop, "nRebuilds"):
         out.update(nRebuilds=loop.nRebuilds, nSkipped=loop.nSkipped, nChecked=loop.nChecked, nVisited=loop.nVisited,
-                   verlet=loop.verlet)
+                   verlet=loop.verlet, fuse=getattr(loop, "fuse", None))
     return out
 
 

@@ -1,0 +1,228 @@
+"""VerletInteractionLoop against YADE's InteractionLoop on tiny scenes (cases/verlet_cases.py).
+
+Each case builds a scene, runs it until contacts are forming and breaking, saves it with O.save,
+and then runs it from that file once per loop variant. The plain variant is YADE's
+InteractionLoop built from the same functor objects. The engine promises the same real contacts,
+visited in the same container order by the same functors, so on one thread (the fixture runs
+``-j1`` with OMP_NUM_THREADS=1) the two runs perform the same floating-point operations in the
+same order. Comparisons are therefore exact (difference == 0.0), not approximate. The exact
+comparison does catch a mere change of summation order: see
+test_exact_comparison_sees_a_change_of_summation_order.
+
+Scenes: "drum_periodic" is the paper preset (k = 4500 J/m^3, four baffles) shrunk to R = 70 mm,
+L = 35 mm and 300 particles, axially periodic (scene.build's default); "drum_walls" is the same
+drum with end caps (aperiodic); "box" is aperiodic: 300 polydisperse cohesive spheres
+(r = 3.5 mm +- 30 %) falling into an open box of facets, with no masks, so facet-facet pairs are
+listed, and with the spheres appended first, so every sphere-facet pair is swapped on its first
+visit. Each is warmed for 1500 steps (the cloud is landing) and compared over 300 steps, during
+which the collider runs 10-15 times and tens of contacts form and break."""
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+WARM, STEPS = 1500, 300
+
+
+def runs(yade_case, scene, specs, **kw):
+    r = yade_case("verlet_cases", "runs", scene=scene, warm=WARM, steps=STEPS, runs=list(specs), **kw)["runs"]
+    for spec in specs:
+        kind = spec.split("+")[0]
+        assert r[spec]["loop"] == ("InteractionLoop" if kind == "plain" else "VerletInteractionLoop"), r[spec]["loop"]
+    return r
+
+
+def difference(a, b) -> float:
+    """Largest |difference| over every body's position, velocity, angular velocity and
+    orientation (particles and facets); inf if the sets of bodies differ."""
+    A, B = np.array(a["bodies"]), np.array(b["bodies"])
+    if A.shape != B.shape or not np.array_equal(A[:, 0], B[:, 0]):
+        return float("inf")
+    return float(np.abs(A - B).max())
+
+
+def assert_identical(a, b):
+    """Exact: bodies, each real contact's normal and shear force (ids and container order
+    included), and the sums of normal forces (vector and magnitudes)."""
+    assert difference(a, b) == 0.0
+    assert a["n_real_end"] == b["n_real_end"]
+    assert a["contacts"] == b["contacts"]
+    assert a["fn_sum"] == b["fn_sum"]
+    assert a["fn_abs"] == b["fn_abs"]
+    assert a["iter"] == b["iter"] and a["time"] == b["time"]
+
+
+def assert_verlet_path_used(v, plain):
+    """The Verlet run did use its lists, so the comparison is not between two identical code
+    paths. Potential contacts were checked against the position array and some were left out
+    of the lists (counted each step after the loop). InteractionLoop would have visited every
+    interaction, and the Verlet run visited fewer in full. The lists were rebuilt once per
+    collider run, at least twice over the run. Contacts formed and broke in between."""
+    c = v["counters"]
+    assert c["steps"] == STEPS
+    assert c["checked"] > 0 and c["max_skipped"] > 0, c
+    assert c["visited"] < c["container"], c
+    assert v["nRebuilds"] == v["collider_runs"] >= 2, (v["nRebuilds"], v["collider_runs"])
+    assert plain["formed"] > 0 and plain["broken"] > 0, (plain["formed"], plain["broken"])
+    assert plain["n_real_end"] > 100
+
+
+# --- 1. trajectories ----------------------------------------------------------------------------
+@pytest.mark.parametrize("scene", ["drum_periodic", "drum_walls", "box"])
+def test_trajectory_is_bitwise_that_of_interaction_loop(yade_case, scene):
+    """Over 300 steps from the same saved state, every body and every contact force are the
+    same with VerletInteractionLoop as with InteractionLoop (exact, see the module docstring).
+    This holds with the fused pass for real sphere-sphere contacts (the default, where the build
+    has it) and without it (fuse=False). Where the build has the pass, the default run computed
+    contacts in it, and the fuse=False run none. In the drums no facet-facet pair ever exists
+    (masks 3/1, avoidSelfInteractionMask 2). The box has no masks, so it has some, which neither
+    loop can handle."""
+    r = runs(yade_case, scene, ["plain", "verlet", "verlet+nofuse"])
+    plain, v, nofuse = r["plain"], r["verlet"], r["verlet+nofuse"]
+    for run in (v, nofuse):
+        assert_identical(plain, run)
+        assert_verlet_path_used(run, plain)
+    if v["fuse"] is not None:
+        assert v["fuse"] is True and nofuse["fuse"] is False
+        assert v["counters"]["fused"] > 0 and nofuse["counters"]["fused"] == 0, (v["counters"], nofuse["counters"])
+    assert v["pairs"] == plain["pairs"]
+    if scene.startswith("drum"):
+        assert "Facet-Facet" not in v["pairs"], v["pairs"]
+    else:
+        assert v["pairs"].get("Facet-Facet", 0) > 0, v["pairs"]
+
+
+# --- 2. energy ----------------------------------------------------------------------------------
+@pytest.mark.parametrize("scene", ["drum_periodic", "box"])
+def test_energy_ledger_is_bitwise_that_of_interaction_loop(yade_case, scene):
+    """With O.trackEnergy on, every entry of O.energy after 300 steps is the same (exact, the
+    same law calls in the same order). The ledger is not empty: the law's normal and tangential
+    damping, friction, rolling dissipation and elastic and cohesive potentials, and the
+    integrator's gravity work, are all non-zero."""
+    r = runs(yade_case, scene, ["plain", "verlet"], energy=True)
+    plain, v = r["plain"], r["verlet"]
+    assert v["energy"] == plain["energy"]
+    for key in ("normDampDissip", "tangDampDissip", "frictionDissip", "rollingDissip", "elastPotential",
+                "cohesionPotential", "gravWork"):
+        assert plain["energy"].get(key, 0.0) != 0.0, (key, plain["energy"])
+    assert_identical(plain, v)
+    assert_verlet_path_used(v, plain)
+
+
+# --- 3. fallbacks -------------------------------------------------------------------------------
+FALLBACKS = {
+    "verlet_off": ("plain", "verlet_off"),  # verlet=False
+    "collider_after": ("plain+collider_after", "verlet+collider_after"),  # no InsertionSortCollider before the loop
+    "sorted": ("plain+sorted", "verlet+sorted"),  # loopOnSortedInteractions=True
+    "callback": ("plain+callback", "verlet+callback"),  # callbacks=[SumIntrForcesCb()]
+}
+
+
+@pytest.mark.parametrize("mode", list(FALLBACKS))
+def test_fallbacks_are_interaction_loop(yade_case, mode):
+    """With verlet=False, with the collider placed after the loop, with loopOnSortedInteractions
+    or with callbacks, the engine runs InteractionLoop's own loop. Its results are exactly those of
+    InteractionLoop configured the same way. The Verlet path never ran: any step on it starts with
+    a rebuild, and there were none (nRebuilds == 0), and nothing was checked against the position
+    array."""
+    ref, spec = FALLBACKS[mode]
+    r = runs(yade_case, "box", [ref, spec])
+    v = r[spec]
+    assert v["nRebuilds"] == 0 and v["nChecked"] == 0 and v["counters"]["checked"] == 0, v["counters"]
+    assert v["verlet"] is (mode != "verlet_off")
+    if mode != "collider_after":  # there the counter sees the container after the collider has changed it
+        assert v["counters"]["visited"] == v["counters"]["container"], v["counters"]
+    assert_identical(r[ref], v)
+
+
+def test_exact_comparison_sees_a_change_of_summation_order(yade_case):
+    """The exact comparison is not blind. InteractionLoop with loopOnSortedInteractions visits the
+    same contacts in another order. The forces on each body are then summed in another order, so
+    the results differ, but only by rounding: bodies by more than 0 and less than 1e-6 (in m, m/s,
+    rad/s), the total normal force by less than 1e-9 relative. A Verlet loop that changed the
+    order of visits would fail the tests above."""
+    r = runs(yade_case, "box", ["plain", "plain+sorted"])
+    d = difference(r["plain"], r["plain+sorted"])
+    assert 0.0 < d < 1e-6, d
+    assert r["plain"]["fn_abs"] == pytest.approx(r["plain+sorted"]["fn_abs"], rel=1e-9)
+
+
+# --- 4. erasure from Python ---------------------------------------------------------------------
+def test_erasing_interactions_between_runs_periodic(yade_case):
+    """Periodic drum. After 100 steps, three real sphere-sphere contacts, two real sphere-facet
+    contacts and three potential sphere-sphere pairs are erased with O.interactions.erase, which
+    resets them in place without changing the container's size. After 200 steps the first three
+    real contacts are erased again. Nothing crashes, and the results are exactly InteractionLoop's.
+    Some erased contacts were real again at the end: the Verlet loop kept visiting the
+    interactions Python had reset, and re-created them as InteractionLoop did. (Erasing bodies is
+    tested aperiodic only. In this YADE, erasing the two particles with the most contacts after
+    200 steps of this drum made InsertionSortCollider::insertionSortPeri hang about 12 steps
+    later, with InteractionLoop too.)"""
+    plan = [[100, dict(contacts=3, facet_contacts=2, potential=3)], [200, dict(contacts=3)]]
+    r = runs(yade_case, "drum_periodic", ["plain", "verlet"], between=plan)
+    plain, v = r["plain"], r["verlet"]
+    assert v["erased"] == plain["erased"]
+    assert [len(e["interactions"]) for e in v["erased"]] == [8, 3]
+    assert_identical(plain, v)
+    assert v["reformed"] == plain["reformed"] > 0
+    assert_verlet_path_used(v, plain)
+
+
+def test_erasing_interactions_and_bodies_between_runs_aperiodic(yade_case):
+    """Box. After 100 steps the same interactions as in the periodic test are erased. After 200
+    steps the two particles with the most real contacts are erased with O.bodies.erase, which
+    erases their interactions and reorders the container. Nothing crashes, and the results are
+    exactly InteractionLoop's. The body erasure rebuilt the lists without a collider run: there is
+    one more rebuild than collider runs (deterministic here, since the collider does not run at
+    step 201)."""
+    plan = [[100, dict(contacts=3, facet_contacts=2, potential=3)], [200, dict(bodies=2)]]
+    r = runs(yade_case, "box", ["plain", "verlet"], between=plan)
+    plain, v = r["plain"], r["verlet"]
+    assert v["erased"] == plain["erased"]
+    assert len(v["erased"][0]["interactions"]) == 8 and len(v["erased"][1]["bodies"]) == 2
+    assert_identical(plain, v)
+    erased_ids = set(v["erased"][1]["bodies"])
+    assert not erased_ids & {row[0] for row in v["bodies"]}
+    assert v["nRebuilds"] == v["collider_runs"] + 1, (v["nRebuilds"], v["collider_runs"])
+    assert v["counters"]["checked"] > 0 and v["counters"]["visited"] < v["counters"]["container"]
+
+
+# --- 5. no facet-facet pairs in the drum --------------------------------------------------------
+def test_drum_lists_no_facet_facet_pairs(yade_case):
+    """scene.build gives facets mask 3, particles mask 1 and the collider
+    avoidSelfInteractionMask 2. After 50 steps, O.interactions.all(False) holds sphere-sphere and
+    sphere-facet pairs and no facet-facet pair. The same drum with avoidSelfInteractionMask=0 has
+    thousands of facet-facet pairs (neighbouring facets' bounds overlap), so the check can see
+    them."""
+    r = yade_case("verlet_cases", "pairs")
+    assert r["masks"] == {"Facet": [3], "Sphere": [1]} and r["avoid"] == 2
+    assert r["collider_runs"] >= 1
+    assert "Facet-Facet" not in r["all"], r["all"]
+    assert r["all"].get("Facet-Sphere", 0) > 0 and r["all"].get("Sphere-Sphere", 0) > 0, r["all"]
+    control = yade_case("verlet_cases", "pairs", collider_options={"avoidSelfInteractionMask": 0})
+    assert control["all"].get("Facet-Facet", 0) > 100, control["all"]
+    assert control["all"]["Facet-Sphere"] == r["all"]["Facet-Sphere"]
+
+
+# --- cases where a Verlet list could go wrong ---------------------------------------------------
+def test_negative_interaction_detection_factor(yade_case):
+    """YADE scripts set Ig2_Sphere_Sphere_ScGeom.interactionDetectionFactor = -1 after the first
+    step (e.g. scripts/checks-and-tests/checks/checkThermalEngine.py). The functor squares it, so
+    -1 acts as 1. Here it is set, in both runs, right after loading the box. The results must be
+    exactly InteractionLoop's."""
+    r = runs(yade_case, "box", ["plain", "verlet"], detection_factor=-1.0)
+    assert_identical(r["plain"], r["verlet"])
+
+
+def test_grow_particles_between_runs(yade_case):
+    """utils.growParticles(1.04) after 100 steps (radius + 0.14 mm against a sweep of 0.875 mm).
+    The results must be exactly InteractionLoop's."""
+    r = runs(yade_case, "box", ["plain", "verlet"], between=[[100, dict(grow=1.04)]])
+    assert_identical(r["plain"], r["verlet"])
+
+
+def test_dead_collider(yade_case):
+    """The collider is switched off (dead=True) after 100 steps. The results must be exactly
+    InteractionLoop's."""
+    r = runs(yade_case, "box", ["plain", "verlet"], between=[[100, dict(collider_dead=True)]])
+    assert_identical(r["plain"], r["verlet"])
