@@ -224,7 +224,7 @@ def aggregate(sweep: Sweep, root: Path, results: Path) -> list[dict]:
 def figures(sweep: Sweep, root: Path, results: Path, rows: list[dict]) -> None:
     import numpy as np
     from . import plots
-    plt = plots._plt()
+    plt = plots.pyplot()
     # t_R against L_b/R per cohesion; error bars over repeats; "not reached" drawn at the cap
     fig, ax = plt.subplots(figsize=(6, 4))
     for k in sweep.cohesion:
@@ -247,7 +247,7 @@ def figures(sweep: Sweep, root: Path, results: Path, rows: list[dict]) -> None:
     ax.set_ylabel("mixing time $t_R$ (Lacey $\\geq$ %g) [s]" % sweep.threshold)
     ax.grid(alpha=0.3)
     ax.legend(fontsize=8, title="triangles: not mixed by the time cap", title_fontsize=7)
-    plots._save(fig, results / "t_mix_vs_baffle_length.png")
+    plots.save(fig, results / "t_mix_vs_baffle_length.png")
     # M(t) curves per cohesion
     fig, axes = plt.subplots(1, len(sweep.cohesion), figsize=(4 * len(sweep.cohesion), 3.5), squeeze=False, sharey=True)
     for ax, k in zip(axes[0], sweep.cohesion):
@@ -262,7 +262,7 @@ def figures(sweep: Sweep, root: Path, results: Path, rows: list[dict]) -> None:
         ax.grid(alpha=0.3)
     axes[0][0].set_ylabel("Lacey index M [-]")
     axes[0][-1].legend(fontsize=7)
-    plots._save(fig, results / "mixing_curves.png")
+    plots.save(fig, results / "mixing_curves.png")
     # grid of final transverse snapshots
     nr, nc = len(sweep.cohesion), len(sweep.baffle_ratio)
     fig, axes = plt.subplots(nr, nc, figsize=(2.2 * nc, 2.2 * nr), squeeze=False)
@@ -281,7 +281,7 @@ def figures(sweep: Sweep, root: Path, results: Path, rows: list[dict]) -> None:
             ax.plot(R * np.cos(t), R * np.sin(t), color="0.4", lw=0.8)
             ax.set_aspect("equal")
             ax.set_title(f"k={k:g}, $L_b/R$={r:g}\nt={float(d['time']):.1f} s", fontsize=6)
-    plots._save(fig, results / "final_snapshots.png")
+    plots.save(fig, results / "final_snapshots.png")
 
 
 def main(argv: list[str] | None = None) -> int:

@@ -11,17 +11,19 @@ import numpy as np
 from .recorder import atomic_write_bytes
 
 
-def _plt():
+def pyplot():
+    """matplotlib.pyplot on the non-interactive Agg backend (no display on batch machines)."""
     import matplotlib
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
     return plt
 
 
-def _save(fig, path: str | Path, dpi: int = 150) -> None:
+def save(fig, path: str | Path, dpi: int = 150) -> None:
+    """Write ``fig`` as PNG atomically (never a half-written picture) and close it."""
     buf = io.BytesIO()
     fig.savefig(buf, format="png", dpi=dpi, bbox_inches="tight")
-    _plt().close(fig)
+    pyplot().close(fig)
     atomic_write_bytes(path, buf.getvalue())
 
 
@@ -40,7 +42,7 @@ def snapshot(path, x, z, colors, radius: float, particle_diameter: float, baffle
     """Transverse section: particles (projected along the axis) coloured by layer, with the
     drum and baffles at the drum's current angle (the paper's Fig. 2). Lengths in mm.
     ``angle`` is the drum's rotation about +y; in the (x, z) view that turns points clockwise."""
-    plt = _plt()
+    plt = pyplot()
     fig, ax = plt.subplots(figsize=(5, 5))
     palette = np.array([[0.1, 0.1, 0.1], [1.0, 0.85, 0.0], [0.2, 0.5, 0.9], [0.9, 0.3, 0.3]])
     # marker area in points^2 matching the particle diameter at this figure scale
@@ -55,14 +57,14 @@ def snapshot(path, x, z, colors, radius: float, particle_diameter: float, baffle
     ax.set_xlabel("x [mm]")
     ax.set_ylabel("z [mm]")
     ax.set_title(title)
-    _save(fig, path)
+    save(fig, path)
 
 
 def index_curve(path, t, values: dict[str, Sequence[float]], threshold: float | None = None,
                 t_mix: dict[str, float | None] | None = None, revolutions_per_second: float | None = None,
                 ylabel: str = "mixing index [-]") -> None:
     """Index against time [s], the threshold as a dashed line and t_R marked per index."""
-    plt = _plt()
+    plt = pyplot()
     fig, ax = plt.subplots(figsize=(6, 4))
     for name, v in values.items():
         line, = ax.plot(t, v, label=name)
@@ -81,13 +83,13 @@ def index_curve(path, t, values: dict[str, Sequence[float]], threshold: float | 
         sec.set_xlabel("drum revolutions [-]")
     ax.grid(alpha=0.3)
     ax.legend(loc="lower right", fontsize=8)
-    _save(fig, path)
+    save(fig, path)
 
 
 def velocity_field(path, x, z, vx, vz, radius: float, cell: float, active=None, title: str = "") -> None:
     """Cell-averaged transverse velocity (arrows, speed in colour) with the active layer's
     particles outlined."""
-    plt = _plt()
+    plt = pyplot()
     x, z, vx, vz = map(np.asarray, (x, z, vx, vz))
     n = int(math.ceil(2 * radius / cell))
     i = np.clip(((x + radius) / cell).astype(int), 0, n - 1)
@@ -115,4 +117,4 @@ def velocity_field(path, x, z, vx, vz, radius: float, cell: float, active=None, 
     ax.set_xlabel("x [mm]")
     ax.set_ylabel("z [mm]")
     ax.set_title(title)
-    _save(fig, path)
+    save(fig, path)
