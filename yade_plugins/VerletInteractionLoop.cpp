@@ -34,19 +34,35 @@ bool VerletInteractionLoop::canUseVerlet()
 	if (scene->interactions->iterColliderLastRun >= 0) return false;
 	// The out-of-reach test relies on InsertionSortCollider re-running, before this engine, as soon
 	// as a body has moved by its sweep length along any axis.
-	collider_ = nullptr;
+	// (Only at the top level of O.engines: inside a ParallelEngine the order is not known.)
+	collider_  = nullptr;
+	bool found = false;
 	for (const auto& e : scene->engines) {
-		if (e.get() == this) break;
-		if (auto* c = dynamic_cast<InsertionSortCollider*>(e.get())) collider_ = c;
+		if (e.get() == this) {
+			found = true;
+			break;
+		}
+		if (e && typeid(*e) == typeid(InsertionSortCollider)) collider_ = static_cast<InsertionSortCollider*>(e.get());
 	}
 	// A dead collider no longer re-runs when bodies move: every potential contact must be checked.
-	return collider_ != nullptr && !collider_->dead;
+	return found && collider_ != nullptr && !collider_->dead;
 }
 
 bool VerletInteractionLoop::listsStale() const
 {
 	return keyScene_ != scene || keyIter_ + 1 != scene->iter || keyFuse_ != fuse || !sameDetectionFactors() || keyColliderRuns_ != collider_->numAction || keyIntrs_ != scene->interactions->size()
-	        || keyBodies_ != scene->bodies->size() || keyFunctors_ != functorCount(*this) || (scene->isPeriodic && keyHSize_ != scene->cell->hSize);
+	        || keyBodies_ != scene->bodies->size() || keyFunctors_ != functorCount(*this) || (scene->isPeriodic && keyHSize_ != scene->cell->hSize)
+	        || !sameInteractions();
+}
+
+// Erasing one interaction and creating another keeps the count: compare the container itself.
+// The snapshot holds every listed interaction, so no address can be reused meanwhile.
+bool VerletInteractionLoop::sameInteractions() const
+{
+	const auto& c = *scene->interactions;
+	for (size_t i = 0; i < snapshot_.size(); i++)
+		if (snapshot_[i].get() != c[i].get()) return false;
+	return true;
 }
 
 // The candidates' reach comes from their functor's factor, which Python may change between steps.
@@ -57,17 +73,20 @@ bool VerletInteractionLoop::sameDetectionFactors() const
 	return true;
 }
 
-void VerletInteractionLoop::rebuild()
+void VerletInteractionLoop::rebuild(bool skipFar)
 {
 	entries_.clear();
+	snapshot_.clear();
 	detectionFactors_.clear();
 	nSkipped                  = 0;
 	const Matrix3r cellHsize  = scene->isPeriodic ? scene->cell->hSize : Matrix3r::Zero();
 	const size_t   size       = scene->interactions->size();
 	const Real     sqrt3      = std::sqrt(Real(3));
 	entries_.reserve(size);
+	snapshot_.reserve(size);
 	for (size_t i = 0; i < size; i++) {
 		const shared_ptr<Interaction>& I = (*scene->interactions)[i];
+		snapshot_.push_back(I);
 		const Vector3r shift2 = scene->isPeriodic ? Vector3r(cellHsize * I->cellDist.cast<Real>()) : Vector3r::Zero();
 		Entry          e { I, I->getId1(), I->getId2(), Kind::Full, I->cellDist, shift2, -1, false, nullptr, nullptr };
 		const shared_ptr<Body>& b1 = Body::byId(e.id1, scene);
@@ -94,16 +113,16 @@ void VerletInteractionLoop::rebuild()
 				const Real r1 = static_cast<const Sphere*>(b1->shape.get())->radius, r2 = static_cast<const Sphere*>(b2->shape.get())->radius;
 				// The functor squares factor * (r1 + r2): a negative factor (YADE scripts use -1) acts as its magnitude.
 				const Real reach = std::abs(ss->interactionDetectionFactor) * (r1 + r2);
+				if (std::none_of(detectionFactors_.begin(), detectionFactors_.end(), [ss](const auto& f) { return f.first == ss; }))
+					detectionFactors_.emplace_back(ss, ss->interactionDetectionFactor);
 				// Until the collider runs again each centre stays within sweepLength of refPos per axis.
 				const Real nearest = (b2->bound->refPos + shift2 - b1->bound->refPos).norm() - sqrt3 * (b1->bound->sweepLength + b2->bound->sweepLength);
-				if (nearest > reach * (1 + 1e-9)) {
+				if (skipFar && nearest > reach * (1 + 1e-9)) {
 					nSkipped++;
 					continue;
 				}
 				// A hair wider than the functor's test: borderline pairs go to the functor, which decides.
 				e.reach2 = std::pow(ss->interactionDetectionFactor * (r1 + r2), 2) * (1 + 1e-12);
-				if (std::none_of(detectionFactors_.begin(), detectionFactors_.end(), [ss](const auto& f) { return f.first == ss; }))
-					detectionFactors_.emplace_back(ss, ss->interactionDetectionFactor);
 				e.kind   = Kind::Candidate;
 			} else if (swap) {
 				I->functorCache.geom.reset(); // leave the swap to the visit, as InteractionLoop does it
@@ -121,44 +140,56 @@ void VerletInteractionLoop::rebuild()
 	nRebuilds++;
 }
 
-bool VerletInteractionLoop::gatherBodies(bool rebuilding)
+VerletInteractionLoop::Gathered VerletInteractionLoop::gatherBodies(bool rebuilding)
 {
 	const size_t nb  = scene->bodies->size();
 	const Real   nan = std::numeric_limits<Real>::quiet_NaN();
 	if (rebuilding) {
-		// Shapes, states and interaction counts change only with the interactions or bodies,
-		// which rebuild the list.
 		state_.assign(nb, nullptr);
+		shape_.assign(nb, nullptr);
 		sphere_.assign(nb, nullptr);
 		nIntrs_.assign(nb, 0);
+		radius_.assign(nb, nan);
 		for (size_t id = 0; id < nb; id++) {
 			const shared_ptr<Body>& b = (*scene->bodies)[id];
 			if (!b) continue;
 			state_[id]  = b->state.get();
+			shape_[id]  = b->shape.get();
 			sphere_[id] = dynamic_cast<const Sphere*>(b->shape.get());
+			// Interaction counts change only with the container, which rebuilds the list.
 			nIntrs_[id] = static_cast<int>(b->intrs.size());
 		}
-#ifdef YADE_OPENMP
-		const size_t threads = omp_get_max_threads();
-#else
-		const size_t threads = 1;
-#endif
-		while (scratch_.size() < threads)
-			scratch_.push_back(shared_ptr<Interaction>(new Interaction));
 	}
 	pos_.resize(nb);
 	dynamic_.resize(nb);
-	bool resized = false;
-	if (rebuilding) radius_.resize(nb);
+	Gathered out;
 	for (size_t id = 0; id < nb; id++) {
 		const shared_ptr<Body>& b = (*scene->bodies)[id];
-		pos_[id]                  = b ? state_[id]->pos : Vector3r::Constant(nan);
-		dynamic_[id]              = b && b->isDynamic();
-		const Real r              = sphere_[id] ? sphere_[id]->radius : nan;
-		if (!rebuilding && r != radius_[id] && !(std::isnan(r) && std::isnan(radius_[id]))) resized = true;
-		radius_[id] = r;
+		if (!b) {
+			out.changed |= state_[id] != nullptr; // erased since the rebuild
+			pos_[id] = Vector3r::Constant(nan);
+			continue;
+		}
+		if (b->state.get() != state_[id] || b->shape.get() != shape_[id]) {
+			out.changed = true; // replaced from Python
+			continue;
+		}
+		pos_[id]     = b->state->pos;
+		dynamic_[id] = b->isDynamic();
+		if (sphere_[id]) {
+			// Radii grown or shrunk since the rebuild (utils.growParticles does not run the collider).
+			out.changed |= sphere_[id]->radius != radius_[id] && !rebuilding;
+			radius_[id] = sphere_[id]->radius;
+		}
+		// The out-of-reach test assumes what makes NewtonIntegrator trigger the collider: no sphere
+		// (only sphere pairs are left out) farther than its sweep length from refPos along an axis.
+		// Spheres moved otherwise (from Python, by another integrator) break it for a step.
+		if (sphere_[id] && b->bound) {
+			const Real d = (pos_[id] - b->bound->refPos).cwiseAbs().maxCoeff();
+			out.moved |= d != 0 && !(d < b->bound->sweepLength);
+		}
 	}
-	return resized;
+	return out;
 }
 
 // A real sphere-sphere contact: Ig2_Sphere_Sphere_ScGeom::go on an existing geometry, then the
@@ -270,14 +301,20 @@ void VerletInteractionLoop::action()
 	lawDispatcher->updateScenePtr();
 
 	const bool stale = listsStale();
-	if (stale) rebuild();
-	keyIter_ = scene->iter;
-	// Radii grown or shrunk since the rebuild (utils.growParticles does not run the collider)
-	// invalidate the out-of-reach test: list again with the new radii.
-	if (gatherBodies(stale)) {
-		rebuild();
+	if (stale) rebuild(true);
+	keyIter_             = scene->iter;
+	const Gathered found = gatherBodies(stale);
+	if (found.changed || (found.moved && nSkipped > 0)) {
+		rebuild(!found.moved); // a moved body: check every potential sphere pair this step
 		gatherBodies(true);
 	}
+#ifdef YADE_OPENMP
+	const size_t threads = omp_get_max_threads();
+#else
+	const size_t threads = 1;
+#endif
+	while (scratch_.size() < threads)
+		scratch_.push_back(shared_ptr<Interaction>(new Interaction));
 
 	const Matrix3r cellHsize = scene->isPeriodic ? scene->cell->hSize : Matrix3r::Zero();
 	const long     n         = static_cast<long>(entries_.size());
@@ -292,7 +329,8 @@ void VerletInteractionLoop::action()
 		if (i + 16 < n && entries_[i + 16].fusedAtRebuild) __builtin_prefetch(&entries_[i + 16].I->geom);
 		Entry& e = entries_[i];
 		if (e.kind == Kind::Fused) {
-			// Bodies erased since the rebuild (null state) go to the full visit, which erases.
+			// Entries whose interaction was reset (erased from Python, by another engine) go to the
+			// full visit, as InteractionLoop sees them.
 			if (state_[e.id1] && state_[e.id2] && e.I->geom == e.geom && e.I->phys == e.phys) {
 				nfused++;
 				fused(e);

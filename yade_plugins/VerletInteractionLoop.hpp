@@ -7,6 +7,7 @@ namespace yade {
 
 class InsertionSortCollider;
 class Sphere;
+class Shape;
 class Ig2_Sphere_Sphere_ScGeom;
 class Law2_ScGeom_CohHertzMindlinPhys_CohHertzMindlin;
 
@@ -39,7 +40,9 @@ private:
 	// Per body, gathered once a step: what the candidates and fused contacts read.
 	std::vector<Vector3r> pos_;
 	std::vector<State*>   state_;
+	std::vector<const Shape*>  shape_;
 	std::vector<const Sphere*> sphere_;
+	std::vector<shared_ptr<Interaction>> snapshot_; // the container as listed
 	std::vector<Real>     radius_;
 	std::vector<char>     dynamic_;
 	std::vector<int>      nIntrs_;
@@ -58,8 +61,13 @@ private:
 	bool canUseVerlet();
 	bool listsStale() const;
 	bool sameDetectionFactors() const;
-	void rebuild();
-	bool gatherBodies(bool rebuilding); // true: a radius changed since the rebuild
+	bool sameInteractions() const;
+	void rebuild(bool skipFar);
+	struct Gathered {
+		bool changed = false; // a body erased, replaced or resized since the rebuild
+		bool moved   = false; // a body beyond its sweep length from refPos (collider not triggered)
+	};
+	Gathered gatherBodies(bool rebuilding);
 	void visit(const shared_ptr<Interaction>& I, const Matrix3r& cellHsize);
 	void fused(Entry& e);
 

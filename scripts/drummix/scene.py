@@ -153,23 +153,31 @@ def _cloud(preset: DrumPreset, geometry: DrumGeometry, center) -> list[tuple[flo
     r = 0.5 * preset.particle_diameter
     R = geometry.radius - 1.05 * r
     y0, y1 = (r, geometry.length - r) if preset.periodic else (1.05 * r, geometry.length - 1.05 * r)
-    sp = pack.SpherePack()
-    sp.makeCloud((center[0] - R, y0, center[2] - R), (center[0] + R, y1, center[2] + 0.6 * R), rMean=r, rRelFuzz=0,
-                 num=int(preset.n_particles * 2.5), periodic=False, seed=preset.seed)
-    pts = np.array([c for c, _ in sp])
-    x, z = pts[:, 0] - center[0], pts[:, 2] - center[2]
-    keep = np.hypot(x, z) < R
     z_bed = -geometry.radius + bed_height(preset)
     clearance = 1.05 * r + 0.5 * geometry.baffle_thickness
-    for a, b in baffle_segments(geometry):
-        t = np.linspace(0.0, 1.0, max(2, int(math.dist(a, b) / (0.25 * r)) + 1))
-        qx, qz = a[0] + t * (b[0] - a[0]), a[1] + t * (b[1] - a[1])
-        exposed = qz > z_bed - r  # baffle parts above the bed top
-        qx, qz = qx[exposed], qz[exposed]
-        if len(qx):
-            below = (qz[None, :] < z[:, None] + clearance) & (np.abs(qx[None, :] - x[:, None]) < clearance)
-            keep &= ~below.any(axis=1)
-    pts = pts[keep]
+    # The cloud fills the drum up to 0.6 R above the axis. Short drums with long baffles need more
+    # room (only then, so other scenes keep their packings): the upper part, and in a periodic
+    # drum the whole period (a cloud periodic along the axis needs no margins at its ends; being
+    # periodic across too only keeps points near the box sides apart, outside the drum anyway).
+    for top, wrap in ((0.6, False), (0.95, preset.periodic)):
+        lo, hi = (0.0, geometry.length) if wrap else (y0, y1)
+        sp = pack.SpherePack()
+        sp.makeCloud((center[0] - R, lo, center[2] - R), (center[0] + R, hi, center[2] + top * R), rMean=r, rRelFuzz=0,
+                     num=int(preset.n_particles * 2.5), periodic=wrap, seed=preset.seed)
+        pts = np.array([c for c, _ in sp])
+        x, z = pts[:, 0] - center[0], pts[:, 2] - center[2]
+        keep = np.hypot(x, z) < R
+        for a, b in baffle_segments(geometry):
+            t = np.linspace(0.0, 1.0, max(2, int(math.dist(a, b) / (0.25 * r)) + 1))
+            qx, qz = a[0] + t * (b[0] - a[0]), a[1] + t * (b[1] - a[1])
+            exposed = qz > z_bed - r  # baffle parts above the bed top
+            qx, qz = qx[exposed], qz[exposed]
+            if len(qx):
+                below = (qz[None, :] < z[:, None] + clearance) & (np.abs(qx[None, :] - x[:, None]) < clearance)
+                keep &= ~below.any(axis=1)
+        pts = pts[keep]
+        if len(pts) >= preset.n_particles:
+            break
     if len(pts) < preset.n_particles:
         raise ParameterError(f"n_particles={preset.n_particles}: only {len(pts)} fit as a loose cloud clear of the "
                              "baffles (lower n_particles or enlarge the drum)")

@@ -77,3 +77,17 @@ def test_bad_scene_parameters_are_refused_before_running(yade_case, overrides, n
 def test_time_step_above_the_stable_limit_is_refused(yade_case):
     r = yade_case("drum_cases", "validate", preset={}, dt=1e-3)
     assert r["error"] is not None and "dt=" in r["error"] and "Rayleigh" in r["error"]
+
+
+def test_short_periodic_drum_with_long_baffles_gets_its_particles(yade_case):
+    """Half the paper's length with L_b/R = 0.75: the default cloud (up to 0.6 R above the axis,
+    margins at the period's ends) holds too few centres clear of the baffles, the fallback
+    (taller, periodic along the axis) holds them all. No two spheres may overlap (beyond 1 nm,
+    rounding of the cloud's own spacing), across the period included; an impossible count is
+    still refused, naming it."""
+    r = yade_case("drum_cases", "cloud", cohesion=1500.0,
+                  overrides=dict(drum_length=0.03, n_particles=2750, baffle_ratio=0.75))
+    assert r["error"] is None and r["particles"] == 2750 and r["overlaps"] == 0, r
+    r = yade_case("drum_cases", "cloud", cohesion=1500.0,
+                  overrides=dict(drum_length=0.03, n_particles=5000, baffle_ratio=0.75))
+    assert r["error"] and "n_particles=5000" in r["error"], r

@@ -108,6 +108,21 @@ def case_validate(p):
         return dict(error=str(exc))
 
 
+def case_cloud(p):
+    """Build (no settling) a paper drum with overrides; report the particles placed and how
+    many overlap (periodic images included), or the refusal."""
+    from drummix.presets import ParameterError, paper_preset
+    try:
+        ds = scene.build(paper_preset(p["cohesion"]).with_overrides(**p["overrides"]), settle=False)
+    except ParameterError as exc:
+        return dict(error=str(exc))
+    O.dt = 1e-12  # one step only creates the contacts
+    O.step()
+    overlaps = sum(1 for i in O.interactions if i.geom.penetrationDepth > 1e-9 and O.bodies[i.id1].shape.__class__.__name__ == "Sphere"
+                   and O.bodies[i.id2].shape.__class__.__name__ == "Sphere")
+    return dict(error=None, particles=len(ds.particle_ids), overlaps=overlaps)
+
+
 if __name__ == "__main__":
     from drummix.recorder import atomic_write_json
     atomic_write_json(sys.argv[2], globals()["case_" + sys.argv[1]](json.loads(sys.argv[3] if len(sys.argv) > 3 else "{}")))
