@@ -226,3 +226,22 @@ def test_dead_collider(yade_case):
     InteractionLoop's."""
     r = runs(yade_case, "box", ["plain", "verlet"], between=[[100, dict(collider_dead=True)]])
     assert_identical(r["plain"], r["verlet"])
+
+
+def test_sphere_moved_from_python_between_runs(yade_case):
+    """A sphere moved 2 mm (over twice its sweep length) from Python between runs: the collider
+    only notices after the next step's integration, while InteractionLoop already tests the
+    existing potential pairs; the Verlet list must check every pair for that step. The results
+    must be exactly InteractionLoop's."""
+    r = runs(yade_case, "box", ["plain", "verlet"], between=[[100, dict(teleport=0.002)]])
+    assert_identical(r["plain"], r["verlet"])
+    # the move was seen: one list without skipping beyond the collider's own runs
+    assert r["verlet"]["nRebuilds"] > r["verlet"]["collider_runs"], (r["verlet"]["nRebuilds"], r["verlet"]["collider_runs"])
+
+
+def test_interactions_created_from_python_between_runs(yade_case):
+    """utils.createInteraction on potential pairs replaces them at the container's end: its size
+    stays, its order does not. The results must be exactly InteractionLoop's."""
+    r = runs(yade_case, "box", ["plain", "verlet"], between=[[100, dict(create=3)]])
+    assert_identical(r["plain"], r["verlet"])
+    assert r["verlet"]["nRebuilds"] > r["verlet"]["collider_runs"], (r["verlet"]["nRebuilds"], r["verlet"]["collider_runs"])

@@ -11,7 +11,7 @@ import os
 import sys
 import tempfile
 
-from yade import O, geom, pack, utils
+from yade import Vector3, O, geom, pack, utils
 from yade.wrapper import (Bo1_Facet_Aabb, Bo1_Sphere_Aabb, ForceResetter, InsertionSortCollider, InteractionLoop,
                           NewtonIntegrator, PyRunner, SumIntrForcesCb)
 
@@ -170,7 +170,9 @@ def between(plan):
     """Python-side changes between runs, chosen deterministically from the current state.
     plan: contacts (real sphere-sphere contacts to erase), facet_contacts (real sphere-facet),
     potential (non-real interactions), bodies (particles with the most real contacts);
-    grow (utils.growParticles factor), collider_dead (switch the collider off)."""
+    grow (utils.growParticles factor), collider_dead (switch the collider off), teleport (move
+    the first sphere this far along x [m]), create (utils.createInteraction on that many
+    potential sphere pairs: the container keeps its size but not its order)."""
     real = sorted((i for i in O.interactions if i.isReal), key=lambda i: (i.id1, i.id2))
     kind = lambda i: {O.bodies[i.id1].shape.__class__.__name__, O.bodies[i.id2].shape.__class__.__name__}  # noqa: E731
     ss = [i for i in real if kind(i) == {"Sphere"}][: plan.get("contacts", 0)]
@@ -194,6 +196,16 @@ def between(plan):
         utils.growParticles(plan["grow"], updateMass=False)
     if plan.get("collider_dead"):
         O.engines[collider_index()].dead = True
+    if plan.get("teleport"):
+        j = min(b.id for b in O.bodies if b and b.shape.__class__.__name__ == "Sphere")
+        O.bodies[j].state.pos = O.bodies[j].state.pos + Vector3(plan["teleport"], 0, 0)
+        done["bodies"].append(j)
+    if plan.get("create"):
+        fresh = sorted((i for i in O.interactions.all(False) if not i.isReal and kind(i) == {"Sphere"}),
+                       key=lambda i: (i.id1, i.id2))[: plan["create"]]
+        for i in fresh:
+            utils.createInteraction(i.id1, i.id2)
+            done["interactions"].append([i.id1, i.id2])
     done["size_after"] = len(O.interactions)
     return done
 
