@@ -181,7 +181,8 @@ def run(sweep: Sweep, root: Path, jobs: int, poll: float = 30.0) -> int:
 
 
 SUMMARY_COLUMNS = ["case", "cohesion", "baffle_ratio", "baffles", "rpm", "seed", "t_mix_lacey", "t_mix_entropy",
-                   "t_mix_lacey_revolutions", "tau_lacey", "tau_entropy", "final_lacey", "final_entropy",
+                   "t_mix_lacey_revolutions", "t_half_lacey", "lacey_at_half_cap", "tau_lacey", "tau_entropy",
+                   "final_lacey", "final_entropy",
                    "simulated_time", "angle_of_repose", "active_thickness", "active_speed", "fill_fraction",
                    "wall_time", "particle_steps_per_second", "commit"]
 
@@ -190,6 +191,10 @@ def aggregate(sweep: Sweep, root: Path, results: Path) -> list[dict]:
     """results/summary.csv (one row per finished case) and the campaign figures."""
     import csv
     import io
+
+    import numpy as np
+
+    from .mixing import mixing_time
     rows = []
     for c in sweep.cases():
         d = root / "cases" / c["description"]
@@ -198,9 +203,15 @@ def aggregate(sweep: Sweep, root: Path, results: Path) -> list[dict]:
         s = json.loads((d / "summary.json").read_text())
         ts = read_rows(d / "timeseries.csv")
         fit = lambda n: (s.get(f"fit_{n}") or {}).get("tau")  # noqa: E731
+        t, lacey = [float(r["time"]) for r in ts], [float(r["lacey"]) for r in ts]
+        # Rate measures that need no fit and no final mixing: runs capped before Lacey reaches
+        # the threshold still rank by how soon they are half mixed and how far they got halfway.
+        t_half = mixing_time(t, lacey, 0.5)
+        at_half_cap = float(np.interp(0.5 * sweep.max_time, t, lacey)) if t and t[-1] >= 0.5 * sweep.max_time else None
         rows.append(dict(case=c["description"], cohesion=c["cohesion"], baffle_ratio=c["baffle_ratio"], baffles=c["baffles"],
                          rpm=c["rpm"], seed=c["seed"], t_mix_lacey=s["t_mix_lacey"], t_mix_entropy=s["t_mix_entropy"],
-                         t_mix_lacey_revolutions=s["t_mix_lacey_revolutions"], tau_lacey=fit("lacey"),
+                         t_mix_lacey_revolutions=s["t_mix_lacey_revolutions"], t_half_lacey=t_half,
+                         lacey_at_half_cap=at_half_cap, tau_lacey=fit("lacey"),
                          tau_entropy=fit("entropy"), final_lacey=s["final_lacey"], final_entropy=s["final_entropy"],
                          simulated_time=float(ts[-1]["time"]), angle_of_repose=s.get("angle_of_repose_mean_last_2s"),
                          active_thickness=s.get("active_thickness_mean_last_2s"),

@@ -61,7 +61,8 @@ snapshot_interval = 1.0
 vtk_interval = 0.0
 """
 
-COMPARED = ["case", "cohesion", "baffle_ratio", "t_mix_lacey", "final_lacey", "final_entropy", "simulated_time",
+COMPARED = ["case", "cohesion", "baffle_ratio", "t_mix_lacey", "t_half_lacey", "lacey_at_half_cap", "final_lacey",
+            "final_entropy", "simulated_time",
             "angle_of_repose", "active_thickness", "fill_fraction"]
 
 
