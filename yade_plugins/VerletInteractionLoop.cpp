@@ -209,11 +209,9 @@ void VerletInteractionLoop::fused(Entry& e)
 	g->penetrationDepth         = penetrationDepth;
 	g->radius1                  = r1;
 	g->radius2                  = r2;
-#ifdef YADE_OPENMP
-	const shared_ptr<Interaction>& scratch = scratch_[omp_get_thread_num()];
-#else
-	const shared_ptr<Interaction>& scratch = scratch_[0];
-#endif
+	// Allocated by each thread itself (its own malloc arena), so no two threads' scratch objects
+	// share a cache line.
+	static thread_local const shared_ptr<Interaction> scratch(new Interaction);
 	scratch->cellDist = e.cellDist;
 	g->precompute(*s1, *s2, scene, scratch, normal, /*isNew*/ false, e.shift2, e.ss->avoidGranularRatcheting);
 	const Law2_ScGeom_CohHertzMindlinPhys_CohHertzMindlin::Pair pair { e.id1,
@@ -308,19 +306,13 @@ void VerletInteractionLoop::action()
 		rebuild(!found.moved); // a moved body: check every potential sphere pair this step
 		gatherBodies(true);
 	}
-#ifdef YADE_OPENMP
-	const size_t threads = omp_get_max_threads();
-#else
-	const size_t threads = 1;
-#endif
-	while (scratch_.size() < threads)
-		scratch_.push_back(shared_ptr<Interaction>(new Interaction));
 
 	const Matrix3r cellHsize = scene->isPeriodic ? scene->cell->hSize : Matrix3r::Zero();
 	const long     n         = static_cast<long>(entries_.size());
 	long           visited = 0, checked = 0, nfused = 0;
 #ifdef YADE_OPENMP
-#pragma omp parallel for schedule(guided) reduction(+ : visited, checked, nfused)                                                                      \
+	// static: contiguous halves of the list per thread (measured faster here than guided)
+#pragma omp parallel for schedule(static) reduction(+ : visited, checked, nfused)                                                                      \
         num_threads(ompThreads > 0 ? std::min(ompThreads, omp_get_max_threads()) : omp_get_max_threads())
 #endif
 	for (long i = 0; i < n; i++) {

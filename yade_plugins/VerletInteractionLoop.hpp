@@ -46,9 +46,8 @@ private:
 	std::vector<Real>     radius_;
 	std::vector<char>     dynamic_;
 	std::vector<int>      nIntrs_;
-	// precompute() reads only the cell offset of the interaction it is given: one scratch
-	// interaction per thread carries it, so the real one is not fetched from memory.
-	std::vector<shared_ptr<Interaction>> scratch_;
+	// precompute() reads only the cell offset of the interaction it is given: a scratch
+	// interaction per thread carries it (fused()), so the real one is not fetched from memory.
 	// What the lists were built from; any change rebuilds them.
 	const Scene*          keyScene_ = nullptr;
 	long                  keyIter_ = -1, keyColliderRuns_ = -1;

@@ -82,7 +82,7 @@ def set_up(spec):
     """spec = kind[+mod...]: kind 'plain' (YADE's InteractionLoop with the saved loop's functor
     objects), 'verlet' (the saved VerletInteractionLoop) or 'verlet_off' (it, with verlet=False);
     mods: 'collider_after', 'sorted' (loopOnSortedInteractions), 'callback' (SumIntrForcesCb),
-    'nofuse' (fuse=False)."""
+    'nofuse' (fuse=False), 'again' (none: the same spec run twice)."""
     kind, *mods = spec.split("+")
     engines = list(O.engines)
     k = loop_index()
@@ -104,6 +104,8 @@ def set_up(spec):
             loop.loopOnSortedInteractions = True
         elif m == "callback":
             loop.callbacks = [SumIntrForcesCb()]
+        elif m == "again":  # no change: a second run of the same spec (thread-order noise floor)
+            pass
         elif m == "nofuse":  # the fused pass for real contacts, where the engine has one
             if hasattr(loop, "fuse"):
                 loop.fuse = False
