@@ -8,16 +8,14 @@ Prints particle-steps/s, microseconds per contact per step and the ratio ours / 
 ratio of time per step: <= 1.0 means ours costs no more).
 """
 import argparse
-import json
 import math
-import os
 import sys
 import time
 
 from yade import O, pack, utils
 from yade.wrapper import (Bo1_Facet_Aabb, Bo1_Sphere_Aabb, Bo1_Wall_Aabb, ForceResetter, FrictMat, Ig2_Facet_Sphere_ScGeom,
                           Ig2_Sphere_Sphere_ScGeom, Ig2_Wall_Sphere_ScGeom, InsertionSortCollider, InteractionLoop,
-                          Ip2_FrictMat_FrictMat_MindlinPhys, Law2_ScGeom_MindlinPhys_Mindlin, NewtonIntegrator)
+                          NewtonIntegrator)
 
 from drummix import materials
 from drummix.presets import ParticleMaterial
@@ -32,7 +30,6 @@ args = ap.parse_args(sys.argv[1:])
 
 P = ParticleMaterial(cohesion=4500.0)
 r = 0.0035
-beta_edem = math.sqrt(5 / 6) * abs(math.log(P.restitution) / math.sqrt(math.log(P.restitution) ** 2 + math.pi**2))
 
 
 def box_walls(side, height, mat):
@@ -56,8 +53,7 @@ def setup(law, side, centers):
     if law == "yade":
         mat = FrictMat(young=P.young, poisson=P.poisson, density=P.density, frictionAngle=math.atan(P.static_friction))
         loop = InteractionLoop([Ig2_Sphere_Sphere_ScGeom(), Ig2_Facet_Sphere_ScGeom(), Ig2_Wall_Sphere_ScGeom()],
-                               [Ip2_FrictMat_FrictMat_MindlinPhys(betan=beta_edem, betas=beta_edem)],
-                               [Law2_ScGeom_MindlinPhys_Mindlin()])
+                               *materials.yade_mindlin_functors(P.restitution))
     else:
         mat = materials.yade_material(P)
         loop = materials.interaction_loop("EdemV1")

@@ -21,7 +21,6 @@ settled 1x bed along the (periodic) axis, for the scaling series.
 """
 import argparse
 import hashlib
-import math
 import os
 import statistics
 import sys
@@ -29,10 +28,9 @@ import time
 from pathlib import Path
 
 from yade import O
-from yade.wrapper import (InteractionLoop, Ip2_FrictMat_FrictMat_MindlinPhys, Law2_ScGeom_MindlinPhys_Mindlin,
-                          VerletInteractionLoop)
+from yade.wrapper import InteractionLoop, VerletInteractionLoop
 
-from drummix import scene
+from drummix import materials, scene
 from drummix.presets import paper_preset
 from drummix.recorder import atomic_write_json, provenance
 
@@ -108,9 +106,7 @@ def configure(state: str, variant: str) -> None:
     old = engines[i]
     phys, law = old.physDispatcher.functors, old.lawDispatcher.functors
     if variant.startswith("yade"):
-        e = PRESET.particle.restitution
-        beta = math.sqrt(5 / 6) * abs(math.log(e) / math.sqrt(math.log(e) ** 2 + math.pi**2))
-        phys, law = [Ip2_FrictMat_FrictMat_MindlinPhys(betan=beta, betas=beta)], [Law2_ScGeom_MindlinPhys_Mindlin()]
+        phys, law = materials.yade_mindlin_functors(PRESET.particle.restitution)
     cls = VerletInteractionLoop if variant.endswith("verlet") else InteractionLoop
     engines[i] = cls(old.geomDispatcher.functors, phys, law)
     O.engines = engines

@@ -24,7 +24,6 @@ namespace {
 	}
 	// The functors whose arithmetic the list repeats: exactly these classes, not subclasses.
 	template <class T, class B> T* exactly(B* f) { return f && typeid(*f) == typeid(T) ? static_cast<T*>(f) : nullptr; }
-	const Ig2_Sphere_Sphere_ScGeom* asSphereSphere(const IGeomFunctor* f) { return exactly<const Ig2_Sphere_Sphere_ScGeom>(f); }
 }
 
 bool VerletInteractionLoop::canUseVerlet()
@@ -50,7 +49,7 @@ bool VerletInteractionLoop::canUseVerlet()
 
 bool VerletInteractionLoop::listsStale() const
 {
-	return keyScene_ != scene || keyIter_ + 1 != scene->iter || keyFuse_ != fuse || !sameDetectionFactors() || keyColliderRuns_ != collider_->numAction || keyIntrs_ != scene->interactions->size()
+	return keyScene_ != scene || keyIter_ + 1 != scene->iter || keyFuse_ != fuse || !sameDetectionFactors() || keyColliderRuns_ != collider_->numAction
 	        || keyBodies_ != scene->bodies->size() || keyFunctors_ != functorCount(*this) || (scene->isPeriodic && keyHSize_ != scene->cell->hSize)
 	        || !sameInteractions();
 }
@@ -59,7 +58,8 @@ bool VerletInteractionLoop::listsStale() const
 // The snapshot holds every listed interaction, so no address can be reused meanwhile.
 bool VerletInteractionLoop::sameInteractions() const
 {
-	const auto& c = *scene->interactions;
+	auto& c = *scene->interactions;
+	if (c.size() != snapshot_.size()) return false;
 	for (size_t i = 0; i < snapshot_.size(); i++)
 		if (snapshot_[i].get() != c[i].get()) return false;
 	return true;
@@ -92,7 +92,7 @@ void VerletInteractionLoop::rebuild(bool skipFar)
 		const shared_ptr<Body>& b1 = Body::byId(e.id1, scene);
 		const shared_ptr<Body>& b2 = Body::byId(e.id2, scene);
 		if (fuse && I->isReal() && b1 && b2 && b1->shape && b2->shape && !b1->isClump() && !b2->isClump()) {
-			e.ss  = asSphereSphere(I->functorCache.geom.get());
+			e.ss  = exactly<const Ig2_Sphere_Sphere_ScGeom>(I->functorCache.geom.get());
 			e.law = exactly<Law2_ScGeom_CohHertzMindlinPhys_CohHertzMindlin>(I->functorCache.constLaw.get());
 			if (e.ss && e.law && exactly<Ip2_CohHertzMindlinMat_CohHertzMindlinMat_CohHertzMindlinPhys>(I->functorCache.phys.get())
 			    && exactly<ScGeom>(I->geom.get()) && exactly<CohHertzMindlinPhys>(I->phys.get())) {
@@ -108,7 +108,7 @@ void VerletInteractionLoop::rebuild(bool skipFar)
 				I->functorCache.geom = geomDispatcher->getFunctor2D(b1->shape, b2->shape, swap);
 				if (!I->functorCache.geom) I->functorCache.geomExists = false;
 			}
-			const auto* ss = swap ? nullptr : asSphereSphere(I->functorCache.geom.get());
+			const auto* ss = swap ? nullptr : exactly<const Ig2_Sphere_Sphere_ScGeom>(I->functorCache.geom.get());
 			if (ss) {
 				const Real r1 = static_cast<const Sphere*>(b1->shape.get())->radius, r2 = static_cast<const Sphere*>(b2->shape.get())->radius;
 				// The functor squares factor * (r1 + r2): a negative factor (YADE scripts use -1) acts as its magnitude.
@@ -133,7 +133,6 @@ void VerletInteractionLoop::rebuild(bool skipFar)
 	keyScene_        = scene;
 	keyFuse_         = fuse;
 	keyColliderRuns_ = collider_->numAction;
-	keyIntrs_        = size;
 	keyBodies_       = scene->bodies->size();
 	keyFunctors_     = functorCount(*this);
 	keyHSize_        = cellHsize;
@@ -323,7 +322,7 @@ void VerletInteractionLoop::action()
 		if (e.kind == Kind::Fused) {
 			// Entries whose interaction was reset (erased from Python, by another engine) go to the
 			// full visit, as InteractionLoop sees them.
-			if (state_[e.id1] && state_[e.id2] && e.I->geom == e.geom && e.I->phys == e.phys) {
+			if (e.I->geom == e.geom && e.I->phys == e.phys) {
 				nfused++;
 				fused(e);
 				continue;

@@ -51,7 +51,7 @@ private:
 	// What the lists were built from; any change rebuilds them.
 	const Scene*          keyScene_ = nullptr;
 	long                  keyIter_ = -1, keyColliderRuns_ = -1;
-	size_t                keyIntrs_ = 0, keyBodies_ = 0, keyFunctors_ = 0;
+	size_t                keyBodies_ = 0, keyFunctors_ = 0;
 	Matrix3r              keyHSize_ = Matrix3r::Zero();
 	InsertionSortCollider* collider_ = nullptr;
 	bool                   keyFuse_  = true;

@@ -51,3 +51,13 @@ def interaction_loop(area_law: str = "EdemV1", verlet: bool = True, **law_option
         [Ig2_Sphere_Sphere_ScGeom(), Ig2_Facet_Sphere_ScGeom(), Ig2_Wall_Sphere_ScGeom()],
         [Ip2_CohHertzMindlinMat_CohHertzMindlinMat_CohHertzMindlinPhys()],
         [Law2_ScGeom_CohHertzMindlinPhys_CohHertzMindlin(areaLaw=area_law, **law_options)])
+
+
+def yade_mindlin_functors(restitution: float) -> tuple[list, list]:
+    """YADE's own Hertz-Mindlin (``Ip2_FrictMat_FrictMat_MindlinPhys`` + ``Law2_ScGeom_MindlinPhys_Mindlin``,
+    no cohesion) with EDEM's damping for ``restitution``: the baseline the benchmarks compare with.
+    YADE's betan/betas multiply 2 sqrt(k m); EDEM's coefficient is 2 sqrt(5/6) |beta| sqrt(k m)."""
+    from yade.wrapper import Ip2_FrictMat_FrictMat_MindlinPhys, Law2_ScGeom_MindlinPhys_Mindlin
+    ln_e = math.log(restitution)
+    beta = math.sqrt(5 / 6) * abs(ln_e / math.sqrt(ln_e**2 + math.pi**2))
+    return [Ip2_FrictMat_FrictMat_MindlinPhys(betan=beta, betas=beta)], [Law2_ScGeom_MindlinPhys_Mindlin()]
