@@ -2,7 +2,9 @@
 #include "CohHertzMindlin.hpp"
 #include <core/Scene.hpp>
 #include <pkg/common/InsertionSortCollider.hpp>
+#include <pkg/common/Facet.hpp>
 #include <pkg/common/Sphere.hpp>
+#include <pkg/dem/Ig2_Facet_Sphere_ScGeom.hpp>
 #include <pkg/dem/Ig2_Sphere_Sphere_ScGeom.hpp>
 #include <algorithm>
 #include <cmath>
@@ -73,36 +75,59 @@ bool VerletInteractionLoop::sameDetectionFactors() const
 	return true;
 }
 
+int VerletInteractionLoop::shiftIndex(const Vector3i& cellDist, const Matrix3r& cellHsize)
+{
+	for (size_t k = 0; k < shifts_.size(); k++)
+		if (shifts_[k].cellDist == cellDist) return static_cast<int>(k);
+	shifts_.push_back({ cellDist, scene->isPeriodic ? Vector3r(cellHsize * cellDist.cast<Real>()) : Vector3r::Zero(), Vector3r::Zero() });
+	return static_cast<int>(shifts_.size() - 1);
+}
+
 void VerletInteractionLoop::rebuild(bool skipFar)
 {
 	entries_.clear();
 	snapshot_.clear();
+	held_.clear();
+	shifts_.clear();
+	fusedFunctors_.clear();
 	detectionFactors_.clear();
 	nSkipped                  = 0;
 	const Matrix3r cellHsize  = scene->isPeriodic ? scene->cell->hSize : Matrix3r::Zero();
 	const size_t   size       = scene->interactions->size();
 	const Real     sqrt3      = std::sqrt(Real(3));
+	shiftIndex(Vector3i::Zero(), cellHsize); // index 0: no shift
 	entries_.reserve(size);
 	snapshot_.reserve(size);
 	for (size_t i = 0; i < size; i++) {
 		const shared_ptr<Interaction>& I = (*scene->interactions)[i];
 		snapshot_.push_back(I);
-		const Vector3r shift2 = scene->isPeriodic ? Vector3r(cellHsize * I->cellDist.cast<Real>()) : Vector3r::Zero();
-		Entry          e { I, I->getId1(), I->getId2(), Kind::Full, I->cellDist, shift2, -1, false, nullptr, nullptr };
-		const shared_ptr<Body>& b1 = Body::byId(e.id1, scene);
-		const shared_ptr<Body>& b2 = Body::byId(e.id2, scene);
+		Entry e;
+		e.I     = I.get();
+		e.at    = static_cast<unsigned>(i);
+		e.id1   = I->getId1();
+		e.id2   = I->getId2();
+		e.shift = shiftIndex(I->cellDist, cellHsize);
+		const Vector3r&         shift2 = shifts_[e.shift].shift2;
+		const shared_ptr<Body>& b1     = Body::byId(e.id1, scene);
+		const shared_ptr<Body>& b2     = Body::byId(e.id2, scene);
 		if (fuse && I->isReal() && b1 && b2 && b1->shape && b2->shape && !b1->isClump() && !b2->isClump()) {
-			e.ss  = exactly<const Ig2_Sphere_Sphere_ScGeom>(I->functorCache.geom.get());
-			e.law = exactly<Law2_ScGeom_CohHertzMindlinPhys_CohHertzMindlin>(I->functorCache.constLaw.get());
-			if (e.ss && e.law && exactly<Ip2_CohHertzMindlinMat_CohHertzMindlinMat_CohHertzMindlinPhys>(I->functorCache.phys.get())
+			const auto* ss  = exactly<const Ig2_Sphere_Sphere_ScGeom>(I->functorCache.geom.get());
+			auto*       law = exactly<Law2_ScGeom_CohHertzMindlinPhys_CohHertzMindlin>(I->functorCache.constLaw.get());
+			if (ss && law && exactly<Ip2_CohHertzMindlinMat_CohHertzMindlinMat_CohHertzMindlinPhys>(I->functorCache.phys.get())
 			    && exactly<ScGeom>(I->geom.get()) && exactly<CohHertzMindlinPhys>(I->phys.get())) {
-				e.kind           = Kind::Fused;
-				e.fusedAtRebuild = true;
-				e.geom           = I->geom;
-				e.phys = I->phys;
+				size_t f = 0;
+				while (f < fusedFunctors_.size() && (fusedFunctors_[f].ss != ss || fusedFunctors_[f].law != law))
+					f++;
+				if (f == fusedFunctors_.size()) fusedFunctors_.push_back({ ss, law });
+				e.fusedFunctors   = static_cast<unsigned short>(f);
+				e.kind            = Kind::Fused;
+				e.readsI          = true;
+				e.geom            = I->geom.get();
+				e.phys            = I->phys.get();
+				held_.emplace_back(I->geom, I->phys);
 			}
 		} else if (!I->isReal() && b1 && b2 && b1->shape && b2->shape && b1->bound && b2->bound && !b1->isClump() && !b2->isClump()
-		    && I->functorCache.geomExists) {
+		           && I->functorCache.geomExists) {
 			bool swap = false;
 			if (!I->functorCache.geom) { // resolved as InteractionLoop would on the first visit
 				I->functorCache.geom = geomDispatcher->getFunctor2D(b1->shape, b2->shape, swap);
@@ -124,11 +149,14 @@ void VerletInteractionLoop::rebuild(bool skipFar)
 				// A hair wider than the functor's test: borderline pairs go to the functor, which decides.
 				e.reach2 = std::pow(ss->interactionDetectionFactor * (r1 + r2), 2) * (1 + 1e-12);
 				e.kind   = Kind::Candidate;
+			} else if (!swap && exactly<const Ig2_Facet_Sphere_ScGeom>(I->functorCache.geom.get())) {
+				e.kind   = Kind::Facet; // body 1 is the facet (the functor was found without swapping)
+				e.readsI = true;
 			} else if (swap) {
 				I->functorCache.geom.reset(); // leave the swap to the visit, as InteractionLoop does it
 			}
 		}
-		entries_.push_back(std::move(e));
+		entries_.push_back(e);
 	}
 	keyScene_        = scene;
 	keyFuse_         = fuse;
@@ -139,6 +167,20 @@ void VerletInteractionLoop::rebuild(bool skipFar)
 	nRebuilds++;
 }
 
+// The first test of Ig2_Facet_Sphere_ScGeom::go, with the same arithmetic: a potential contact
+// whose sphere centre is farther from the facet's plane than its radius is not a contact, and
+// the functor returns false without touching anything. A hair narrower than the functor's test:
+// borderline pairs go to the functor, which decides.
+bool VerletInteractionLoop::facetOutOfReach(const Entry& e) const
+{
+	const State* s1    = state_[e.id1];
+	const Facet* facet = facet_[e.id1];
+	if (!facet || !sphere_[e.id2] || !s1) return false;
+	const Matrix3r facetAxis = s1->se3.orientation.toRotationMatrix().transpose();
+	const Vector3r cl        = facetAxis * (pos_[e.id2] + shifts_[e.shift].shift2 - s1->se3.position);
+	return std::abs(facet->normal.dot(cl)) > radius_[e.id2] * (1 + 1e-12);
+}
+
 VerletInteractionLoop::Gathered VerletInteractionLoop::gatherBodies(bool rebuilding)
 {
 	const size_t nb  = scene->bodies->size();
@@ -147,6 +189,7 @@ VerletInteractionLoop::Gathered VerletInteractionLoop::gatherBodies(bool rebuild
 		state_.assign(nb, nullptr);
 		shape_.assign(nb, nullptr);
 		sphere_.assign(nb, nullptr);
+		facet_.assign(nb, nullptr);
 		nIntrs_.assign(nb, 0);
 		radius_.assign(nb, nan);
 		for (size_t id = 0; id < nb; id++) {
@@ -155,6 +198,7 @@ VerletInteractionLoop::Gathered VerletInteractionLoop::gatherBodies(bool rebuild
 			state_[id]  = b->state.get();
 			shape_[id]  = b->shape.get();
 			sphere_[id] = dynamic_cast<const Sphere*>(b->shape.get());
+			facet_[id]  = dynamic_cast<const Facet*>(b->shape.get());
 			// Interaction counts change only with the container, which rebuilds the list.
 			nIntrs_[id] = static_cast<int>(b->intrs.size());
 		}
@@ -195,39 +239,34 @@ VerletInteractionLoop::Gathered VerletInteractionLoop::gatherBodies(bool rebuild
 // law, in the same order of operations (results are bit-identical to the functor path).
 void VerletInteractionLoop::fused(Entry& e)
 {
-	State* s1 = state_[e.id1];
-	State* s2 = state_[e.id2];
-	auto*  g  = static_cast<ScGeom*>(e.geom.get());
-	auto*  p  = static_cast<CohHertzMindlinPhys*>(e.phys.get());
-	const Real r1 = radius_[e.id1], r2 = radius_[e.id2];
-	Vector3r   normal = (s2->se3.position + e.shift2) - s1->se3.position;
-	const Real norm   = normal.norm();
+	State*        s1 = state_[e.id1];
+	State*        s2 = state_[e.id2];
+	auto*         g  = static_cast<ScGeom*>(e.geom);
+	auto*         p  = static_cast<CohHertzMindlinPhys*>(e.phys);
+	const Shift&  sh = shifts_[e.shift];
+	const FusedFunctors& f = fusedFunctors_[e.fusedFunctors];
+	const Real    r1 = radius_[e.id1], r2 = radius_[e.id2];
+	Vector3r      normal = (s2->se3.position + sh.shift2) - s1->se3.position;
+	const Real    norm   = normal.norm();
 	normal /= norm;
 	const Real penetrationDepth = r1 + r2 - norm;
 	g->contactPoint             = s1->se3.position + (r1 - 0.5 * penetrationDepth) * normal;
 	g->penetrationDepth         = penetrationDepth;
 	g->radius1                  = r1;
 	g->radius2                  = r2;
-	// Allocated by each thread itself (its own malloc arena), so no two threads' scratch objects
-	// share a cache line.
+	// precompute() reads only the cell offset of the interaction it is given: a scratch
+	// interaction per thread carries it, so the real one is not fetched from memory. Allocated
+	// by each thread itself (its own malloc arena), so no two threads' scratch objects share a
+	// cache line.
 	static thread_local const shared_ptr<Interaction> scratch(new Interaction);
-	scratch->cellDist = e.cellDist;
-	g->precompute(*s1, *s2, scene, scratch, normal, /*isNew*/ false, e.shift2, e.ss->avoidGranularRatcheting);
-	const Law2_ScGeom_CohHertzMindlinPhys_CohHertzMindlin::Pair pair { e.id1,
-		                                                           e.id2,
-		                                                           s1,
-		                                                           s2,
-		                                                           dynamic_[e.id1] != 0,
-		                                                           dynamic_[e.id2] != 0,
-		                                                           nIntrs_[e.id1],
-		                                                           nIntrs_[e.id2],
-		                                                           e.shift2,
-		                                                           scene->isPeriodic ? scene->cell->intrShiftVel(e.cellDist) : Vector3r::Zero() };
-	if (!e.law->contact(g, p, pair)) {
+	scratch->cellDist = sh.cellDist;
+	g->precompute(*s1, *s2, scene, scratch, normal, /*isNew*/ false, sh.shift2, f.ss->avoidGranularRatcheting);
+	const Law2_ScGeom_CohHertzMindlinPhys_CohHertzMindlin::Pair pair {
+		e.id1, e.id2, s1, s2, dynamic_[e.id1] != 0, dynamic_[e.id2] != 0, nIntrs_[e.id1], nIntrs_[e.id2], sh.shift2, sh.shiftVel
+	};
+	if (!f.law->contact(g, p, pair)) {
 		scene->interactions->requestErase(e.I);
 		e.kind = Kind::Full; // a potential contact again: the dispatchers take it from here
-		e.geom.reset();
-		e.phys.reset();
 	}
 }
 
@@ -307,36 +346,47 @@ void VerletInteractionLoop::action()
 	}
 
 	const Matrix3r cellHsize = scene->isPeriodic ? scene->cell->hSize : Matrix3r::Zero();
-	const long     n         = static_cast<long>(entries_.size());
-	long           visited = 0, checked = 0, nfused = 0;
+	for (auto& sh : shifts_)
+		sh.shiftVel = scene->isPeriodic ? scene->cell->intrShiftVel(sh.cellDist) : Vector3r::Zero();
+	const long n       = static_cast<long>(entries_.size());
+	long       visited = 0, checked = 0, nfused = 0;
 #ifdef YADE_OPENMP
 	// static: contiguous halves of the list per thread (measured faster here than guided)
 #pragma omp parallel for schedule(static) reduction(+ : visited, checked, nfused)                                                                      \
         num_threads(ompThreads > 0 ? std::min(ompThreads, omp_get_max_threads()) : omp_get_max_threads())
 #endif
 	for (long i = 0; i < n; i++) {
-		// The fused pass reads one field of the interaction (is it still this contact?): fetch it
-		// ahead, the objects are scattered on the heap.
-		if (i + 16 < n && entries_[i + 16].fusedAtRebuild) __builtin_prefetch(&entries_[i + 16].I->geom);
+		// Fused and facet entries read one field of the interaction (is it still this contact? is it
+		// real?): fetch it ahead, the objects are scattered on the heap.
+		if (i + 16 < n && entries_[i + 16].readsI) __builtin_prefetch(&entries_[i + 16].I->geom);
 		Entry& e = entries_[i];
-		if (e.kind == Kind::Fused) {
-			// Entries whose interaction was reset (erased from Python, by another engine) go to the
-			// full visit, as InteractionLoop sees them.
-			if (e.I->geom == e.geom && e.I->phys == e.phys) {
-				nfused++;
-				fused(e);
-				continue;
-			}
-			e.kind = Kind::Full;
-		}
-		if (e.kind == Kind::Candidate) {
-			checked++;
-			// NaN (an erased body) fails the test and goes to the full visit, which erases.
-			if (e.reach2 - ((pos_[e.id2] + e.shift2) - pos_[e.id1]).squaredNorm() < 0) continue;
-			e.kind = Kind::Full;
+		switch (e.kind) {
+			case Kind::Fused:
+				// Entries whose interaction was reset (erased from Python, by another engine) go to
+				// the full visit, as InteractionLoop sees them.
+				if (e.I->geom.get() == e.geom && e.I->phys.get() == e.phys) {
+					nfused++;
+					fused(e);
+					continue;
+				}
+				e.kind = Kind::Full;
+				break;
+			case Kind::Candidate:
+				checked++;
+				// NaN (an erased body) fails the test and goes to the full visit, which erases.
+				if (e.reach2 - ((pos_[e.id2] + shifts_[e.shift].shift2) - pos_[e.id1]).squaredNorm() < 0) continue;
+				e.kind = Kind::Full;
+				break;
+			case Kind::Facet:
+				checked++;
+				// Still potential (a real contact was visited in full and became Full)?
+				if (facetOutOfReach(e) && !e.I->isReal()) continue;
+				e.kind = Kind::Full;
+				break;
+			case Kind::Full: break;
 		}
 		visited++;
-		visit(e.I, cellHsize);
+		visit(snapshot_[e.at], cellHsize);
 	}
 	nFused   = nfused;
 	nVisited = visited;

@@ -7,6 +7,7 @@ namespace yade {
 
 class InsertionSortCollider;
 class Sphere;
+class Facet;
 class Shape;
 class Ig2_Sphere_Sphere_ScGeom;
 class Law2_ScGeom_CohHertzMindlinPhys_CohHertzMindlin;
@@ -17,31 +18,44 @@ public:
 
 private:
 	// One interaction to visit, in the container's order (so forces are summed in the same order
-	// as by InteractionLoop).
+	// as by InteractionLoop). Kept small (56 bytes): the loop streams through all of them each step.
 	enum class Kind : char {
 		Full,      // through the dispatchers, as InteractionLoop
 		Candidate, // sphere-sphere potential contact, checked against the position array first
+		Facet,     // facet-sphere potential contact, checked against the facet's plane first
 		Fused      // real sphere-sphere contact of the cohesive Hertz-Mindlin law, in one pass
 	};
 	struct Entry {
-		shared_ptr<Interaction> I;
-		Body::id_t              id1, id2;
-		Kind                    kind;
-		Vector3i                cellDist;
-		Vector3r                shift2;
-		Real                    reach2;   // Candidate: squared reach of the functor's test
-		bool                    fusedAtRebuild = false; // never written during the loop (prefetch hint)
-		shared_ptr<IGeom>       geom;     // Fused: the contact's own geometry and physics
-		shared_ptr<IPhys>       phys;
-		const Ig2_Sphere_Sphere_ScGeom*                  ss  = nullptr;
-		Law2_ScGeom_CohHertzMindlinPhys_CohHertzMindlin* law = nullptr;
+		Interaction*         I;                // owned by snapshot_
+		IGeom*               geom = nullptr;   // Fused: the contact's own geometry and physics,
+		IPhys*               phys = nullptr;   // kept alive by held_ (no address reuse)
+		Body::id_t           id1, id2;
+		Real                 reach2 = -1;      // Candidate: squared reach of the functor's test
+		int                  shift  = 0;       // index into shifts_ (periodic image of body 2)
+		unsigned             at     = 0;       // index into snapshot_ (the interaction's shared_ptr)
+		unsigned short       fusedFunctors = 0; // Fused: index into fusedFunctors_
+		Kind                 kind   = Kind::Full;
+		bool                 readsI = false;   // Fused, Facet: the interaction is read (prefetch hint, never written in the loop)
 	};
-	std::vector<Entry>    entries_;
+	struct Shift {
+		Vector3i cellDist;
+		Vector3r shift2;   // position of body 2's image relative to body 2
+		Vector3r shiftVel; // its velocity, refreshed every step (the cell may deform)
+	};
+	struct FusedFunctors {
+		const Ig2_Sphere_Sphere_ScGeom*                  ss;
+		Law2_ScGeom_CohHertzMindlinPhys_CohHertzMindlin* law;
+	};
+	std::vector<Entry>         entries_;
+	std::vector<Shift>         shifts_;
+	std::vector<FusedFunctors> fusedFunctors_;
+	std::vector<std::pair<shared_ptr<IGeom>, shared_ptr<IPhys>>> held_;
 	// Per body, gathered once a step: what the candidates and fused contacts read.
 	std::vector<Vector3r> pos_;
 	std::vector<State*>   state_;
 	std::vector<const Shape*>  shape_;
 	std::vector<const Sphere*> sphere_;
+	std::vector<const Facet*>  facet_;
 	std::vector<shared_ptr<Interaction>> snapshot_; // the container as listed
 	std::vector<Real>     radius_;
 	std::vector<char>     dynamic_;
@@ -69,6 +83,8 @@ private:
 	Gathered gatherBodies(bool rebuilding);
 	void visit(const shared_ptr<Interaction>& I, const Matrix3r& cellHsize);
 	void fused(Entry& e);
+	bool facetOutOfReach(const Entry& e) const;
+	int  shiftIndex(const Vector3i& cellDist, const Matrix3r& cellHsize);
 
 	// clang-format off
 	YADE_CLASS_BASE_DOC_ATTRS(VerletInteractionLoop, InteractionLoop,
