@@ -175,6 +175,16 @@ bool Law2_ScGeom_CohHertzMindlinPhys_CohHertzMindlin::contact(ScGeom* g, CohHert
 	State*           s1 = b.s1;
 	State*           s2 = b.s2;
 	const Vector3r&  n  = g->normal;
+	const auto addForce = [&](Body::id_t id, const Vector3r& f) {
+		if (b.forces) b.forces[id] += f;
+		else
+			scene->forces.addForce(id, f);
+	};
+	const auto addTorque = [&](Body::id_t id, const Vector3r& t) {
+		if (b.torques) b.torques[id] += t;
+		else
+			scene->forces.addTorque(id, t);
+	};
 
 	const Vector3r relVel   = g->getIncidentVel(s1, s2, dt, b.shift2, b.shiftVel, /*avoidGranularRatcheting*/ false);
 	const Real     deltaDot = -n.dot(relVel);
@@ -204,10 +214,10 @@ bool Law2_ScGeom_CohHertzMindlinPhys_CohHertzMindlin::contact(ScGeom* g, CohHert
 	// Forces and torques; the arm form avoids contact-point positions, which periodic cells wrap.
 	const Vector3r f1   = -(p->normalForce + p->shearForce);
 	const Real     arm1 = g->radius1 - delta / 2, arm2 = g->radius2 - delta / 2;
-	scene->forces.addForce(id1, f1);
-	scene->forces.addForce(id2, -f1);
-	scene->forces.addTorque(id1, arm1 * n.cross(f1));
-	scene->forces.addTorque(id2, arm2 * n.cross(f1));
+	addForce(id1, f1);
+	addForce(id2, -f1);
+	addTorque(id1, arm1 * n.cross(f1));
+	addTorque(id2, arm2 * n.cross(f1));
 
 	// Rolling friction.
 	Real rollingPower = 0;
@@ -219,20 +229,20 @@ bool Law2_ScGeom_CohHertzMindlinPhys_CohHertzMindlin::contact(ScGeom* g, CohHert
 		if (rolling_ == Rolling::Standard) {
 			if (dyn1) {
 				const Vector3r t1 = k::rollingTorqueStandard(p->rollingFriction, fr, arm1, s1->angVel, s1->inertia.minCoeff(), dt, n1);
-				scene->forces.addTorque(id1, t1);
+				addTorque(id1, t1);
 				rollingPower += t1.dot(s1->angVel);
 			}
 			if (dyn2) {
 				const Vector3r t2 = k::rollingTorqueStandard(p->rollingFriction, fr, arm2, s2->angVel, s2->inertia.minCoeff(), dt, n2);
-				scene->forces.addTorque(id2, t2);
+				addTorque(id2, t2);
 				rollingPower += t2.dot(s2->angVel);
 			}
 		} else {
 			const Real     i1 = dyn1 ? s1->inertia.minCoeff() : Real(0), i2 = dyn2 ? s2->inertia.minCoeff() : Real(0);
 			const Vector3r t1 = k::rollingTorqueRelative(
 			        p->rollingFriction, fr, p->Rstar, s1->angVel, s2->angVel, n, k::effectivePair(i1, i2), dt, std::max(n1, n2));
-			if (dyn1) scene->forces.addTorque(id1, t1);
-			if (dyn2) scene->forces.addTorque(id2, -t1);
+			if (dyn1) addTorque(id1, t1);
+			if (dyn2) addTorque(id2, -t1);
 			rollingPower += t1.dot(s1->angVel - s2->angVel);
 		}
 	}

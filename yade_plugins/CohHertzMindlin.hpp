@@ -107,6 +107,11 @@ public:
 		bool       dyn1, dyn2;
 		int        n1, n2; // interaction counts (potential ones included)
 		Vector3r   shift2, shiftVel;
+		// Where forces and torques go: scene->forces, or (both set) per-thread arrays indexed by
+		// body id that the caller adds to scene->forces itself. ForceContainer::addForce writes
+		// shared flags on every call, which threads then fight over.
+		Vector3r*  forces = nullptr;
+		Vector3r*  torques = nullptr;
 	};
 	bool go(shared_ptr<IGeom>& ig, shared_ptr<IPhys>& ip, Interaction* I) override;
 	// The law itself, on an up-to-date ScGeom; false: the contact is over (erase it).

@@ -7,6 +7,7 @@
 #include <pkg/dem/Ig2_Facet_Sphere_ScGeom.hpp>
 #include <pkg/dem/Ig2_Sphere_Sphere_ScGeom.hpp>
 #include <algorithm>
+#include <boost/smart_ptr/make_shared.hpp>
 #include <cmath>
 #include <limits>
 #include <typeinfo>
@@ -26,6 +27,66 @@ namespace {
 	}
 	// The functors whose arithmetic the list repeats: exactly these classes, not subclasses.
 	template <class T, class B> T* exactly(B* f) { return f && typeid(*f) == typeid(T) ? static_cast<T*>(f) : nullptr; }
+
+	// Bump allocation in 1 MiB blocks; nothing is freed until the last object allocated here
+	// is gone (each object's control block holds an allocator, which holds the arena).
+	class Arena {
+	public:
+		void* take(size_t bytes, size_t align)
+		{
+			size_t at = (used_ + align - 1) / align * align;
+			if (blocks_.empty() || at + bytes > capacity_) {
+				capacity_ = std::max(bytes, size_t(1) << 20);
+				blocks_.emplace_back(new std::max_align_t[(capacity_ + sizeof(std::max_align_t) - 1) / sizeof(std::max_align_t)]);
+				at = 0;
+			}
+			used_ = at + bytes;
+			return reinterpret_cast<char*>(blocks_.back().get()) + at;
+		}
+
+	private:
+		std::vector<std::unique_ptr<std::max_align_t[]>> blocks_;
+		size_t                                           used_ = 0, capacity_ = 0;
+	};
+	template <class T> struct ArenaAllocator {
+		using value_type = T;
+		std::shared_ptr<Arena> arena;
+		explicit ArenaAllocator(std::shared_ptr<Arena> a)
+		        : arena(std::move(a))
+		{
+		}
+		template <class U>
+		ArenaAllocator(const ArenaAllocator<U>& o)
+		        : arena(o.arena)
+		{
+		}
+		T*   allocate(size_t n) { return static_cast<T*>(arena->take(n * sizeof(T), alignof(T))); }
+		void deallocate(T*, size_t) noexcept { } // with the arena
+		template <class U> bool operator==(const ArenaAllocator<U>& o) const { return arena == o.arena; }
+		template <class U> bool operator!=(const ArenaAllocator<U>& o) const { return arena != o.arena; }
+	};
+}
+
+// Copies (exact: plain values) of the fused contacts' geometry and physics, side by side in the
+// order of the list; the interactions and the list take the copies, the originals are freed.
+void VerletInteractionLoop::compactFused()
+{
+	auto   arena = std::make_shared<Arena>();
+	size_t h     = 0;
+	for (auto& e : entries_) {
+		if (e.kind != Kind::Fused) continue;
+		const shared_ptr<Interaction>& I = snapshot_[e.at];
+		// ScGeom's copy constructor would bind radius1/radius2 (references) to the original's
+		// members: construct, then assign (its operator= copies every value).
+		auto g = boost::allocate_shared<ScGeom>(ArenaAllocator<ScGeom>(arena));
+		*g     = *static_cast<const ScGeom*>(e.geom);
+		auto p = boost::allocate_shared<CohHertzMindlinPhys>(ArenaAllocator<CohHertzMindlinPhys>(arena), *static_cast<const CohHertzMindlinPhys*>(e.phys));
+		I->geom = g;
+		I->phys = p;
+		e.geom  = g.get();
+		e.phys  = p.get();
+		held_[h++] = { std::move(g), std::move(p) };
+	}
 }
 
 bool VerletInteractionLoop::canUseVerlet()
@@ -158,6 +219,7 @@ void VerletInteractionLoop::rebuild(bool skipFar)
 		}
 		entries_.push_back(e);
 	}
+	if (compact) compactFused();
 	keyScene_        = scene;
 	keyFuse_         = fuse;
 	keyColliderRuns_ = collider_->numAction;
@@ -237,7 +299,7 @@ VerletInteractionLoop::Gathered VerletInteractionLoop::gatherBodies(bool rebuild
 
 // A real sphere-sphere contact: Ig2_Sphere_Sphere_ScGeom::go on an existing geometry, then the
 // law, in the same order of operations (results are bit-identical to the functor path).
-void VerletInteractionLoop::fused(Entry& e)
+void VerletInteractionLoop::fused(Entry& e, Vector3r* forces, Vector3r* torques)
 {
 	State*        s1 = state_[e.id1];
 	State*        s2 = state_[e.id2];
@@ -262,11 +324,26 @@ void VerletInteractionLoop::fused(Entry& e)
 	scratch->cellDist = sh.cellDist;
 	g->precompute(*s1, *s2, scene, scratch, normal, /*isNew*/ false, sh.shift2, f.ss->avoidGranularRatcheting);
 	const Law2_ScGeom_CohHertzMindlinPhys_CohHertzMindlin::Pair pair {
-		e.id1, e.id2, s1, s2, dynamic_[e.id1] != 0, dynamic_[e.id2] != 0, nIntrs_[e.id1], nIntrs_[e.id2], sh.shift2, sh.shiftVel
+		e.id1, e.id2, s1, s2, dynamic_[e.id1] != 0, dynamic_[e.id2] != 0, nIntrs_[e.id1], nIntrs_[e.id2], sh.shift2, sh.shiftVel, forces, torques
 	};
 	if (!f.law->contact(g, p, pair)) {
 		scene->interactions->requestErase(e.I);
 		e.kind = Kind::Full; // a potential contact again: the dispatchers take it from here
+	}
+}
+
+void VerletInteractionLoop::addThreadForces()
+{
+	const size_t nb = threadForces_.empty() ? 0 : threadForces_[0].size();
+	for (size_t id = 0; id < nb; id++) {
+		Vector3r f = Vector3r::Zero(), m = Vector3r::Zero();
+		for (size_t t = 0; t < threadForces_.size(); t++) {
+			f += threadForces_[t][id];
+			m += threadTorques_[t][id];
+			threadForces_[t][id] = threadTorques_[t][id] = Vector3r::Zero();
+		}
+		if (f != Vector3r::Zero()) scene->forces.addForce(static_cast<Body::id_t>(id), f);
+		if (m != Vector3r::Zero()) scene->forces.addTorque(static_cast<Body::id_t>(id), m);
 	}
 }
 
@@ -350,10 +427,24 @@ void VerletInteractionLoop::action()
 		sh.shiftVel = scene->isPeriodic ? scene->cell->intrShiftVel(sh.cellDist) : Vector3r::Zero();
 	const long n       = static_cast<long>(entries_.size());
 	long       visited = 0, checked = 0, nfused = 0;
+	int        threads = 1;
+#ifdef YADE_OPENMP
+	threads = ompThreads > 0 ? std::min(ompThreads, omp_get_max_threads()) : omp_get_max_threads();
+#endif
+	// One thread adds to scene->forces directly: forces are then summed in InteractionLoop's order.
+	const bool perThread = threads > 1;
+	if (perThread) {
+		const size_t nb = scene->bodies->size();
+		threadForces_.resize(threads);
+		threadTorques_.resize(threads);
+		for (int t = 0; t < threads; t++) {
+			threadForces_[t].resize(nb, Vector3r::Zero()); // zeroed by addThreadForces()
+			threadTorques_[t].resize(nb, Vector3r::Zero());
+		}
+	}
 #ifdef YADE_OPENMP
 	// static: contiguous halves of the list per thread (measured faster here than guided)
-#pragma omp parallel for schedule(static) reduction(+ : visited, checked, nfused)                                                                      \
-        num_threads(ompThreads > 0 ? std::min(ompThreads, omp_get_max_threads()) : omp_get_max_threads())
+#pragma omp parallel for schedule(static) reduction(+ : visited, checked, nfused) num_threads(threads)
 #endif
 	for (long i = 0; i < n; i++) {
 		// Fused and facet entries read one field of the interaction (is it still this contact? is it
@@ -366,7 +457,12 @@ void VerletInteractionLoop::action()
 				// the full visit, as InteractionLoop sees them.
 				if (e.I->geom.get() == e.geom && e.I->phys.get() == e.phys) {
 					nfused++;
-					fused(e);
+#ifdef YADE_OPENMP
+					const int t = perThread ? omp_get_thread_num() : 0;
+#else
+					const int t = 0;
+#endif
+					fused(e, perThread ? threadForces_[t].data() : nullptr, perThread ? threadTorques_[t].data() : nullptr);
 					continue;
 				}
 				e.kind = Kind::Full;
@@ -388,6 +484,7 @@ void VerletInteractionLoop::action()
 		visited++;
 		visit(snapshot_[e.at], cellHsize);
 	}
+	if (perThread) addThreadForces();
 	nFused   = nfused;
 	nVisited = visited;
 	nChecked = checked;

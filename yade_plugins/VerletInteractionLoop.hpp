@@ -1,6 +1,7 @@
 // InteractionLoop with a Verlet list for sphere-sphere pairs that are only potential contacts.
 #pragma once
 #include <core/InteractionLoop.hpp>
+#include <memory>
 #include <vector>
 
 namespace yade {
@@ -50,6 +51,7 @@ private:
 	std::vector<Shift>         shifts_;
 	std::vector<FusedFunctors> fusedFunctors_;
 	std::vector<std::pair<shared_ptr<IGeom>, shared_ptr<IPhys>>> held_;
+	void compactFused(); // see the compact attribute
 	// Per body, gathered once a step: what the candidates and fused contacts read.
 	std::vector<Vector3r> pos_;
 	std::vector<State*>   state_;
@@ -82,7 +84,11 @@ private:
 	};
 	Gathered gatherBodies(bool rebuilding);
 	void visit(const shared_ptr<Interaction>& I, const Matrix3r& cellHsize);
-	void fused(Entry& e);
+	void fused(Entry& e, Vector3r* forces, Vector3r* torques);
+	// With more than one thread, the fused pass sums forces and torques per thread here and adds
+	// them to scene->forces after the loop (see Law2_ScGeom_CohHertzMindlinPhys_CohHertzMindlin::Pair).
+	std::vector<std::vector<Vector3r>> threadForces_, threadTorques_;
+	void addThreadForces();
 	bool facetOutOfReach(const Entry& e) const;
 	int  shiftIndex(const Vector3i& cellDist, const Matrix3r& cellHsize);
 
@@ -102,6 +108,7 @@ private:
 		"InsertionSortCollider placed before this engine, or when :yref:`verlet<VerletInteractionLoop.verlet>` is False.",
 		((bool, verlet, true, , "Use the Verlet list; False makes this engine exactly InteractionLoop [bool]."))
 		((bool, fuse, true, , "Compute real sphere-sphere contacts of :yref:`Law2_ScGeom_CohHertzMindlinPhys_CohHertzMindlin` (with :yref:`Ig2_Sphere_Sphere_ScGeom` and :yref:`Ip2_CohHertzMindlinMat_CohHertzMindlinMat_CohHertzMindlinPhys`) in one pass: the functors' own arithmetic, without dispatch and without reading the interaction object [bool]."))
+		((bool, compact, true, , "At each rebuild, move the geometry and physics of the contacts of the fused pass into one contiguous block, in the order the pass visits them (the objects are otherwise scattered on the heap and the pass waits on memory). The values are copied exactly; the interactions get the new objects, so a Python reference to ``i.geom`` or ``i.phys`` kept across a collider run points to a stale copy: read them through the interaction [bool]."))
 		((long, nFused, 0, (Attr::readonly | Attr::noSave), "Real contacts computed in the fused pass in the last step [count]."))
 		((long, nVisited, 0, (Attr::readonly | Attr::noSave), "Interactions visited in full in the last step [count]."))
 		((long, nChecked, 0, (Attr::readonly | Attr::noSave), "Potential sphere-sphere contacts checked against the position array in the last step [count]."))

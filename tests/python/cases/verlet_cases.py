@@ -82,7 +82,7 @@ def set_up(spec):
     """spec = kind[+mod...]: kind 'plain' (YADE's InteractionLoop with the saved loop's functor
     objects), 'verlet' (the saved VerletInteractionLoop) or 'verlet_off' (it, with verlet=False);
     mods: 'collider_after', 'sorted' (loopOnSortedInteractions), 'callback' (SumIntrForcesCb),
-    'nofuse' (fuse=False), 'again' (none: the same spec run twice)."""
+    'nofuse' (fuse=False), 'nocompact' (compact=False), 'again' (none: the same spec run twice)."""
     kind, *mods = spec.split("+")
     engines = list(O.engines)
     k = loop_index()
@@ -109,6 +109,8 @@ def set_up(spec):
         elif m == "nofuse":  # the fused pass for real contacts, where the engine has one
             if hasattr(loop, "fuse"):
                 loop.fuse = False
+        elif m == "nocompact":
+            loop.compact = False
         else:
             raise ValueError(m)
     # Counters after the integrator, once per step: what this step's loop visited and checked.
