@@ -243,7 +243,7 @@ bool VerletInteractionLoop::facetOutOfReach(const Entry& e) const
 	return std::abs(facet->normal.dot(cl)) > radius_[e.id2] * (1 + 1e-12);
 }
 
-VerletInteractionLoop::Gathered VerletInteractionLoop::gatherBodies(bool rebuilding)
+VerletInteractionLoop::Gathered VerletInteractionLoop::gatherBodies(bool rebuilding, int threads)
 {
 	const size_t nb  = scene->bodies->size();
 	const Real   nan = std::numeric_limits<Real>::quiet_NaN();
@@ -267,23 +267,27 @@ VerletInteractionLoop::Gathered VerletInteractionLoop::gatherBodies(bool rebuild
 	}
 	pos_.resize(nb);
 	dynamic_.resize(nb);
-	Gathered out;
-	for (size_t id = 0; id < nb; id++) {
+	int changed = 0, moved = 0;
+	// Every body is read through several scattered objects: the threads share the bodies.
+#ifdef YADE_OPENMP
+#pragma omp parallel for schedule(static) reduction(| : changed, moved) num_threads(threads)
+#endif
+	for (long id = 0; id < static_cast<long>(nb); id++) {
 		const shared_ptr<Body>& b = (*scene->bodies)[id];
 		if (!b) {
-			out.changed |= state_[id] != nullptr; // erased since the rebuild
+			changed |= state_[id] != nullptr; // erased since the rebuild
 			pos_[id] = Vector3r::Constant(nan);
 			continue;
 		}
 		if (b->state.get() != state_[id] || b->shape.get() != shape_[id]) {
-			out.changed = true; // replaced from Python
+			changed = 1; // replaced from Python
 			continue;
 		}
 		pos_[id]     = b->state->pos;
 		dynamic_[id] = b->isDynamic();
 		if (sphere_[id]) {
 			// Radii grown or shrunk since the rebuild (utils.growParticles does not run the collider).
-			out.changed |= sphere_[id]->radius != radius_[id] && !rebuilding;
+			changed |= sphere_[id]->radius != radius_[id] && !rebuilding;
 			radius_[id] = sphere_[id]->radius;
 		}
 		// The out-of-reach test assumes what makes NewtonIntegrator trigger the collider: no sphere
@@ -291,9 +295,12 @@ VerletInteractionLoop::Gathered VerletInteractionLoop::gatherBodies(bool rebuild
 		// Spheres moved otherwise (from Python, by another integrator) break it for a step.
 		if (sphere_[id] && b->bound) {
 			const Real d = (pos_[id] - b->bound->refPos).cwiseAbs().maxCoeff();
-			out.moved |= d != 0 && !(d < b->bound->sweepLength);
+			moved |= d != 0 && !(d < b->bound->sweepLength);
 		}
 	}
+	Gathered out;
+	out.changed = changed != 0;
+	out.moved   = moved != 0;
 	return out;
 }
 
@@ -413,13 +420,17 @@ void VerletInteractionLoop::action()
 	physDispatcher->updateScenePtr();
 	lawDispatcher->updateScenePtr();
 
+	int threads = 1;
+#ifdef YADE_OPENMP
+	threads = ompThreads > 0 ? std::min(ompThreads, omp_get_max_threads()) : omp_get_max_threads();
+#endif
 	const bool stale = listsStale();
 	if (stale) rebuild(true);
 	keyIter_             = scene->iter;
-	const Gathered found = gatherBodies(stale);
+	const Gathered found = gatherBodies(stale, threads);
 	if (found.changed || (found.moved && nSkipped > 0)) {
 		rebuild(!found.moved); // a moved body: check every potential sphere pair this step
-		gatherBodies(true);
+		gatherBodies(true, threads);
 	}
 
 	const Matrix3r cellHsize = scene->isPeriodic ? scene->cell->hSize : Matrix3r::Zero();
@@ -427,10 +438,6 @@ void VerletInteractionLoop::action()
 		sh.shiftVel = scene->isPeriodic ? scene->cell->intrShiftVel(sh.cellDist) : Vector3r::Zero();
 	const long n       = static_cast<long>(entries_.size());
 	long       visited = 0, checked = 0, nfused = 0;
-	int        threads = 1;
-#ifdef YADE_OPENMP
-	threads = ompThreads > 0 ? std::min(ompThreads, omp_get_max_threads()) : omp_get_max_threads();
-#endif
 	// One thread adds to scene->forces directly: forces are then summed in InteractionLoop's order.
 	const bool perThread = threads > 1;
 	if (perThread) {
@@ -443,8 +450,9 @@ void VerletInteractionLoop::action()
 		}
 	}
 #ifdef YADE_OPENMP
-	// static: contiguous halves of the list per thread (measured faster here than guided)
-#pragma omp parallel for schedule(static) reduction(+ : visited, checked, nfused) num_threads(threads)
+	// chunks of 512 entries: contiguous runs of the compacted block per thread (static, guided and
+	// chunks of 64 measured alike within this machine's noise)
+#pragma omp parallel for schedule(dynamic, 512) reduction(+ : visited, checked, nfused) num_threads(threads)
 #endif
 	for (long i = 0; i < n; i++) {
 		// Fused and facet entries read one field of the interaction (is it still this contact? is it

@@ -82,7 +82,7 @@ private:
 		bool changed = false; // a body erased, replaced or resized since the rebuild
 		bool moved   = false; // a body beyond its sweep length from refPos (collider not triggered)
 	};
-	Gathered gatherBodies(bool rebuilding);
+	Gathered gatherBodies(bool rebuilding, int threads);
 	void visit(const shared_ptr<Interaction>& I, const Matrix3r& cellHsize);
 	void fused(Entry& e, Vector3r* forces, Vector3r* torques);
 	// With more than one thread, the fused pass sums forces and torques per thread here and adds
@@ -99,9 +99,12 @@ private:
 		"interactions once: a potential contact between two spheres handled by :yref:`Ig2_Sphere_Sphere_ScGeom` is left "
 		"out if the spheres cannot come within reach before the collider runs again (each body moves less than its "
 		":yref:`Bound.sweepLength` per axis between runs, which is what triggers the collider), otherwise checked every "
-		"step against a compact array of positions with the same test as the functor; every other interaction is "
-		"visited exactly as by InteractionLoop, in the container's order (real sphere-sphere contacts of the cohesive "
-		"Hertz-Mindlin law in a fused pass, see :yref:`fuse<VerletInteractionLoop.fuse>`). Real contacts, geometry, physics, laws, "
+		"step against a compact array of positions with the same test as the functor; a potential facet-sphere contact "
+		"is first checked against the facet's plane (the first test of :yref:`Ig2_Facet_Sphere_ScGeom`); every other "
+		"interaction is visited exactly as by InteractionLoop, in the container's order (real sphere-sphere contacts of "
+		"the cohesive Hertz-Mindlin law in a fused pass, see :yref:`fuse<VerletInteractionLoop.fuse>` and "
+		":yref:`compact<VerletInteractionLoop.compact>`; on more than one thread the pass sums its forces per thread and "
+		"adds them to :yref:`O.forces<Omega.forces>` after the loop). Real contacts, geometry, physics, laws, "
 		"energies and :yref:`O.interactions<Omega.interactions>` are therefore the same as with InteractionLoop. "
 		"Falls back to InteractionLoop's own loop when :yref:`callbacks<InteractionLoop.callbacks>` or "
 		":yref:`loopOnSortedInteractions<InteractionLoop.loopOnSortedInteractions>` are used, when the collider is not an "

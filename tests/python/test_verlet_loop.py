@@ -73,13 +73,14 @@ def test_trajectory_is_bitwise_that_of_interaction_loop(yade_case, scene):
     """Over 300 steps from the same saved state, every body and every contact force are the
     same with VerletInteractionLoop as with InteractionLoop (exact, see the module docstring).
     This holds with the fused pass for real sphere-sphere contacts (the default, where the build
-    has it) and without it (fuse=False). Where the build has the pass, the default run computed
-    contacts in it, and the fuse=False run none. In the drums no facet-facet pair ever exists
+    has it) and without it (fuse=False), with the fused contacts' objects moved into one block at
+    each rebuild (compact, the default) and left where they are (compact=False). Where the build
+    has the pass, the default run computed contacts in it, and the fuse=False run none. In the drums no facet-facet pair ever exists
     (masks 3/1, avoidSelfInteractionMask 2). The box has no masks, so it has some, which neither
     loop can handle."""
-    r = runs(yade_case, scene, ["plain", "verlet", "verlet+nofuse"])
+    r = runs(yade_case, scene, ["plain", "verlet", "verlet+nofuse", "verlet+nocompact"])
     plain, v, nofuse = r["plain"], r["verlet"], r["verlet+nofuse"]
-    for run in (v, nofuse):
+    for run in (v, nofuse, r["verlet+nocompact"]):
         assert_identical(plain, run)
         assert_verlet_path_used(run, plain)
     if v["fuse"] is not None:
@@ -248,7 +249,8 @@ def test_interactions_created_from_python_between_runs(yade_case):
 
 
 def test_two_threads_agree_with_interaction_loop(tmp_path):
-    """With 2 OpenMP threads each thread sums its own forces, so the order of additions (and
+    """With 2 OpenMP threads each thread sums its own forces (YADE's ForceContainer, and the
+    fused pass's per-thread arrays, added to it after the loop), so the order of additions (and
     the last bits) may differ from InteractionLoop's; anything else would not. Tolerance 1e-12 m
     on positions after 300 steps of the periodic drum: summation-order differences start at
     ~1e-17 m (1e-16 of 0.1 m) and measured 2e-20 m here, whereas a contact missed or counted
@@ -266,3 +268,19 @@ def test_two_threads_agree_with_interaction_loop(tmp_path):
     assert A.shape == B.shape and np.array_equal(A[:, 0], B[:, 0])
     assert float(np.abs(A[:, 1:4] - B[:, 1:4]).max()) < 1e-12
     assert r["verlet"]["counters"]["fused"] > 0 and r["verlet"]["counters"]["checked"] > 0  # the Verlet path ran
+
+
+@pytest.mark.parametrize("compact", [True, False])
+def test_compact_moves_fused_contacts_objects(yade_case, compact):
+    """compact=True (the default) gives the fused contacts new geometry and physics objects at
+    each rebuild, as the docstring warns: a Python handle to i.phys taken before a collider run
+    no longer follows the contact, while the interaction's own phys does (and the values were
+    copied exactly: the trajectory test compares compact and compact=False runs bitwise). With
+    compact=False the handle stays the contact's. Contacts still alive after >= 2 collider runs
+    are compared; their normal force changes between steps, so a stale handle shows."""
+    r = yade_case("verlet_cases", "handles", scene="drum_periodic", warm=WARM, compact=compact)
+    assert r["collider_runs"] >= 2 and r["alive"] > 20, r
+    if compact:
+        assert r["stale"] == r["alive"], r
+    else:
+        assert r["stale"] == 0, r

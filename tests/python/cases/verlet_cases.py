@@ -257,6 +257,32 @@ def case_runs(p):
     return dict(runs=runs, dt=O.dt)
 
 
+def case_handles(p):
+    """Handles to the phys of real sphere-sphere contacts, taken after one step, against each
+    contact's own phys after the collider has run at least twice: how many handles went stale."""
+    with tempfile.TemporaryDirectory() as d:
+        path = os.path.join(d, "state.yade.gz")
+        prepare(p, path)
+        O.load(path)
+    loop = set_up("verlet" if p["compact"] else "verlet+nocompact")
+    counters(loop)  # defines the per-step counter set_up schedules
+    O.run(1, True)
+    spheres = {b.id for b in O.bodies if b.shape.__class__.__name__ == "Sphere"}
+    handles = {(i.id1, i.id2): i.phys for i in O.interactions if i.isReal and i.id1 in spheres and i.id2 in spheres}
+    collider = O.engines[collider_index()]
+    runs0 = collider.numAction
+    while collider.numAction - runs0 < 2:
+        O.run(1, True)
+    alive = stale = 0
+    for (a, b), ph in handles.items():
+        i = O.interactions[a, b] if O.interactions.has(a, b) else None
+        if i is None or not i.isReal:
+            continue
+        alive += 1
+        stale += tuple(ph.normalForce) != tuple(i.phys.normalForce)
+    return dict(alive=alive, stale=stale, collider_runs=collider.numAction - runs0, compact=loop.compact)
+
+
 def case_pairs(p):
     """The drum after a short warm-up: interaction counts by shape pair, and the masks."""
     build_drum(p)
