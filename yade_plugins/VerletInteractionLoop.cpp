@@ -458,6 +458,15 @@ void VerletInteractionLoop::action()
 		// Fused and facet entries read one field of the interaction (is it still this contact? is it
 		// real?): fetch it ahead, the objects are scattered on the heap.
 		if (i + 16 < n && entries_[i + 16].readsI) __builtin_prefetch(&entries_[i + 16].I->geom);
+		// The two bodies' states are scattered too (position, velocities, inertia: two lines each).
+		if (i + 8 < n && entries_[i + 8].kind == Kind::Fused) {
+			const State* a = state_[entries_[i + 8].id1];
+			const State* b = state_[entries_[i + 8].id2];
+			__builtin_prefetch(&a->se3);
+			__builtin_prefetch(&a->angVel);
+			__builtin_prefetch(&b->se3);
+			__builtin_prefetch(&b->angVel);
+		}
 		Entry& e = entries_[i];
 		switch (e.kind) {
 			case Kind::Fused:
