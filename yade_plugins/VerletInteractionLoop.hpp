@@ -38,6 +38,7 @@ private:
 		Kind                 kind   = Kind::Full;
 		bool                 readsI = false;   // Fused, Facet: the interaction is read (prefetch hint, never written in the loop)
 	};
+	static_assert(sizeof(Entry) <= 56, "the loop streams through every entry each step: keep them small");
 	struct Shift {
 		Vector3i cellDist;
 		Vector3r shift2;   // position of body 2's image relative to body 2
@@ -62,8 +63,6 @@ private:
 	std::vector<Real>     radius_;
 	std::vector<char>     dynamic_;
 	std::vector<int>      nIntrs_;
-	// precompute() reads only the cell offset of the interaction it is given: a scratch
-	// interaction per thread carries it (fused()), so the real one is not fetched from memory.
 	// What the lists were built from; any change rebuilds them.
 	const Scene*          keyScene_ = nullptr;
 	long                  keyIter_ = -1, keyColliderRuns_ = -1;
