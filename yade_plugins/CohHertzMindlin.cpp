@@ -19,6 +19,9 @@ YADE_PLUGIN((CohHertzMindlinMat)(CohHertzMindlinPhys)(Ip2_CohHertzMindlinMat_Coh
 
 namespace k = drummix::kernels;
 
+thread_local Vector3r* Law2_ScGeom_CohHertzMindlinPhys_CohHertzMindlin::sinkForces  = nullptr;
+thread_local Vector3r* Law2_ScGeom_CohHertzMindlinPhys_CohHertzMindlin::sinkTorques = nullptr;
+
 namespace {
 	// "name=value (allowed)" when !ok; one message format for every range check.
 	std::string rangeError(const std::string& name, Real value, bool ok, const char* allowed)
@@ -148,16 +151,19 @@ bool Law2_ScGeom_CohHertzMindlinPhys_CohHertzMindlin::go(shared_ptr<IGeom>& ig, 
 	const Body* b2 = Body::byId(I->getId2(), scene).get();
 	// A body's interaction count (potential ones included) bounds its contacts, for the shared
 	// rolling cap; the collider does not change it during the interaction loop.
-	const Pair pair { I->getId1(),
-		          I->getId2(),
-		          b1->state.get(),
-		          b2->state.get(),
-		          b1->isDynamic(),
-		          b2->isDynamic(),
-		          static_cast<int>(b1->intrs.size()),
-		          static_cast<int>(b2->intrs.size()),
-		          scene->isPeriodic ? scene->cell->intrShiftPos(I->cellDist) : Vector3r::Zero(),
-		          scene->isPeriodic ? scene->cell->intrShiftVel(I->cellDist) : Vector3r::Zero() };
+	const Motion m1 = motion(*b1->state), m2 = motion(*b2->state);
+	const Pair   pair { I->getId1(),
+                          I->getId2(),
+                          &m1,
+                          &m2,
+                          b1->isDynamic(),
+                          b2->isDynamic(),
+                          static_cast<int>(b1->intrs.size()),
+                          static_cast<int>(b2->intrs.size()),
+                          scene->isPeriodic ? scene->cell->intrShiftPos(I->cellDist) : Vector3r::Zero(),
+                          scene->isPeriodic ? scene->cell->intrShiftVel(I->cellDist) : Vector3r::Zero(),
+                          sinkForces,
+                          sinkTorques };
 	return contact(static_cast<ScGeom*>(ig.get()), static_cast<CohHertzMindlinPhys*>(ip.get()), pair);
 }
 
@@ -172,8 +178,8 @@ bool Law2_ScGeom_CohHertzMindlinPhys_CohHertzMindlin::contact(ScGeom* g, CohHert
 	}
 	const Real       dt  = scene->dt;
 	const Body::id_t id1 = b.id1, id2 = b.id2;
-	State*           s1 = b.s1;
-	State*           s2 = b.s2;
+	const Motion&    s1 = *b.m1;
+	const Motion&    s2 = *b.m2;
 	const Vector3r&  n  = g->normal;
 	const auto addForce = [&](Body::id_t id, const Vector3r& f) {
 		if (b.forces) b.forces[id] += f;
@@ -186,7 +192,7 @@ bool Law2_ScGeom_CohHertzMindlinPhys_CohHertzMindlin::contact(ScGeom* g, CohHert
 			scene->forces.addTorque(id, t);
 	};
 
-	const Vector3r relVel   = g->getIncidentVel(s1, s2, dt, b.shift2, b.shiftVel, /*avoidGranularRatcheting*/ false);
+	const Vector3r relVel   = k::incidentVelocity(g->contactPoint, s1, s2, b.shift2, b.shiftVel);
 	const Real     deltaDot = -n.dot(relVel);
 
 	// Normal: Hertz + EDEM damping, then cohesion.
@@ -202,7 +208,9 @@ bool Law2_ScGeom_CohHertzMindlinPhys_CohHertzMindlin::contact(ScGeom* g, CohHert
 	p->normalForce      = fnet * n;
 
 	// Tangential: Mindlin spring in the current tangent plane, damping, Coulomb limit.
-	g->rotate(p->shearDisp);
+	if (b.frame) k::rotateWithFrame(p->shearDisp, *b.frame);
+	else
+		g->rotate(p->shearDisp);
 	const Vector3r& dxi     = g->shearIncrement();
 	const Vector3r  vt      = dxi / dt;
 	const Real      ct      = k::dampingCoefficient(p->beta, p->ks, p->mstar);
@@ -228,22 +236,22 @@ bool Law2_ScGeom_CohHertzMindlinPhys_CohHertzMindlin::contact(ScGeom* g, CohHert
 		const int  n1 = b.n1, n2 = b.n2;
 		if (rolling_ == Rolling::Standard) {
 			if (dyn1) {
-				const Vector3r t1 = k::rollingTorqueStandard(p->rollingFriction, fr, arm1, s1->angVel, s1->inertia.minCoeff(), dt, n1);
+				const Vector3r t1 = k::rollingTorqueStandard(p->rollingFriction, fr, arm1, s1.angVel, s1.inertia, dt, n1);
 				addTorque(id1, t1);
-				rollingPower += t1.dot(s1->angVel);
+				rollingPower += t1.dot(s1.angVel);
 			}
 			if (dyn2) {
-				const Vector3r t2 = k::rollingTorqueStandard(p->rollingFriction, fr, arm2, s2->angVel, s2->inertia.minCoeff(), dt, n2);
+				const Vector3r t2 = k::rollingTorqueStandard(p->rollingFriction, fr, arm2, s2.angVel, s2.inertia, dt, n2);
 				addTorque(id2, t2);
-				rollingPower += t2.dot(s2->angVel);
+				rollingPower += t2.dot(s2.angVel);
 			}
 		} else {
-			const Real     i1 = dyn1 ? s1->inertia.minCoeff() : Real(0), i2 = dyn2 ? s2->inertia.minCoeff() : Real(0);
+			const Real     i1 = dyn1 ? s1.inertia : Real(0), i2 = dyn2 ? s2.inertia : Real(0);
 			const Vector3r t1 = k::rollingTorqueRelative(
-			        p->rollingFriction, fr, p->Rstar, s1->angVel, s2->angVel, n, k::effectivePair(i1, i2), dt, std::max(n1, n2));
+			        p->rollingFriction, fr, p->Rstar, s1.angVel, s2.angVel, n, k::effectivePair(i1, i2), dt, std::max(n1, n2));
 			if (dyn1) addTorque(id1, t1);
 			if (dyn2) addTorque(id2, -t1);
-			rollingPower += t1.dot(s1->angVel - s2->angVel);
+			rollingPower += t1.dot(s1.angVel - s2.angVel);
 		}
 	}
 

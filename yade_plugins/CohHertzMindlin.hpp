@@ -3,7 +3,9 @@
 // force term lives in kernels/ (one term, one header), which the C++ unit tests exercise.
 #pragma once
 #include "kernels/cohesion.hpp"
+#include "kernels/contact_kinematics.hpp"
 #include <core/Dispatching.hpp>
+#include <core/State.hpp>
 #include <pkg/common/ElastMat.hpp>
 #include <pkg/common/MatchMaker.hpp>
 #include <pkg/dem/FrictPhys.hpp>
@@ -100,19 +102,29 @@ class Law2_ScGeom_CohHertzMindlinPhys_CohHertzMindlin : public LawFunctor {
 public:
 	enum class Rolling { Standard, Relative };
 	enum class RollingForce { ElasticDamping, Elastic, Net };
+	using Motion = drummix::kernels::BodyMotion<Vector3r, Real>;
 	// What the law reads of the two bodies, gathered by go() or by a fused interaction loop.
 	struct Pair {
-		Body::id_t id1, id2;
-		State *    s1, *s2;
-		bool       dyn1, dyn2;
-		int        n1, n2; // interaction counts (potential ones included)
-		Vector3r   shift2, shiftVel;
+		Body::id_t    id1, id2;
+		const Motion *m1, *m2;
+		bool          dyn1, dyn2;
+		int           n1, n2; // interaction counts (potential ones included)
+		Vector3r      shift2, shiftVel;
 		// Where forces and torques go: scene->forces, or (both set) per-thread arrays indexed by
 		// body id that the caller adds to scene->forces itself. ForceContainer::addForce writes
 		// shared flags on every call, which threads then fight over.
-		Vector3r*  forces = nullptr;
-		Vector3r*  torques = nullptr;
+		Vector3r* forces  = nullptr;
+		Vector3r* torques = nullptr;
+		// The step's frame change when the caller computed it instead of ScGeom::precompute (whose
+		// copy, private to ScGeom, is then left as it was: only ScGeom::rotate reads it).
+		const drummix::kernels::TangentUpdate<Vector3r>* frame = nullptr;
 	};
+	static Motion motion(const State& s) { return { s.pos, s.vel, s.angVel, s.inertia.minCoeff() }; }
+	// Where go() sends forces and torques on this thread: null (scene->forces), or arrays set by an
+	// interaction loop for the duration of one visit (see VerletInteractionLoop), so that every
+	// contact of this law sums in one place, in the loop's order.
+	static thread_local Vector3r* sinkForces;
+	static thread_local Vector3r* sinkTorques;
 	bool go(shared_ptr<IGeom>& ig, shared_ptr<IPhys>& ip, Interaction* I) override;
 	// The law itself, on an up-to-date ScGeom; false: the contact is over (erase it).
 	bool contact(ScGeom* g, CohHertzMindlinPhys* p, const Pair& b);

@@ -266,6 +266,7 @@ VerletInteractionLoop::Gathered VerletInteractionLoop::gatherBodies(bool rebuild
 		}
 	}
 	pos_.resize(nb);
+	motion_.resize(nb);
 	dynamic_.resize(nb);
 	int changed = 0, moved = 0;
 	// Every body is read through several scattered objects: the threads share the bodies.
@@ -284,6 +285,7 @@ VerletInteractionLoop::Gathered VerletInteractionLoop::gatherBodies(bool rebuild
 			continue;
 		}
 		pos_[id]     = b->state->pos;
+		motion_[id]  = Law2_ScGeom_CohHertzMindlinPhys_CohHertzMindlin::motion(*b->state);
 		dynamic_[id] = b->isDynamic();
 		if (sphere_[id]) {
 			// Radii grown or shrunk since the rebuild (utils.growParticles does not run the collider).
@@ -308,30 +310,30 @@ VerletInteractionLoop::Gathered VerletInteractionLoop::gatherBodies(bool rebuild
 // law, in the same order of operations (results are bit-identical to the functor path).
 void VerletInteractionLoop::fused(Entry& e, Vector3r* forces, Vector3r* torques)
 {
-	State*        s1 = state_[e.id1];
-	State*        s2 = state_[e.id2];
-	auto*         g  = static_cast<ScGeom*>(e.geom);
-	auto*         p  = static_cast<CohHertzMindlinPhys*>(e.phys);
-	const Shift&  sh = shifts_[e.shift];
-	const FusedFunctors& f = fusedFunctors_[e.fusedFunctors];
-	const Real    r1 = radius_[e.id1], r2 = radius_[e.id2];
-	Vector3r      normal = (s2->se3.position + sh.shift2) - s1->se3.position;
-	const Real    norm   = normal.norm();
+	namespace k = drummix::kernels;
+	const auto&          m1 = motion_[e.id1];
+	const auto&          m2 = motion_[e.id2];
+	auto*                g  = static_cast<ScGeom*>(e.geom);
+	auto*                p  = static_cast<CohHertzMindlinPhys*>(e.phys);
+	const Shift&         sh = shifts_[e.shift];
+	const FusedFunctors& f  = fusedFunctors_[e.fusedFunctors];
+	const Real           r1 = radius_[e.id1], r2 = radius_[e.id2];
+	Vector3r             normal = (m2.pos + sh.shift2) - m1.pos;
+	const Real           norm   = normal.norm();
 	normal /= norm;
 	const Real penetrationDepth = r1 + r2 - norm;
-	g->contactPoint             = s1->se3.position + (r1 - 0.5 * penetrationDepth) * normal;
+	g->contactPoint             = m1.pos + (r1 - 0.5 * penetrationDepth) * normal;
 	g->penetrationDepth         = penetrationDepth;
 	g->radius1                  = r1;
 	g->radius2                  = r2;
-	// precompute() reads only the cell offset of the interaction it is given: a scratch
-	// interaction per thread carries it, so the real one is not fetched from memory. Allocated
-	// by each thread itself (its own malloc arena), so no two threads' scratch objects share a
-	// cache line.
-	static thread_local const shared_ptr<Interaction> scratch(new Interaction);
-	scratch->cellDist = sh.cellDist;
-	g->precompute(*s1, *s2, scene, scratch, normal, /*isNew*/ false, sh.shift2, f.ss->avoidGranularRatcheting);
+	// ScGeom::precompute on an existing geometry (isNew false).
+	const Vector3r relVel = f.ss->avoidGranularRatcheting ? k::incidentVelocityNoRatcheting(r1, r2, penetrationDepth, normal, m1, m2, sh.shiftVel)
+	                                                      : k::incidentVelocity(g->contactPoint, m1, m2, sh.shift2, sh.shiftVel);
+	const auto     u      = k::tangentUpdate(g->normal, normal, m1.angVel, m2.angVel, relVel, scene->dt);
+	g->normal             = normal;
+	g->shearInc           = u.shearIncrement;
 	const Law2_ScGeom_CohHertzMindlinPhys_CohHertzMindlin::Pair pair {
-		e.id1, e.id2, s1, s2, dynamic_[e.id1] != 0, dynamic_[e.id2] != 0, nIntrs_[e.id1], nIntrs_[e.id2], sh.shift2, sh.shiftVel, forces, torques
+		e.id1, e.id2, &m1, &m2, dynamic_[e.id1] != 0, dynamic_[e.id2] != 0, nIntrs_[e.id1], nIntrs_[e.id2], sh.shift2, sh.shiftVel, forces, torques, &u
 	};
 	if (!f.law->contact(g, p, pair)) {
 		scene->interactions->requestErase(e.I);
@@ -438,70 +440,74 @@ void VerletInteractionLoop::action()
 		sh.shiftVel = scene->isPeriodic ? scene->cell->intrShiftVel(sh.cellDist) : Vector3r::Zero();
 	const long n       = static_cast<long>(entries_.size());
 	long       visited = 0, checked = 0, nfused = 0;
-	// One thread adds to scene->forces directly: forces are then summed in InteractionLoop's order.
-	const bool perThread = threads > 1;
-	if (perThread) {
-		const size_t nb = scene->bodies->size();
-		threadForces_.resize(threads);
-		threadTorques_.resize(threads);
-		for (int t = 0; t < threads; t++) {
-			threadForces_[t].resize(nb, Vector3r::Zero()); // zeroed by addThreadForces()
-			threadTorques_[t].resize(nb, Vector3r::Zero());
-		}
+	// Contacts of the cohesive law sum their forces and torques per thread (ForceContainer::addForce
+	// writes shared flags and checks sizes on every call), added to scene->forces after the loop.
+	// One thread sums them in InteractionLoop's order.
+	const size_t nb = scene->bodies->size();
+	threadForces_.resize(threads);
+	threadTorques_.resize(threads);
+	for (int t = 0; t < threads; t++) {
+		threadForces_[t].resize(nb, Vector3r::Zero()); // zeroed by addThreadForces()
+		threadTorques_[t].resize(nb, Vector3r::Zero());
 	}
+	using Law = Law2_ScGeom_CohHertzMindlinPhys_CohHertzMindlin;
 #ifdef YADE_OPENMP
-	// chunks of 512 entries: contiguous runs of the compacted block per thread (static, guided and
-	// chunks of 64 measured alike within this machine's noise)
-#pragma omp parallel for schedule(dynamic, 512) reduction(+ : visited, checked, nfused) num_threads(threads)
+#pragma omp parallel num_threads(threads)
 #endif
-	for (long i = 0; i < n; i++) {
-		// Fused and facet entries read one field of the interaction (is it still this contact? is it
-		// real?): fetch it ahead, the objects are scattered on the heap.
-		if (i + 16 < n && entries_[i + 16].readsI) __builtin_prefetch(&entries_[i + 16].I->geom);
-		// The two bodies' states are scattered too (position, velocities, inertia: two lines each).
-		if (i + 8 < n && entries_[i + 8].kind == Kind::Fused) {
-			const State* a = state_[entries_[i + 8].id1];
-			const State* b = state_[entries_[i + 8].id2];
-			__builtin_prefetch(&a->se3);
-			__builtin_prefetch(&a->angVel);
-			__builtin_prefetch(&b->se3);
-			__builtin_prefetch(&b->angVel);
-		}
-		Entry& e = entries_[i];
-		switch (e.kind) {
-			case Kind::Fused:
-				// Entries whose interaction was reset (erased from Python, by another engine) go to
-				// the full visit, as InteractionLoop sees them.
-				if (e.I->geom.get() == e.geom && e.I->phys.get() == e.phys) {
-					nfused++;
+	{
 #ifdef YADE_OPENMP
-					const int t = perThread ? omp_get_thread_num() : 0;
+		const int t = omp_get_thread_num();
 #else
-					const int t = 0;
+		const int t = 0;
 #endif
-					fused(e, perThread ? threadForces_[t].data() : nullptr, perThread ? threadTorques_[t].data() : nullptr);
-					continue;
-				}
-				e.kind = Kind::Full;
-				break;
-			case Kind::Candidate:
-				checked++;
-				// NaN (an erased body) fails the test and goes to the full visit, which erases.
-				if (e.reach2 - ((pos_[e.id2] + shifts_[e.shift].shift2) - pos_[e.id1]).squaredNorm() < 0) continue;
-				e.kind = Kind::Full;
-				break;
-			case Kind::Facet:
-				checked++;
-				// Still potential (a real contact was visited in full and became Full)?
-				if (facetOutOfReach(e) && !e.I->isReal()) continue;
-				e.kind = Kind::Full;
-				break;
-			case Kind::Full: break;
+		Vector3r* const forces  = threadForces_[t].data();
+		Vector3r* const torques = threadTorques_[t].data();
+		// The law's own go() (contacts visited in full) adds to the same arrays, on this thread,
+		// for the duration of the loop only.
+		Law::sinkForces  = forces;
+		Law::sinkTorques = torques;
+#ifdef YADE_OPENMP
+		// chunks of 512 entries: contiguous runs of the compacted block per thread (static, guided and
+		// chunks of 64 measured alike within this machine's noise)
+#pragma omp for schedule(dynamic, 512) reduction(+ : visited, checked, nfused) nowait
+#endif
+		for (long i = 0; i < n; i++) {
+			// Fused and facet entries read one field of the interaction (is it still this contact? is it
+			// real?): fetch it ahead, the objects are scattered on the heap.
+			if (i + 16 < n && entries_[i + 16].readsI) __builtin_prefetch(&entries_[i + 16].I->geom);
+			Entry& e = entries_[i];
+			switch (e.kind) {
+				case Kind::Fused:
+					// Entries whose interaction was reset (erased from Python, by another engine) go to
+					// the full visit, as InteractionLoop sees them.
+					if (e.I->geom.get() == e.geom && e.I->phys.get() == e.phys) {
+						nfused++;
+						fused(e, forces, torques);
+						continue;
+					}
+					e.kind = Kind::Full;
+					break;
+				case Kind::Candidate:
+					checked++;
+					// NaN (an erased body) fails the test and goes to the full visit, which erases.
+					if (e.reach2 - ((pos_[e.id2] + shifts_[e.shift].shift2) - pos_[e.id1]).squaredNorm() < 0) continue;
+					e.kind = Kind::Full;
+					break;
+				case Kind::Facet:
+					checked++;
+					// Still potential (a real contact was visited in full and became Full)?
+					if (facetOutOfReach(e) && !e.I->isReal()) continue;
+					e.kind = Kind::Full;
+					break;
+				case Kind::Full: break;
+			}
+			visited++;
+			visit(snapshot_[e.at], cellHsize);
 		}
-		visited++;
-		visit(snapshot_[e.at], cellHsize);
+		Law::sinkForces  = nullptr;
+		Law::sinkTorques = nullptr;
 	}
-	if (perThread) addThreadForces();
+	addThreadForces();
 	nFused   = nfused;
 	nVisited = visited;
 	nChecked = checked;

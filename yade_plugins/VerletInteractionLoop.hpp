@@ -1,5 +1,6 @@
 // InteractionLoop with a Verlet list for sphere-sphere pairs that are only potential contacts.
 #pragma once
+#include "CohHertzMindlin.hpp"
 #include <core/InteractionLoop.hpp>
 #include <memory>
 #include <vector>
@@ -55,6 +56,9 @@ private:
 	void compactFused(); // see the compact attribute
 	// Per body, gathered once a step: what the candidates and fused contacts read.
 	std::vector<Vector3r> pos_;
+	// The bodies' rigid motions as the fused contacts read them: side by side, a fraction of the
+	// states' size, so they stay in cache while the contacts stream past.
+	std::vector<Law2_ScGeom_CohHertzMindlinPhys_CohHertzMindlin::Motion> motion_;
 	std::vector<State*>   state_;
 	std::vector<const Shape*>  shape_;
 	std::vector<const Sphere*> sphere_;
