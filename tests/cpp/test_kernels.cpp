@@ -1,12 +1,14 @@
 // Unit tests of the contact kernels against closed forms. Tolerances: "to rounding" means a
 // relative 1e-12 (a handful of double operations); quadrature and numeric integrals state theirs.
 #include "kernels/cohesion.hpp"
+#include "kernels/contact_kinematics.hpp"
 #include "kernels/effective.hpp"
 #include "kernels/hertz_normal.hpp"
 #include "kernels/mindlin_tangential.hpp"
 #include "kernels/rigid_rotation.hpp"
 #include "kernels/rolling_friction.hpp"
 #include <Eigen/Core>
+#include <Eigen/Geometry>
 #include <gtest/gtest.h>
 #include <cmath>
 
@@ -216,4 +218,60 @@ TEST(Rotation, AngleIsIntegralOfSpeed)
 	}
 	EXPECT_EQ(k::rampedAngle(w, ramp, -1.0), 0.0);
 	EXPECT_REL(k::rampedAngle(w, 0.0, 6.0), 2 * M_PI, kRound);
+}
+
+using Motion = k::BodyMotion<Vec, double>;
+const Vec Z = Vec::Zero();
+
+TEST(Kinematics, RigidMotionOfThePairHasNoRelativeVelocity)
+{
+	// Both bodies on one rigid body turning at w about the origin and translating at v0: every
+	// material point moves at v0 + w x x, so body 2 relative to body 1 at any contact point is 0.
+	const Vec    w(0.3, -1.2, 2.0), v0(0.1, 0.2, -0.3), x1(0.01, 0.02, 0.0), x2(0.017, 0.021, 0.001);
+	const Motion b1 { x1, v0 + w.cross(x1), w, 1.0 }, b2 { x2, v0 + w.cross(x2), w, 1.0 };
+	const Vec    rel = k::incidentVelocity(Vec(0.013, 0.0205, 0.0004), b1, b2, Z, Z);
+	EXPECT_LT(rel.norm(), kRound * (v0.norm() + w.norm() * x2.norm()));
+	// The same through a periodic image: body 2 stored at x2 - s, its image (shift s, the cell
+	// moving the image at u relative to the stored body) being the rigid body's point x2.
+	const Vec    s(0, 0.5, 0), u(0, 0.04, 0);
+	const Motion b2img { x2 - s, v0 + w.cross(x2) - u, w, 1.0 };
+	EXPECT_LT(k::incidentVelocity(Vec(0.013, 0.0205, 0.0004), b1, b2img, s, u).norm(), kRound * (v0.norm() + w.norm() * x2.norm() + u.norm()));
+}
+
+TEST(Kinematics, SpinAndSlideAtTheContactPoint)
+{
+	// Sphere 1 (radius r) spins at w about z, sphere 2 slides at v along y; normal +x from 1 to 2.
+	const double r = 2e-3, w = 10, v = 0.05;
+	const Vec    n(1, 0, 0), cp = r * n;
+	const Motion b1 { Vec::Zero(), Vec::Zero(), Vec(0, 0, w), 1.0 }, b2 { 2 * r * n, Vec(0, v, 0), Vec::Zero(), 1.0 };
+	// The surface of 1 at cp moves at w r along +y: 2 relative to 1 is v - w r along y.
+	EXPECT_TRUE(k::incidentVelocity(cp, b1, b2, Z, Z).isApprox(Vec(0, v - w * r, 0), kRound));
+	// Without overlap alpha = 1 and the branch vectors are the radii: the same velocity.
+	EXPECT_TRUE(k::incidentVelocityNoRatcheting(r, r, 0.0, n, b1, b2, Z).isApprox(Vec(0, v - w * r, 0), kRound));
+	// With overlap delta the translation is scaled by (2r) / (2r - delta).
+	const double delta = 1e-4;
+	EXPECT_TRUE(k::incidentVelocityNoRatcheting(r, r, delta, n, b1, b2, Z)
+	                    .isApprox(Vec(0, v * 2 * r / (2 * r - delta) - w * r, 0), kRound));
+}
+
+TEST(Kinematics, FrameUpdateFollowsTheNormalAndTheTwist)
+{
+	// The normal turns by a small angle a about z and the pair twists about it at rate s.
+	const double a = 1e-3, s = 4.0, dt = 1e-5;
+	const Vec    n0(1, 0, 0), n1(std::cos(a), std::sin(a), 0);
+	const Vec    wTwist = Vec(s, 0, 0), vRel(0.2, 0.03, -0.01);
+	const auto   u      = k::tangentUpdate(n0, n1, wTwist, wTwist, vRel, dt);
+	EXPECT_TRUE(u.orthonormalAxis.isApprox(Vec(0, 0, std::sin(a)), kRound));
+	EXPECT_TRUE(u.twistAxis.isApprox(Vec(dt * s, 0, 0), kRound));           // dt/2 (w1 + w2).n0 along n0
+	EXPECT_NEAR(u.shearIncrement.dot(n1), 0.0, kRound * vRel.norm() * dt); // in the new tangent plane
+	EXPECT_TRUE(u.shearIncrement.isApprox((vRel - n1.dot(vRel) * n1) * dt, kRound));
+	// A spring in the old tangent plane is carried along: the rotation about z by a takes y to
+	// (-sin a, cos a); the first-order update matches it to O(a^2), and the twist turns it about
+	// x by dt s, again to first order.
+	Vec xi(0, 1e-4, 0);
+	k::rotateWithFrame(xi, k::TangentUpdate<Vec> { u.orthonormalAxis, Vec::Zero(), Vec::Zero() });
+	EXPECT_LT((xi - 1e-4 * Vec(-std::sin(a), std::cos(a), 0)).norm(), 1e-4 * a * a);
+	Vec xz(0, 0, 1e-4);
+	k::rotateWithFrame(xz, k::TangentUpdate<Vec> { Vec::Zero(), Vec(dt * s, 0, 0), Vec::Zero() });
+	EXPECT_LT((xz - 1e-4 * Vec(0, -std::sin(dt * s), std::cos(dt * s))).norm(), 1e-4 * dt * s * dt * s);
 }
