@@ -74,7 +74,7 @@ void VerletInteractionLoop::compactFused()
 	auto   arena = std::make_shared<Arena>();
 	size_t h     = 0;
 	for (auto& e : entries_) {
-		if (e.kind != Kind::Fused) continue;
+		if (e.kind != Kind::Fused && e.kind != Kind::FusedFacet) continue;
 		const shared_ptr<Interaction>& I = snapshot_[e.at];
 		// ScGeom's copy constructor would bind radius1/radius2 (references) to the original's
 		// members: construct, then assign (its operator= copies every value).
@@ -173,18 +173,18 @@ void VerletInteractionLoop::rebuild(bool skipFar)
 		const shared_ptr<Body>& b2     = Body::byId(e.id2, scene);
 		if (fuse && I->isReal() && b1 && b2 && b1->shape && b2->shape && !b1->isClump() && !b2->isClump()) {
 			const auto* ss  = exactly<const Ig2_Sphere_Sphere_ScGeom>(I->functorCache.geom.get());
+			const auto* fs  = exactly<const Ig2_Facet_Sphere_ScGeom>(I->functorCache.geom.get());
 			auto*       law = exactly<Law2_ScGeom_CohHertzMindlinPhys_CohHertzMindlin>(I->functorCache.constLaw.get());
-			if (ss && law && exactly<Ip2_CohHertzMindlinMat_CohHertzMindlinMat_CohHertzMindlinPhys>(I->functorCache.phys.get())
+			// A facet contact's interaction has the facet first (swapped when it was made real);
+			// the Hertzian variant's radius factor is private to the functor: left to it.
+			const bool facetPair = fs && !fs->hertzian && exactly<Facet>(b1->shape.get()) && exactly<Sphere>(b2->shape.get());
+			if ((ss || facetPair) && law && exactly<Ip2_CohHertzMindlinMat_CohHertzMindlinMat_CohHertzMindlinPhys>(I->functorCache.phys.get())
 			    && exactly<ScGeom>(I->geom.get()) && exactly<CohHertzMindlinPhys>(I->phys.get())) {
-				size_t f = 0;
-				while (f < fusedFunctors_.size() && (fusedFunctors_[f].ss != ss || fusedFunctors_[f].law != law))
-					f++;
-				if (f == fusedFunctors_.size()) fusedFunctors_.push_back({ ss, law });
-				e.fusedFunctors   = static_cast<unsigned short>(f);
-				e.kind            = Kind::Fused;
-				e.readsI          = true;
-				e.geom            = I->geom.get();
-				e.phys            = I->phys.get();
+				e.fusedFunctors = functorsIndex({ ss, ss ? nullptr : fs, law });
+				e.kind          = ss ? Kind::Fused : Kind::FusedFacet;
+				e.readsI        = true;
+				e.geom          = I->geom.get();
+				e.phys          = I->phys.get();
 				held_.emplace_back(I->geom, I->phys);
 			}
 		} else if (!I->isReal() && b1 && b2 && b1->shape && b2->shape && b1->bound && b2->bound && !b1->isClump() && !b2->isClump()
@@ -210,9 +210,11 @@ void VerletInteractionLoop::rebuild(bool skipFar)
 				// A hair wider than the functor's test: borderline pairs go to the functor, which decides.
 				e.reach2 = std::pow(ss->interactionDetectionFactor * (r1 + r2), 2) * (1 + 1e-12);
 				e.kind   = Kind::Candidate;
-			} else if (!swap && exactly<const Ig2_Facet_Sphere_ScGeom>(I->functorCache.geom.get())) {
-				e.kind   = Kind::Facet; // body 1 is the facet (the functor was found without swapping)
-				e.readsI = true;
+			} else if (const auto* fs = swap ? nullptr : exactly<const Ig2_Facet_Sphere_ScGeom>(I->functorCache.geom.get());
+			           fs && exactly<Facet>(b1->shape.get()) && exactly<Sphere>(b2->shape.get())) {
+				e.kind          = Kind::Facet; // body 1 is the facet (the functor was found without swapping)
+				e.readsI        = true;
+				e.fusedFunctors = functorsIndex({ nullptr, fs, nullptr });
 			} else if (swap) {
 				I->functorCache.geom.reset(); // leave the swap to the visit, as InteractionLoop does it
 			}
@@ -229,18 +231,66 @@ void VerletInteractionLoop::rebuild(bool skipFar)
 	nRebuilds++;
 }
 
-// The first test of Ig2_Facet_Sphere_ScGeom::go, with the same arithmetic: a potential contact
-// whose sphere centre is farther from the facet's plane than its radius is not a contact, and
-// the functor returns false without touching anything. A hair narrower than the functor's test:
-// borderline pairs go to the functor, which decides.
-bool VerletInteractionLoop::facetOutOfReach(const Entry& e) const
+unsigned short VerletInteractionLoop::functorsIndex(const FusedFunctors& f)
 {
-	const State* s1    = state_[e.id1];
-	const Facet* facet = facet_[e.id1];
-	if (!facet || !sphere_[e.id2] || !s1) return false;
-	const Matrix3r facetAxis = s1->se3.orientation.toRotationMatrix().transpose();
-	const Vector3r cl        = facetAxis * (pos_[e.id2] + shifts_[e.shift].shift2 - s1->se3.position);
-	return std::abs(facet->normal.dot(cl)) > radius_[e.id2] * (1 + 1e-12);
+	size_t k = 0;
+	while (k < fusedFunctors_.size() && (fusedFunctors_[k].ss != f.ss || fusedFunctors_[k].fs != f.fs || fusedFunctors_[k].law != f.law))
+		k++;
+	if (k == fusedFunctors_.size()) fusedFunctors_.push_back(f);
+	return static_cast<unsigned short>(k);
+}
+
+// Ig2_Facet_Sphere_ScGeom::go up to the update of the geometry, with the same arithmetic in the
+// same order: Apart where the functor returns false without touching anything (not a contact
+// and not real), Contact with the global normal and the overlap, Defer where the functor would
+// change its own shrinkFactor (and warn): it is then left to do so.
+VerletInteractionLoop::FacetTest VerletInteractionLoop::facetGeometry(const Entry& e, bool isReal, Vector3r& normalOut, Real& penetrationDepth) const
+{
+	const State*                   s1           = state_[e.id1];
+	const Facet*                   facet        = facet_[e.id1];
+	const Ig2_Facet_Sphere_ScGeom& fs           = *fusedFunctors_[e.fusedFunctors].fs;
+	const Real                     sphereRadius = radius_[e.id2];
+	if (!facet || !sphere_[e.id2] || !s1) return FacetTest::Defer;
+	const Matrix3r facetAxisT = s1->se3.orientation.toRotationMatrix();
+	const Matrix3r facetAxis  = facetAxisT.transpose();
+	const Vector3r cl         = facetAxis * (pos_[e.id2] + shifts_[e.shift].shift2 - s1->se3.position);
+	Vector3r       normal     = facet->normal;
+	Real           L          = normal.dot(cl);
+	if (L < 0) {
+		normal = -normal;
+		L      = -L;
+	}
+	if (L > sphereRadius && !isReal) return FacetTest::Apart;
+	Vector3r        cp = cl - L * normal;
+	const Vector3r* ne = facet->ne;
+	Real            bm = ne[0].dot(cp);
+	int             m  = 0;
+	for (int i = 1; i < 3; ++i) {
+		const Real b = ne[i].dot(cp);
+		if (bm < b) {
+			bm = b;
+			m  = i;
+		}
+	}
+	const Real sh  = sphereRadius * fs.shrinkFactor;
+	const Real icr = facet->icr - sh;
+	if (icr < 0) return FacetTest::Defer;
+	if (bm < icr) {
+		penetrationDepth = sphereRadius - L;
+		normal.normalize();
+	} else {
+		cp = cp + ne[m] * (icr - bm);
+		if (cp.dot(ne[(m - 1 < 0) ? 2 : m - 1]) > icr) cp = facet->vu[m] * (facet->vl[m] - sh);
+		else if (cp.dot(ne[m = (m + 1 > 2) ? 0 : m + 1]) > icr)
+			cp = facet->vu[m] * (facet->vl[m] - sh);
+		normal          = cl - cp;
+		const Real norm = normal.norm();
+		normal /= norm;
+		penetrationDepth = sphereRadius - norm;
+	}
+	if (!(penetrationDepth > 0 || isReal)) return FacetTest::Apart;
+	normalOut = facetAxisT * normal;
+	return FacetTest::Contact;
 }
 
 VerletInteractionLoop::Gathered VerletInteractionLoop::gatherBodies(bool rebuilding, int threads)
@@ -274,6 +324,19 @@ VerletInteractionLoop::Gathered VerletInteractionLoop::gatherBodies(bool rebuild
 #pragma omp parallel for schedule(static) reduction(| : changed, moved) num_threads(threads)
 #endif
 	for (long id = 0; id < static_cast<long>(nb); id++) {
+		// Each body's objects are apart on the heap: fetch them a few bodies ahead.
+		if (id + 8 < static_cast<long>(nb)) {
+			__builtin_prefetch((*scene->bodies)[id + 8].get());
+			if (const State* s = state_[id + 8]) {
+				__builtin_prefetch(&s->se3);
+				__builtin_prefetch(&s->angVel);
+				__builtin_prefetch(&s->inertia);
+			}
+			if (sphere_[id + 8]) __builtin_prefetch(&sphere_[id + 8]->radius);
+		}
+		if (id + 4 < static_cast<long>(nb)) {
+			if (const Body* a = (*scene->bodies)[id + 4].get(); a && a->bound) __builtin_prefetch(&a->bound->refPos);
+		}
 		const shared_ptr<Body>& b = (*scene->bodies)[id];
 		if (!b) {
 			changed |= state_[id] != nullptr; // erased since the rebuild
@@ -339,6 +402,39 @@ void VerletInteractionLoop::fused(Entry& e, Vector3r* forces, Vector3r* torques)
 		scene->interactions->requestErase(e.I);
 		e.kind = Kind::Full; // a potential contact again: the dispatchers take it from here
 	}
+}
+
+// A real facet-sphere contact: Ig2_Facet_Sphere_ScGeom::go on an existing geometry, then the law;
+// false: left to the full visit.
+bool VerletInteractionLoop::fusedFacet(Entry& e, Vector3r* forces, Vector3r* torques)
+{
+	namespace k = drummix::kernels;
+	Vector3r normal;
+	Real     penetrationDepth;
+	if (facetGeometry(e, /*isReal*/ true, normal, penetrationDepth) != FacetTest::Contact) return false;
+	const auto&          m1 = motion_[e.id1];
+	const auto&          m2 = motion_[e.id2];
+	auto*                g  = static_cast<ScGeom*>(e.geom);
+	auto*                p  = static_cast<CohHertzMindlinPhys*>(e.phys);
+	const Shift&         sh = shifts_[e.shift];
+	const Real           r  = radius_[e.id2];
+	g->contactPoint         = pos_[e.id2] + sh.shift2 - (r - 0.5 * penetrationDepth) * normal;
+	g->penetrationDepth     = penetrationDepth;
+	g->radius1              = 2 * r;
+	g->radius2              = r;
+	// ScGeom::precompute on an existing geometry, without the ratcheting correction (sphere pairs only).
+	const Vector3r relVel = k::incidentVelocity(g->contactPoint, m1, m2, sh.shift2, sh.shiftVel);
+	const auto     u      = k::tangentUpdate(g->normal, normal, m1.angVel, m2.angVel, relVel, scene->dt);
+	g->normal             = normal;
+	g->shearInc           = u.shearIncrement;
+	const Law2_ScGeom_CohHertzMindlinPhys_CohHertzMindlin::Pair pair {
+		e.id1, e.id2, &m1, &m2, dynamic_[e.id1] != 0, dynamic_[e.id2] != 0, nIntrs_[e.id1], nIntrs_[e.id2], sh.shift2, sh.shiftVel, forces, torques, &u
+	};
+	if (!fusedFunctors_[e.fusedFunctors].law->contact(g, p, pair)) {
+		scene->interactions->requestErase(e.I);
+		e.kind = Kind::Full;
+	}
+	return true;
 }
 
 void VerletInteractionLoop::addThreadForces()
@@ -439,7 +535,7 @@ void VerletInteractionLoop::action()
 	for (auto& sh : shifts_)
 		sh.shiftVel = scene->isPeriodic ? scene->cell->intrShiftVel(sh.cellDist) : Vector3r::Zero();
 	const long n       = static_cast<long>(entries_.size());
-	long       visited = 0, checked = 0, nfused = 0;
+	long       visited = 0, checked = 0, nfused = 0, nfacets = 0;
 	// Contacts of the cohesive law sum their forces and torques per thread (ForceContainer::addForce
 	// writes shared flags and checks sizes on every call), added to scene->forces after the loop.
 	// One thread sums them in InteractionLoop's order.
@@ -469,7 +565,7 @@ void VerletInteractionLoop::action()
 #ifdef YADE_OPENMP
 		// chunks of 512 entries: contiguous runs of the compacted block per thread (static, guided and
 		// chunks of 64 measured alike within this machine's noise)
-#pragma omp for schedule(dynamic, 512) reduction(+ : visited, checked, nfused) nowait
+#pragma omp for schedule(dynamic, 512) reduction(+ : visited, checked, nfused, nfacets) nowait
 #endif
 		for (long i = 0; i < n; i++) {
 			// Fused and facet entries read one field of the interaction (is it still this contact? is it
@@ -493,12 +589,23 @@ void VerletInteractionLoop::action()
 					if (e.reach2 - ((pos_[e.id2] + shifts_[e.shift].shift2) - pos_[e.id1]).squaredNorm() < 0) continue;
 					e.kind = Kind::Full;
 					break;
-				case Kind::Facet:
-					checked++;
-					// Still potential (a real contact was visited in full and became Full)?
-					if (facetOutOfReach(e) && !e.I->isReal()) continue;
+				case Kind::FusedFacet:
+					if (e.I->geom.get() == e.geom && e.I->phys.get() == e.phys && fusedFacet(e, forces, torques)) {
+						nfused++;
+						nfacets++;
+						continue;
+					}
 					e.kind = Kind::Full;
 					break;
+				case Kind::Facet: {
+					checked++;
+					// Real since the rebuild: visited in full. Otherwise the functor is only called
+					// for an overlap, where it makes the contact.
+					Vector3r normal;
+					Real     depth;
+					if (!e.I->isReal() && facetGeometry(e, false, normal, depth) == FacetTest::Apart) continue;
+					break;
+				}
 				case Kind::Full: break;
 			}
 			visited++;
@@ -508,7 +615,8 @@ void VerletInteractionLoop::action()
 		Law::sinkTorques = nullptr;
 	}
 	addThreadForces();
-	nFused   = nfused;
+	nFused       = nfused;
+	nFusedFacets = nfacets;
 	nVisited = visited;
 	nChecked = checked;
 }

@@ -12,6 +12,7 @@ class Sphere;
 class Facet;
 class Shape;
 class Ig2_Sphere_Sphere_ScGeom;
+class Ig2_Facet_Sphere_ScGeom;
 class Law2_ScGeom_CohHertzMindlinPhys_CohHertzMindlin;
 
 class VerletInteractionLoop : public InteractionLoop {
@@ -24,8 +25,9 @@ private:
 	enum class Kind : char {
 		Full,      // through the dispatchers, as InteractionLoop
 		Candidate, // sphere-sphere potential contact, checked against the position array first
-		Facet,     // facet-sphere potential contact, checked against the facet's plane first
-		Fused      // real sphere-sphere contact of the cohesive Hertz-Mindlin law, in one pass
+		Facet,     // facet-sphere potential contact, checked with the functor's geometry first
+		Fused,     // real sphere-sphere contact of the cohesive Hertz-Mindlin law, in one pass
+		FusedFacet // real facet-sphere contact of that law, in one pass
 	};
 	struct Entry {
 		Interaction*         I;                // owned by snapshot_
@@ -35,7 +37,7 @@ private:
 		Real                 reach2 = -1;      // Candidate: squared reach of the functor's test
 		int                  shift  = 0;       // index into shifts_ (periodic image of body 2)
 		unsigned             at     = 0;       // index into snapshot_ (the interaction's shared_ptr)
-		unsigned short       fusedFunctors = 0; // Fused: index into fusedFunctors_
+		unsigned short       fusedFunctors = 0; // Fused, FusedFacet, Facet: index into fusedFunctors_
 		Kind                 kind   = Kind::Full;
 		bool                 readsI = false;   // Fused, Facet: the interaction is read (prefetch hint, never written in the loop)
 	};
@@ -46,9 +48,11 @@ private:
 		Vector3r shiftVel; // its velocity, refreshed every step (the cell may deform)
 	};
 	struct FusedFunctors {
-		const Ig2_Sphere_Sphere_ScGeom*                  ss;
-		Law2_ScGeom_CohHertzMindlinPhys_CohHertzMindlin* law;
+		const Ig2_Sphere_Sphere_ScGeom*                  ss; // one of these two
+		const Ig2_Facet_Sphere_ScGeom*                   fs;
+		Law2_ScGeom_CohHertzMindlinPhys_CohHertzMindlin* law; // null for a potential contact's entry
 	};
+	unsigned short functorsIndex(const FusedFunctors& f);
 	std::vector<Entry>         entries_;
 	std::vector<Shift>         shifts_;
 	std::vector<FusedFunctors> fusedFunctors_;
@@ -88,11 +92,13 @@ private:
 	Gathered gatherBodies(bool rebuilding, int threads);
 	void visit(const shared_ptr<Interaction>& I, const Matrix3r& cellHsize);
 	void fused(Entry& e, Vector3r* forces, Vector3r* torques);
+	bool fusedFacet(Entry& e, Vector3r* forces, Vector3r* torques);
 	// With more than one thread, the fused pass sums forces and torques per thread here and adds
 	// them to scene->forces after the loop (see Law2_ScGeom_CohHertzMindlinPhys_CohHertzMindlin::Pair).
 	std::vector<std::vector<Vector3r>> threadForces_, threadTorques_;
 	void addThreadForces();
-	bool facetOutOfReach(const Entry& e) const;
+	enum class FacetTest { Apart, Contact, Defer };
+	FacetTest facetGeometry(const Entry& e, bool isReal, Vector3r& normal, Real& penetrationDepth) const;
 	int  shiftIndex(const Vector3i& cellDist, const Matrix3r& cellHsize);
 
 	// clang-format off
@@ -103,19 +109,22 @@ private:
 		"out if the spheres cannot come within reach before the collider runs again (each body moves less than its "
 		":yref:`Bound.sweepLength` per axis between runs, which is what triggers the collider), otherwise checked every "
 		"step against a compact array of positions with the same test as the functor; a potential facet-sphere contact "
-		"is first checked against the facet's plane (the first test of :yref:`Ig2_Facet_Sphere_ScGeom`); every other "
-		"interaction is visited exactly as by InteractionLoop, in the container's order (real sphere-sphere contacts of "
-		"the cohesive Hertz-Mindlin law in a fused pass, see :yref:`fuse<VerletInteractionLoop.fuse>` and "
-		":yref:`compact<VerletInteractionLoop.compact>`; on more than one thread the pass sums its forces per thread and "
-		"adds them to :yref:`O.forces<Omega.forces>` after the loop). Real contacts, geometry, physics, laws, "
+		"is first put through the geometry of :yref:`Ig2_Facet_Sphere_ScGeom` (its arithmetic, in its order), which is "
+		"only called for an overlap; every other interaction is visited exactly as by InteractionLoop, in the container's "
+		"order (real sphere-sphere and facet-sphere contacts of the cohesive Hertz-Mindlin law in a fused pass, see "
+		":yref:`fuse<VerletInteractionLoop.fuse>` and :yref:`compact<VerletInteractionLoop.compact>`). Contacts of that "
+		"law sum their forces and torques per thread and add them to :yref:`O.forces<Omega.forces>` after the loop (on "
+		"one thread in the container's order; a body that also gets forces from other laws or engines in the same step "
+		"may then differ from InteractionLoop's sum in the last bit). Real contacts, geometry, physics, laws, "
 		"energies and :yref:`O.interactions<Omega.interactions>` are therefore the same as with InteractionLoop. "
 		"Falls back to InteractionLoop's own loop when :yref:`callbacks<InteractionLoop.callbacks>` or "
 		":yref:`loopOnSortedInteractions<InteractionLoop.loopOnSortedInteractions>` are used, when the collider is not an "
 		"InsertionSortCollider placed before this engine, or when :yref:`verlet<VerletInteractionLoop.verlet>` is False.",
 		((bool, verlet, true, , "Use the Verlet list; False makes this engine exactly InteractionLoop [bool]."))
-		((bool, fuse, true, , "Compute real sphere-sphere contacts of :yref:`Law2_ScGeom_CohHertzMindlinPhys_CohHertzMindlin` (with :yref:`Ig2_Sphere_Sphere_ScGeom` and :yref:`Ip2_CohHertzMindlinMat_CohHertzMindlinMat_CohHertzMindlinPhys`) in one pass: the functors' own arithmetic, without dispatch and without reading the interaction object [bool]."))
+		((bool, fuse, true, , "Compute real sphere-sphere and facet-sphere contacts of :yref:`Law2_ScGeom_CohHertzMindlinPhys_CohHertzMindlin` (with :yref:`Ig2_Sphere_Sphere_ScGeom` or :yref:`Ig2_Facet_Sphere_ScGeom` (not hertzian), and :yref:`Ip2_CohHertzMindlinMat_CohHertzMindlinMat_CohHertzMindlinPhys`) in one pass: the functors' own arithmetic, without dispatch, reading the bodies' motions from an array gathered once a step. ScGeom's private frame-rotation cache, read only by ScGeom.rotate within the law, is not updated [bool]."))
 		((bool, compact, true, , "At each rebuild, move the geometry and physics of the contacts of the fused pass into one contiguous block, in the order the pass visits them (the objects are otherwise scattered on the heap and the pass waits on memory). The values are copied exactly; the interactions get the new objects, so a Python reference to ``i.geom`` or ``i.phys`` kept across a collider run points to a stale copy: read them through the interaction [bool]."))
-		((long, nFused, 0, (Attr::readonly | Attr::noSave), "Real contacts computed in the fused pass in the last step [count]."))
+		((long, nFused, 0, (Attr::readonly | Attr::noSave), "Real contacts computed in the fused pass in the last step (sphere-sphere and facet-sphere) [count]."))
+		((long, nFusedFacets, 0, (Attr::readonly | Attr::noSave), "Of :yref:`nFused<VerletInteractionLoop.nFused>`, the facet-sphere contacts [count]."))
 		((long, nVisited, 0, (Attr::readonly | Attr::noSave), "Interactions visited in full in the last step [count]."))
 		((long, nChecked, 0, (Attr::readonly | Attr::noSave), "Potential sphere-sphere contacts checked against the position array in the last step [count]."))
 		((long, nSkipped, 0, (Attr::readonly | Attr::noSave), "Potential contacts left out of the list at the last rebuild, as out of reach until the next collider run [count]."))

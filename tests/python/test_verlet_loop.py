@@ -72,8 +72,8 @@ def assert_verlet_path_used(v, plain):
 def test_trajectory_is_bitwise_that_of_interaction_loop(yade_case, scene):
     """Over 300 steps from the same saved state, every body and every contact force are the
     same with VerletInteractionLoop as with InteractionLoop (exact, see the module docstring).
-    This holds with the fused pass for real sphere-sphere contacts (the default, where the build
-    has it) and without it (fuse=False), with the fused contacts' objects moved into one block at
+    This holds with the fused pass for real sphere-sphere and facet-sphere contacts (the default,
+    where the build has it; both kinds are fused in every scene) and without it (fuse=False), with the fused contacts' objects moved into one block at
     each rebuild (compact, the default) and left where they are (compact=False). Where the build
     has the pass, the default run computed contacts in it, and the fuse=False run none. In the drums no facet-facet pair ever exists
     (masks 3/1, avoidSelfInteractionMask 2). The box has no masks, so it has some, which neither
@@ -86,6 +86,8 @@ def test_trajectory_is_bitwise_that_of_interaction_loop(yade_case, scene):
     if v["fuse"] is not None:
         assert v["fuse"] is True and nofuse["fuse"] is False
         assert v["counters"]["fused"] > 0 and nofuse["counters"]["fused"] == 0, (v["counters"], nofuse["counters"])
+        assert 0 < v["counters"]["fused_facets"] < v["counters"]["fused"], v["counters"]
+        assert nofuse["counters"]["fused_facets"] == 0, nofuse["counters"]
     assert v["pairs"] == plain["pairs"]
     if scene.startswith("drum"):
         assert "Facet-Facet" not in v["pairs"], v["pairs"]

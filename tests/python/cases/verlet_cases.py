@@ -120,7 +120,7 @@ def set_up(spec):
 
 
 def counters(loop):
-    c = dict(steps=0, visited=0, checked=0, fused=0, container=0, max_skipped=0)
+    c = dict(steps=0, visited=0, checked=0, fused=0, fused_facets=0, container=0, max_skipped=0)
     is_verlet = hasattr(loop, "nVisited")
 
     def count():
@@ -130,6 +130,7 @@ def counters(loop):
             c["visited"] += loop.nVisited
             c["checked"] += loop.nChecked
             c["fused"] += getattr(loop, "nFused", 0)
+            c["fused_facets"] += getattr(loop, "nFusedFacets", 0)
             c["max_skipped"] = max(c["max_skipped"], loop.nSkipped)
 
     builtins._verlet_count = count
