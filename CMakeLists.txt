@@ -79,7 +79,8 @@ if(YADE_BUILD_DIR)
   add_library(drummix SHARED
     yade_plugins/CohHertzMindlin.cpp
     yade_plugins/DrumRotationEngine.cpp
-    yade_plugins/VerletInteractionLoop.cpp)
+    yade_plugins/VerletInteractionLoop.cpp
+    yade_plugins/LeanNewtonIntegrator.cpp)
   target_link_libraries(drummix PRIVATE drummix_kernels ${YADE_LIB_yade} ${YADE_LIB_pkg_common} ${YADE_LIB_pkg_dem})
   target_include_directories(drummix SYSTEM PRIVATE ${YADE_INCLUDE_DIRS})
   target_compile_options(drummix PRIVATE ${YADE_CXX_DEFINES} ${YADE_CXX_FLAGS} -Wextra)

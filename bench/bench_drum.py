@@ -2,10 +2,10 @@
 L_b/R = 0.5), settled and turned for --spin-up seconds once, then the same saved state timed
 for a fixed number of rotation steps with
 
-  yade          InteractionLoop        + YADE's Law2_ScGeom_MindlinPhys_Mindlin (EDEM damping, no cohesion)
-  ours          InteractionLoop        + our Law2_ScGeom_CohHertzMindlinPhys_CohHertzMindlin (YADE's functor path)
-  ours-verlet   VerletInteractionLoop  + our law (the optimised path; what drum scenes use)
-  yade-verlet   VerletInteractionLoop  + YADE's law (how much of the gain is the loop's)
+  yade          InteractionLoop        + YADE's Law2_ScGeom_MindlinPhys_Mindlin (EDEM damping, no cohesion), NewtonIntegrator
+  ours          InteractionLoop        + our Law2_ScGeom_CohHertzMindlinPhys_CohHertzMindlin (YADE's functor path), NewtonIntegrator
+  ours-verlet   VerletInteractionLoop  + our law, LeanNewtonIntegrator (the optimised path; what drum scenes use)
+  yade-verlet   VerletInteractionLoop  + YADE's law, NewtonIntegrator (how much of the gain is the loop's)
 
 Every variant starts from the loaded state with its interactions cleared, so all rebuild their
 contact network alike in the warm-up. Variants are interleaved over --repeats rounds (this
@@ -28,7 +28,7 @@ import time
 from pathlib import Path
 
 from yade import O
-from yade.wrapper import InteractionLoop, VerletInteractionLoop
+from yade.wrapper import InteractionLoop, LeanNewtonIntegrator, NewtonIntegrator, VerletInteractionLoop
 
 from drummix import materials, scene
 from drummix.presets import paper_preset
@@ -109,6 +109,9 @@ def configure(state: str, variant: str) -> None:
         phys, law = materials.yade_mindlin_functors(PRESET.particle.restitution)
     cls = VerletInteractionLoop if variant.endswith("verlet") else InteractionLoop
     engines[i] = cls(old.geomDispatcher.functors, phys, law)
+    j = next(k for k, e in enumerate(engines) if isinstance(e, NewtonIntegrator))
+    integrator = LeanNewtonIntegrator if variant == "ours-verlet" else NewtonIntegrator
+    engines[j] = integrator(gravity=engines[j].gravity, damping=engines[j].damping, label=engines[j].label)
     O.engines = engines
     # Contacts cache their functors: drop them (for every variant alike) and let a full re-sort
     # find them again; the warm-up rebuilds the contact network.

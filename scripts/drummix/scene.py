@@ -224,7 +224,7 @@ def build(preset: DrumPreset, dt: float | None = None, settle: bool = True, coll
     Refuses bad parameters before anything runs."""
     from yade import O, utils
     from yade.wrapper import (Bo1_Facet_Aabb, Bo1_Sphere_Aabb, DrumRotationEngine, ForceResetter,
-                              InsertionSortCollider, NewtonIntegrator)
+                              InsertionSortCollider, LeanNewtonIntegrator)
     from .materials import interaction_loop
     from yade.wrapper import Ip2_CohHertzMindlinMat_CohHertzMindlinMat_CohHertzMindlinPhys, MatchMaker
 
@@ -266,7 +266,7 @@ def build(preset: DrumPreset, dt: float | None = None, settle: bool = True, coll
     opts.update(collider_options or {})
     O.engines = [ForceResetter(), drum,
                  InsertionSortCollider([Bo1_Sphere_Aabb(), Bo1_Facet_Aabb()], **opts),
-                 loop, NewtonIntegrator(gravity=(0, 0, -9.81), damping=0.0, label="newton")]
+                 loop, LeanNewtonIntegrator(gravity=(0, 0, -9.81), damping=0.0, label="newton")]
     O.dt = dt
     ds = DrumScene(preset, geometry, center, particle_ids, facet_ids, baffle_ids, drum, dt)
     ds.colors = np.zeros(len(particle_ids), dtype=int)

@@ -1,0 +1,44 @@
+"""LeanNewtonIntegrator moves every body exactly as NewtonIntegrator does (the same arithmetic
+in the same order, so the comparison is exact, == 0.0) wherever its lean loop applies, and
+hands the step to NewtonIntegrator wherever it does not. Tiny periodic drum (200 particles,
+96-segment facets turning), 200 steps from one saved state."""
+import numpy as np
+import pytest
+
+
+def compare(yade_case, **p):
+    return yade_case("integrator_cases", "compare", **p)
+
+
+def assert_same(r):
+    a, b = np.array(r["newton"]["bodies"]), np.array(r["lean"]["bodies"])
+    assert a.shape == b.shape and a.shape[0] > 200
+    assert float(np.abs(a - b).max()) == 0.0
+    assert r["newton"]["collider_runs"] == r["lean"]["collider_runs"] > 0  # the displacement flag agrees
+    assert r["newton"]["maxVelocitySq"] == r["lean"]["maxVelocitySq"]
+
+
+@pytest.mark.parametrize("attrs", [{}, {"damping": 0.3}, {"damping": 0.3, "dampGravity": False}])
+def test_lean_loop_is_bitwise_newton(yade_case, attrs):
+    """Default drum (damping 0), Cundall damping, and damping with gravity left undamped."""
+    r = compare(yade_case, attrs=attrs)
+    assert_same(r)
+    assert r["lean"]["lean_steps"] == 200 and r["lean"]["full_steps"] == 0
+
+
+def test_lean_loop_with_blocked_dofs(yade_case):
+    """Particles with translations in x and z and all rotations blocked (axis by axis)."""
+    r = compare(yade_case, blocked="xzXYZ")
+    assert_same(r)
+    assert r["lean"]["lean_steps"] == 200
+
+
+@pytest.mark.parametrize("change", [{"trackEnergy": True}, {"aspherical": True}])
+def test_outside_the_lean_loop_newton_takes_the_step(yade_case, change):
+    """Energy tracing and an aspherical body (exactAsphericalRot on) are NewtonIntegrator's:
+    every step goes to it, with its results (and, with tracing, its energy ledger)."""
+    r = compare(yade_case, **change)
+    assert_same(r)
+    assert r["lean"]["lean_steps"] == 0 and r["lean"]["full_steps"] == 200
+    if change.get("trackEnergy"):
+        assert r["lean"]["energy"] == r["newton"]["energy"] and "kinetic" in r["lean"]["energy"]

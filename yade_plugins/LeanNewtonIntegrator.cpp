@@ -1,0 +1,148 @@
+#include "LeanNewtonIntegrator.hpp"
+#include "kernels/leapfrog.hpp"
+#include <core/Scene.hpp>
+#include <algorithm>
+#include <cmath>
+#ifdef YADE_OPENMP
+#include <omp.h>
+#endif
+
+namespace yade {
+
+YADE_PLUGIN((LeanNewtonIntegrator));
+CREATE_LOGGER(LeanNewtonIntegrator);
+
+bool LeanNewtonIntegrator::leanApplies() const
+{
+	if (scene->trackEnergy || densityScaling) return false;
+#ifdef YADE_BODY_CALLBACK
+	if (!callbacks.empty()) return false;
+#endif
+	if (scene->bodies->useRedirection) return false;
+	for (const auto& b : *scene->bodies) {
+		if (!b) continue;
+		if (b->clumpId != Body::ID_NONE) return false; // clump or clump member
+		if (exactAsphericalRot && b->isAspherical() && (b->state->blockedDOFs & State::DOF_RXRYRZ) == State::DOF_NONE) return false;
+	}
+	return true;
+}
+
+// NewtonIntegrator::action for standalone bodies, line by line (same arithmetic, same order);
+// the comments name the NewtonIntegrator function each part repeats.
+void LeanNewtonIntegrator::action()
+{
+	if (!leanApplies()) {
+		fullSteps++;
+		NewtonIntegrator::action();
+		return;
+	}
+	leanSteps++;
+	namespace k = drummix::kernels;
+	scene->forces.sync();
+	if (warnNoForceReset && scene->forces.lastReset < scene->iter)
+		LOG_WARN(
+		        "O.forces last reset in step " << scene->forces.lastReset << ", while the current step is " << scene->iter
+		                                       << ". Did you forget to include ForceResetter in O.engines?");
+	const Real dt   = scene->dt;
+	Cell&      cell = *scene->cell;
+	if (cell.velGradChanged || cell.nextVelGrad != Matrix3r::Zero()) {
+		cell.velGrad        = cell.nextVelGrad;
+		cell.velGradChanged = 0;
+		cell.nextVelGrad    = Matrix3r::Zero();
+	}
+	const int      homo     = cell.homoDeform;
+	const Matrix3r dVelGrad = cell.velGrad - prevVelGrad;
+	const Matrix3r R        = .5 * (dVelGrad - dVelGrad.transpose());
+	const Vector3r dSpin(-R(1, 2), R(0, 2), -R(0, 1));
+	const bool     isPeriodic = scene->isPeriodic;
+	if (isPeriodic && ((prevCellSize != cell.getSize())) && !math::isnan(prevCellSize[0]))
+		maxVelocitySq = (prevCellSize - cell.getSize()).squaredNorm() / pow(dt, 2);
+	else
+		maxVelocitySq = 0;
+
+	const auto&   bodies = *scene->bodies;
+	const long    nb     = static_cast<long>(bodies.size());
+	ForceContainer& forces = scene->forces;
+	Real          maxDisp = 0;
+#ifdef YADE_OPENMP
+#pragma omp parallel for schedule(static) reduction(max : maxDisp)
+#endif
+	for (long id = 0; id < nb; id++) {
+		// The bodies' objects are apart on the heap: fetch them a few bodies ahead.
+		if (id + 6 < nb) {
+			if (const Body* a = bodies[id + 6].get()) {
+				const State* s = a->state.get();
+				__builtin_prefetch(&s->se3);
+				__builtin_prefetch(&s->angVel);
+				__builtin_prefetch(&s->inertia);
+				__builtin_prefetch(&s->blockedDOFs);
+				if (a->bound) __builtin_prefetch(&a->bound->refPos);
+			}
+		}
+		const shared_ptr<Body>& b = bodies[id];
+		if (!b) continue;
+		if ((mask > 0) and not b->maskCompatible(mask)) continue;
+		State*          state = b->state.get();
+		const Vector3r& f     = forces.getForce(static_cast<Body::id_t>(id));
+		const Vector3r& m     = forces.getTorque(static_cast<Body::id_t>(id));
+		const Vector3r  fluctVel = isPeriodic ? cell.bodyFluctuationVel(state->pos, state->vel, prevVelGrad) : state->vel;
+		const unsigned  blocked  = state->blockedDOFs;
+		if (blocked != State::DOF_ALL) {
+			// computeAccel / computeAccelWithoutGravity + addGravity, cundallDamp2nd
+			Vector3r linAccel = Vector3r::Zero();
+			if (dampGravity) {
+				if (blocked == 0) linAccel = f / state->mass + gravity;
+				else
+					for (int i = 0; i < 3; i++)
+						if (!(blocked & State::axisDOF(i, false))) linAccel[i] += f[i] / state->mass + gravity[i];
+				if (state->isDamped) k::cundallDamp2nd(damping, dt, fluctVel, linAccel);
+			} else {
+				if (blocked == 0) linAccel = f / state->mass;
+				else
+					for (int i = 0; i < 3; i++)
+						if (!(blocked & State::axisDOF(i, false))) linAccel[i] += f[i] / state->mass;
+				if (state->isDamped) k::cundallDamp2nd(damping, dt, fluctVel, linAccel);
+				Vector3r g = Vector3r::Zero();
+				if (blocked == 0) g = gravity;
+				else
+					for (int i = 0; i < 3; i++)
+						if (!(blocked & State::axisDOF(i, false))) g[i] = gravity[i];
+				linAccel += g;
+			}
+			if (isPeriodic && homo > 1) linAccel += prevVelGrad * state->vel;
+			state->vel += dt * linAccel;
+			// computeAngAccel, cundallDamp2nd
+			Vector3r angAccel = Vector3r::Zero();
+			if (blocked == 0) angAccel = m.cwiseQuotient(state->inertia);
+			else
+				for (int i = 0; i < 3; i++)
+					if (!(blocked & State::axisDOF(i, true))) angAccel[i] += m[i] / state->inertia[i];
+			if (state->isDamped) k::cundallDamp2nd(damping, dt, state->angVel, angAccel);
+			state->angVel += dt * angAccel;
+		} else if (isPeriodic && homo > 1)
+			state->vel += dt * prevVelGrad * state->vel;
+		// leapfrogTranslate
+		if (isPeriodic && homo) {
+			Vector3r dVel = dVelGrad * state->pos;
+			state->vel += dVel;
+		}
+		state->pos += state->vel * dt;
+		// leapfrogSphericalRotate
+		if (isPeriodic && homo) state->angVel += dSpin;
+		k::rotateSpherical(state->ori, state->angVel, dt);
+		// saveMaximaDisplacement: 0.5 (moved, within the sweep) or 2 (beyond: the collider runs)
+		if (b->bound) {
+			const Vector3r disp = state->pos - b->bound->refPos;
+			Real           d    = std::max(std::abs(disp[0]), std::max(std::abs(disp[1]), std::abs(disp[2])));
+			d                   = (!d || d < b->bound->sweepLength) ? Real(0.5) : Real(2);
+			maxDisp             = std::max(maxDisp, d);
+		}
+	}
+	maxVelocitySq = std::max(maxVelocitySq, maxDisp);
+	if (isPeriodic) {
+		prevCellSize = cell.getSize();
+		prevVelGrad = cell.prevVelGrad = cell.velGrad;
+	}
+}
+
+} // namespace yade
