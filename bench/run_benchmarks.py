@@ -57,9 +57,10 @@ def render() -> str:
              "of interleaved rounds). Regenerate with `/usr/bin/python3 bench/run_benchmarks.py`.", "",
              "Scene: paper preset (Table 1), cohesion 4500 J/m^3, 4 baffles of L_b/R = 0.5, dt = 0.2 T_R, 10 rpm, "
              "settled and turned 1 s; every variant starts from that state with its interactions cleared. "
-             "`yade` = InteractionLoop + Law2_ScGeom_MindlinPhys_Mindlin (no cohesion); `ours` = InteractionLoop + "
-             "our law; `ours-verlet` = VerletInteractionLoop + our law (what drum scenes use); `yade-verlet` = "
-             "VerletInteractionLoop + YADE's law.", "",
+             "`yade` = InteractionLoop + Law2_ScGeom_MindlinPhys_Mindlin (no cohesion) + NewtonIntegrator; `ours` = "
+             "InteractionLoop + our law + NewtonIntegrator; `ours-verlet` = VerletInteractionLoop + our law + "
+             "LeanNewtonIntegrator (what drum scenes use); `yade-verlet` = VerletInteractionLoop + YADE's law + "
+             "NewtonIntegrator. Rows are kept per file: each names the commit that produced it.", "",
              "| drum | particles | threads | variant | particle-steps/s | median | us per contact-step | contacts | / yade | commit | command |",
              "|---|---|---|---|---|---|---|---|---|---|---|"]
     checks = []

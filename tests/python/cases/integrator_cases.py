@@ -22,6 +22,8 @@ def swap_integrator(cls, **attrs):
         setattr(new, a, v)
     engines[i] = new
     O.engines = engines
+    # The collider keeps (and saves) a reference to the integrator whose displacement flag it reads.
+    next(e for e in O.engines if e.__class__.__name__ == "InsertionSortCollider").newton = new
     return new
 
 
