@@ -83,7 +83,9 @@ if(YADE_BUILD_DIR)
     yade_plugins/LeanNewtonIntegrator.cpp)
   target_link_libraries(drummix PRIVATE drummix_kernels ${YADE_LIB_yade} ${YADE_LIB_pkg_common} ${YADE_LIB_pkg_dem})
   target_include_directories(drummix SYSTEM PRIVATE ${YADE_INCLUDE_DIRS})
-  target_compile_options(drummix PRIVATE ${YADE_CXX_DEFINES} ${YADE_CXX_FLAGS} -Wextra)
+  # -fno-math-errno: sqrt inlined without its errno branch, so repeated roots can be shared;
+  # results are unchanged (IEEE sqrt either way).
+  target_compile_options(drummix PRIVATE ${YADE_CXX_DEFINES} ${YADE_CXX_FLAGS} -Wextra -fno-math-errno)
   set_target_properties(drummix PROPERTIES BUILD_RPATH "${YADE_LIB_DIR}" INSTALL_RPATH "${YADE_LIB_DIR}")
   target_link_options(drummix PRIVATE -fopenmp)
 

@@ -68,9 +68,11 @@ void LeanNewtonIntegrator::action()
 #pragma omp parallel for schedule(static) reduction(max : maxDisp)
 #endif
 	for (long id = 0; id < nb; id++) {
-		// The bodies' objects are apart on the heap: fetch them a few bodies ahead.
-		if (id + 6 < nb) {
-			if (const Body* a = bodies[id + 6].get()) {
+		// The bodies' objects are apart on the heap: fetch them ahead in two stages, the body
+		// first, then (once it has arrived) the objects it points to.
+		if (id + 16 < nb) __builtin_prefetch(bodies[id + 16].get());
+		if (id + 8 < nb) {
+			if (const Body* a = bodies[id + 8].get()) {
 				const State* s = a->state.get();
 				__builtin_prefetch(&s->se3);
 				__builtin_prefetch(&s->angVel);
