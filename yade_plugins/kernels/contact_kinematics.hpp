@@ -4,6 +4,13 @@
 // calling these gives bit-identical results to YADE's functor path.
 #pragma once
 
+// Called once per contact per step from a loop the compiler otherwise leaves these out of.
+#if defined(__GNUC__)
+#define DRUMMIX_HOT_INLINE inline __attribute__((always_inline))
+#else
+#define DRUMMIX_HOT_INLINE inline
+#endif
+
 namespace drummix::kernels {
 
 // Rigid motion of one body as a contact reads it.
@@ -17,7 +24,7 @@ template <typename Vec, typename Real> struct BodyMotion {
 // Velocity of body 2 relative to body 1 at the contact point [m/s] (body 2 seen through its
 // periodic image: shift2 [m], shiftVel [m/s]).
 template <typename Vec, typename Real>
-Vec incidentVelocity(const Vec& contactPoint, const BodyMotion<Vec, Real>& b1, const BodyMotion<Vec, Real>& b2, const Vec& shift2, const Vec& shiftVel)
+DRUMMIX_HOT_INLINE Vec incidentVelocity(const Vec& contactPoint, const BodyMotion<Vec, Real>& b1, const BodyMotion<Vec, Real>& b2, const Vec& shift2, const Vec& shiftVel)
 {
 	const Vec c1x = contactPoint - b1.pos;
 	const Vec c2x = contactPoint - (b2.pos + shift2);
@@ -29,7 +36,7 @@ Vec incidentVelocity(const Vec& contactPoint, const BodyMotion<Vec, Real>& b1, c
 // The same with the branch vectors taken as the radii along the normal and the translation scaled
 // by alpha = (r1 + r2) / (r1 + r2 - delta) (McNamara's remedy for granular ratcheting).
 template <typename Vec, typename Real>
-Vec incidentVelocityNoRatcheting(
+DRUMMIX_HOT_INLINE Vec incidentVelocityNoRatcheting(
         Real radius1, Real radius2, Real overlap, const Vec& normal, const BodyMotion<Vec, Real>& b1, const BodyMotion<Vec, Real>& b2, const Vec& shiftVel)
 {
 	const Real alpha = (radius1 + radius2) / (radius1 + radius2 - overlap);
@@ -46,7 +53,7 @@ template <typename Vec> struct TangentUpdate {
 };
 
 template <typename Vec, typename Real>
-TangentUpdate<Vec> tangentUpdate(const Vec& prevNormal, const Vec& newNormal, const Vec& angVel1, const Vec& angVel2, const Vec& incidentVel, Real dt)
+DRUMMIX_HOT_INLINE TangentUpdate<Vec> tangentUpdate(const Vec& prevNormal, const Vec& newNormal, const Vec& angVel1, const Vec& angVel2, const Vec& incidentVel, Real dt)
 {
 	TangentUpdate<Vec> u;
 	u.orthonormalAxis = prevNormal.cross(newNormal);
@@ -59,7 +66,7 @@ TangentUpdate<Vec> tangentUpdate(const Vec& prevNormal, const Vec& newNormal, co
 
 // Carries a tangential vector (the spring's displacement) along with the contact frame: as
 // ScGeom::rotate, first with the normal's rotation, then with the twist.
-template <typename Vec> Vec& rotateWithFrame(Vec& v, const TangentUpdate<Vec>& u)
+template <typename Vec> DRUMMIX_HOT_INLINE Vec& rotateWithFrame(Vec& v, const TangentUpdate<Vec>& u)
 {
 	v -= v.cross(u.orthonormalAxis);
 	v -= v.cross(u.twistAxis);

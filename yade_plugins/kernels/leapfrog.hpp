@@ -1,6 +1,7 @@
 // Leapfrog steps of a rigid body as YADE's NewtonIntegrator takes them for a spherical body
 // (same expressions, same order, so an integrator calling these moves bodies bit-identically).
 #pragma once
+#include "contact_kinematics.hpp" // DRUMMIX_HOT_INLINE
 #include <Eigen/Geometry>
 #include <cmath>
 
@@ -19,7 +20,7 @@ template <typename Vec, typename Real> void cundallDamp2nd(Real damping, Real dt
 
 // Rotation of a spherical body by its angular velocity w over dt: ori <- q(|w| dt, w/|w|) ori,
 // then normalised (also when w = 0, as NewtonIntegrator does).
-template <typename Real> void rotateSpherical(Eigen::Quaternion<Real>& ori, const Eigen::Matrix<Real, 3, 1>& angVel, Real dt)
+template <typename Real> DRUMMIX_HOT_INLINE void rotateSpherical(Eigen::Quaternion<Real>& ori, const Eigen::Matrix<Real, 3, 1>& angVel, Real dt)
 {
 	const Real angle2 = angVel.squaredNorm();
 	if (angle2 != 0) {
