@@ -55,6 +55,8 @@ void LeanNewtonIntegrator::action()
 	const Matrix3r R        = .5 * (dVelGrad - dVelGrad.transpose());
 	const Vector3r dSpin(-R(1, 2), R(0, 2), -R(0, 1));
 	const bool     isPeriodic = scene->isPeriodic;
+	// Zero damping scales by 1 - 0 * sign(...) = 1 exactly: the signs are not worth computing.
+	const bool damped = damping != 0;
 	if (isPeriodic && ((prevCellSize != cell.getSize())) && !math::isnan(prevCellSize[0]))
 		maxVelocitySq = (prevCellSize - cell.getSize()).squaredNorm() / pow(dt, 2);
 	else
@@ -97,13 +99,13 @@ void LeanNewtonIntegrator::action()
 				else
 					for (int i = 0; i < 3; i++)
 						if (!(blocked & State::axisDOF(i, false))) linAccel[i] += f[i] / state->mass + gravity[i];
-				if (state->isDamped) k::cundallDamp2nd(damping, dt, fluctVel, linAccel);
+				if (damped && state->isDamped) k::cundallDamp2nd(damping, dt, fluctVel, linAccel);
 			} else {
 				if (blocked == 0) linAccel = f / state->mass;
 				else
 					for (int i = 0; i < 3; i++)
 						if (!(blocked & State::axisDOF(i, false))) linAccel[i] += f[i] / state->mass;
-				if (state->isDamped) k::cundallDamp2nd(damping, dt, fluctVel, linAccel);
+				if (damped && state->isDamped) k::cundallDamp2nd(damping, dt, fluctVel, linAccel);
 				Vector3r g = Vector3r::Zero();
 				if (blocked == 0) g = gravity;
 				else
@@ -119,7 +121,7 @@ void LeanNewtonIntegrator::action()
 			else
 				for (int i = 0; i < 3; i++)
 					if (!(blocked & State::axisDOF(i, true))) angAccel[i] += m[i] / state->inertia[i];
-			if (state->isDamped) k::cundallDamp2nd(damping, dt, state->angVel, angAccel);
+			if (damped && state->isDamped) k::cundallDamp2nd(damping, dt, state->angVel, angAccel);
 			state->angVel += dt * angAccel;
 		} else if (isPeriodic && homo > 1)
 			state->vel += dt * prevVelGrad * state->vel;
