@@ -21,13 +21,14 @@ settled 1x bed along the (periodic) axis, for the scaling series.
 """
 import argparse
 import hashlib
+import math
 import os
 import statistics
 import sys
 import time
 from pathlib import Path
 
-from yade import O
+from yade import O, Vector3
 from yade.wrapper import InteractionLoop, LeanNewtonIntegrator, NewtonIntegrator, VerletInteractionLoop
 
 from drummix import materials, scene
@@ -60,10 +61,10 @@ PRESET = paper_preset(4500.0)
 
 
 def state_key(*parts) -> str:
-    """Settled states depend on the plugin binary, the scene code and the parameters."""
+    """Settled states depend on the plugin binary, the scene code, this script (the tiling) and the parameters."""
     h = hashlib.sha256()
     plugin = Path(os.environ.get("YADE_PREFIX", "")).rglob("libdrummix.so")
-    for f in [*plugin, *sorted((REPO / "scripts" / "drummix").glob("*.py"))]:
+    for f in [*plugin, Path(__file__).resolve(), *sorted((REPO / "scripts" / "drummix").glob("*.py"))]:
         h.update(f.read_bytes())
     h.update(repr((PRESET, *parts)).encode())
     return h.hexdigest()[:16]
@@ -80,8 +81,11 @@ def settled_state(factor: int) -> str:
         O.run(max(1, int(args.spin_up / O.dt)), True)
     else:
         O.load(settled_state(1))
-        spheres = [(b.state.pos, b.state.vel, b.state.angVel) for b in O.bodies if b.shape.__class__.__name__ == "Sphere"]
         L = PRESET.drum_length
+        # A periodic cell keeps unwrapped positions: a particle that crossed the period sits
+        # outside [0, L) and, tiled as it is, would overlap a neighbouring tile's particles.
+        spheres = [(Vector3(b.state.pos[0], b.state.pos[1] - math.floor(b.state.pos[1] / L) * L, b.state.pos[2]), b.state.vel, b.state.angVel)
+                   for b in O.bodies if b.shape.__class__.__name__ == "Sphere"]
         long = PRESET.with_overrides(drum_length=L * factor, n_particles=len(spheres) * factor)
         ds = scene.build(long, settle=False, axial_segments=scene.PERIODIC_AXIAL_SEGMENTS * factor)
         if len(ds.particle_ids) != len(spheres) * factor:
