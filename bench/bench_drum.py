@@ -113,12 +113,8 @@ def configure(state: str, variant: str) -> None:
         phys, law = materials.yade_mindlin_functors(PRESET.particle.restitution)
     cls = VerletInteractionLoop if variant.endswith("verlet") else InteractionLoop
     engines[i] = cls(old.geomDispatcher.functors, phys, law)
-    j = next(k for k, e in enumerate(engines) if isinstance(e, NewtonIntegrator))
-    integrator = LeanNewtonIntegrator if variant == "ours-verlet" else NewtonIntegrator
-    engines[j] = integrator(gravity=engines[j].gravity, damping=engines[j].damping, label=engines[j].label)
     O.engines = engines
-    # The collider keeps (and saves) a reference to the integrator whose displacement flag it reads.
-    next(e for e in O.engines if e.__class__.__name__ == "InsertionSortCollider").newton = engines[j]
+    scene.swap_integrator(LeanNewtonIntegrator if variant == "ours-verlet" else NewtonIntegrator)
     # Contacts cache their functors: drop them (for every variant alike) and let a full re-sort
     # find them again; the warm-up rebuilds the contact network.
     O.interactions.clear()

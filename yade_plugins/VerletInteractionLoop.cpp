@@ -253,7 +253,7 @@ VerletInteractionLoop::FacetTest VerletInteractionLoop::facetGeometry(const Entr
 	if (!facet || !sphere_[e.id2] || !s1) return FacetTest::Defer;
 	const Matrix3r facetAxisT = s1->se3.orientation.toRotationMatrix();
 	const Matrix3r facetAxis  = facetAxisT.transpose();
-	const Vector3r cl         = facetAxis * (pos_[e.id2] + shifts_[e.shift].shift2 - s1->se3.position);
+	const Vector3r cl         = facetAxis * (motion_[e.id2].pos + shifts_[e.shift].shift2 - s1->se3.position);
 	Vector3r       normal     = facet->normal;
 	Real           L          = normal.dot(cl);
 	if (L < 0) {
@@ -315,7 +315,6 @@ VerletInteractionLoop::Gathered VerletInteractionLoop::gatherBodies(bool rebuild
 			nIntrs_[id] = static_cast<int>(b->intrs.size());
 		}
 	}
-	pos_.resize(nb);
 	motion_.resize(nb);
 	dynamic_.resize(nb);
 	int changed = 0, moved = 0;
@@ -340,14 +339,13 @@ VerletInteractionLoop::Gathered VerletInteractionLoop::gatherBodies(bool rebuild
 		const shared_ptr<Body>& b = (*scene->bodies)[id];
 		if (!b) {
 			changed |= state_[id] != nullptr; // erased since the rebuild
-			pos_[id] = Vector3r::Constant(nan);
+			motion_[id].pos = Vector3r::Constant(nan);
 			continue;
 		}
 		if (b->state.get() != state_[id] || b->shape.get() != shape_[id]) {
 			changed = 1; // replaced from Python
 			continue;
 		}
-		pos_[id]     = b->state->pos;
 		motion_[id]  = Law2_ScGeom_CohHertzMindlinPhys_CohHertzMindlin::motion(*b->state);
 		dynamic_[id] = b->isDynamic();
 		if (sphere_[id]) {
@@ -359,7 +357,7 @@ VerletInteractionLoop::Gathered VerletInteractionLoop::gatherBodies(bool rebuild
 		// (only sphere pairs are left out) farther than its sweep length from refPos along an axis.
 		// Spheres moved otherwise (from Python, by another integrator) break it for a step.
 		if (sphere_[id] && b->bound) {
-			const Real d = (pos_[id] - b->bound->refPos).cwiseAbs().maxCoeff();
+			const Real d = (motion_[id].pos - b->bound->refPos).cwiseAbs().maxCoeff();
 			moved |= d != 0 && !(d < b->bound->sweepLength);
 		}
 	}
@@ -377,7 +375,6 @@ void VerletInteractionLoop::fused(Entry& e, Vector3r* forces, Vector3r* torques)
 	const auto&          m1 = motion_[e.id1];
 	const auto&          m2 = motion_[e.id2];
 	auto*                g  = static_cast<ScGeom*>(e.geom);
-	auto*                p  = static_cast<CohHertzMindlinPhys*>(e.phys);
 	const Shift&         sh = shifts_[e.shift];
 	const FusedFunctors& f  = fusedFunctors_[e.fusedFunctors];
 	const Real           r1 = radius_[e.id1], r2 = radius_[e.id2];
@@ -392,13 +389,23 @@ void VerletInteractionLoop::fused(Entry& e, Vector3r* forces, Vector3r* torques)
 	// ScGeom::precompute on an existing geometry (isNew false).
 	const Vector3r relVel = f.ss->avoidGranularRatcheting ? k::incidentVelocityNoRatcheting(r1, r2, penetrationDepth, normal, m1, m2, sh.shiftVel)
 	                                                      : k::incidentVelocity(g->contactPoint, m1, m2, sh.shift2, sh.shiftVel);
-	const auto     u      = k::tangentUpdate(g->normal, normal, m1.angVel, m2.angVel, relVel, scene->dt);
-	g->normal             = normal;
-	g->shearInc           = u.shearIncrement;
+	frameAndLaw(e, g, normal, relVel, forces, torques);
+}
+
+// The rest of ScGeom::precompute on an existing geometry (the frame change to the new normal),
+// then the law; a contact that ends goes back to the dispatchers.
+void VerletInteractionLoop::frameAndLaw(Entry& e, ScGeom* g, const Vector3r& normal, const Vector3r& relVel, Vector3r* forces, Vector3r* torques)
+{
+	const auto&  m1 = motion_[e.id1];
+	const auto&  m2 = motion_[e.id2];
+	const Shift& sh = shifts_[e.shift];
+	const auto   u  = drummix::kernels::tangentUpdate(g->normal, normal, m1.angVel, m2.angVel, relVel, scene->dt);
+	g->normal       = normal;
+	g->shearInc     = u.shearIncrement;
 	const Law2_ScGeom_CohHertzMindlinPhys_CohHertzMindlin::Pair pair {
 		e.id1, e.id2, &m1, &m2, dynamic_[e.id1] != 0, dynamic_[e.id2] != 0, nIntrs_[e.id1], nIntrs_[e.id2], sh.shift2, sh.shiftVel, forces, torques, &u
 	};
-	if (!f.law->contact(g, p, pair)) {
+	if (!fusedFunctors_[e.fusedFunctors].law->contact(g, static_cast<CohHertzMindlinPhys*>(e.phys), pair)) {
 		scene->interactions->requestErase(e.I);
 		e.kind = Kind::Full; // a potential contact again: the dispatchers take it from here
 	}
@@ -415,25 +422,15 @@ bool VerletInteractionLoop::fusedFacet(Entry& e, Vector3r* forces, Vector3r* tor
 	const auto&          m1 = motion_[e.id1];
 	const auto&          m2 = motion_[e.id2];
 	auto*                g  = static_cast<ScGeom*>(e.geom);
-	auto*                p  = static_cast<CohHertzMindlinPhys*>(e.phys);
 	const Shift&         sh = shifts_[e.shift];
 	const Real           r  = radius_[e.id2];
-	g->contactPoint         = pos_[e.id2] + sh.shift2 - (r - 0.5 * penetrationDepth) * normal;
+	g->contactPoint         = m2.pos + sh.shift2 - (r - 0.5 * penetrationDepth) * normal;
 	g->penetrationDepth     = penetrationDepth;
 	g->radius1              = 2 * r;
 	g->radius2              = r;
 	// ScGeom::precompute on an existing geometry, without the ratcheting correction (sphere pairs only).
 	const Vector3r relVel = k::incidentVelocity(g->contactPoint, m1, m2, sh.shift2, sh.shiftVel);
-	const auto     u      = k::tangentUpdate(g->normal, normal, m1.angVel, m2.angVel, relVel, scene->dt);
-	g->normal             = normal;
-	g->shearInc           = u.shearIncrement;
-	const Law2_ScGeom_CohHertzMindlinPhys_CohHertzMindlin::Pair pair {
-		e.id1, e.id2, &m1, &m2, dynamic_[e.id1] != 0, dynamic_[e.id2] != 0, nIntrs_[e.id1], nIntrs_[e.id2], sh.shift2, sh.shiftVel, forces, torques, &u
-	};
-	if (!fusedFunctors_[e.fusedFunctors].law->contact(g, p, pair)) {
-		scene->interactions->requestErase(e.I);
-		e.kind = Kind::Full;
-	}
+	frameAndLaw(e, g, normal, relVel, forces, torques);
 	return true;
 }
 
@@ -586,7 +583,7 @@ void VerletInteractionLoop::action()
 				case Kind::Candidate:
 					checked++;
 					// NaN (an erased body) fails the test and goes to the full visit, which erases.
-					if (e.reach2 - ((pos_[e.id2] + shifts_[e.shift].shift2) - pos_[e.id1]).squaredNorm() < 0) continue;
+					if (e.reach2 - ((motion_[e.id2].pos + shifts_[e.shift].shift2) - motion_[e.id1].pos).squaredNorm() < 0) continue;
 					e.kind = Kind::Full;
 					break;
 				case Kind::FusedFacet:

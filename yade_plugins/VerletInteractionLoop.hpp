@@ -59,9 +59,9 @@ private:
 	std::vector<std::pair<shared_ptr<IGeom>, shared_ptr<IPhys>>> held_;
 	void compactFused(); // see the compact attribute
 	// Per body, gathered once a step: what the candidates and fused contacts read.
-	std::vector<Vector3r> pos_;
-	// The bodies' rigid motions as the fused contacts read them: side by side, a fraction of the
-	// states' size, so they stay in cache while the contacts stream past.
+	// The bodies' rigid motions as the candidates and fused contacts read them: side by side, a
+	// fraction of the states' size, so they stay in cache while the contacts stream past (NaN
+	// positions for erased bodies).
 	std::vector<Law2_ScGeom_CohHertzMindlinPhys_CohHertzMindlin::Motion> motion_;
 	std::vector<State*>   state_;
 	std::vector<const Shape*>  shape_;
@@ -93,6 +93,7 @@ private:
 	void visit(const shared_ptr<Interaction>& I, const Matrix3r& cellHsize);
 	void fused(Entry& e, Vector3r* forces, Vector3r* torques);
 	bool fusedFacet(Entry& e, Vector3r* forces, Vector3r* torques);
+	void frameAndLaw(Entry& e, ScGeom* g, const Vector3r& normal, const Vector3r& relVel, Vector3r* forces, Vector3r* torques);
 	// With more than one thread, the fused pass sums forces and torques per thread here and adds
 	// them to scene->forces after the loop (see Law2_ScGeom_CohHertzMindlinPhys_CohHertzMindlin::Pair).
 	std::vector<std::vector<Vector3r>> threadForces_, threadTorques_;

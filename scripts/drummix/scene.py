@@ -277,6 +277,29 @@ def build(preset: DrumPreset, dt: float | None = None, settle: bool = True, coll
     return ds
 
 
+INTEGRATOR_ATTRIBUTES = ("gravity", "damping", "dampGravity", "exactAsphericalRot", "mask", "warnNoForceReset", "label")
+
+
+def swap_integrator(cls, **attrs):
+    """Replace the NewtonIntegrator (or subclass) in O.engines by a new ``cls`` with the same
+    settings (``INTEGRATOR_ATTRIBUTES``, then ``attrs``); return it. The InsertionSortCollider
+    keeps (and saves) a reference to the integrator whose displacement flag it reads: it is
+    handed the new one, else it would never be triggered again."""
+    from yade import O
+    from yade.wrapper import NewtonIntegrator
+    engines = O.engines
+    i = next(k for k, e in enumerate(engines) if isinstance(e, NewtonIntegrator))
+    new = cls(**{a: getattr(engines[i], a) for a in INTEGRATOR_ATTRIBUTES})
+    for a, v in attrs.items():
+        setattr(new, a, v)
+    engines[i] = new
+    O.engines = engines
+    for e in O.engines:
+        if e.__class__.__name__ == "InsertionSortCollider":
+            e.newton = new
+    return new
+
+
 def kinetic_energy(ds: DrumScene, rotational: bool = True) -> float:
     """Kinetic energy of the particles [J], translational and (by default) rotational."""
     from yade import O

@@ -4,6 +4,7 @@
 #include "kernels/contact_kinematics.hpp"
 #include "kernels/effective.hpp"
 #include "kernels/hertz_normal.hpp"
+#include "kernels/leapfrog.hpp"
 #include "kernels/mindlin_tangential.hpp"
 #include "kernels/rigid_rotation.hpp"
 #include "kernels/rolling_friction.hpp"
@@ -274,4 +275,37 @@ TEST(Kinematics, FrameUpdateFollowsTheNormalAndTheTwist)
 	Vec xz(0, 0, 1e-4);
 	k::rotateWithFrame(xz, k::TangentUpdate<Vec> { Vec::Zero(), Vec(dt * s, 0, 0), Vec::Zero() });
 	EXPECT_LT((xz - 1e-4 * Vec(0, -std::sin(dt * s), std::cos(dt * s))).norm(), 1e-4 * dt * s * dt * s);
+}
+
+TEST(Leapfrog, SpinAtConstantRateTurnsByRateTimesTime)
+{
+	// n steps at constant w compose to one rotation by |w| n dt about w (rotations about one axis
+	// commute); each step's quaternion is exact up to rounding, so n = 1000 steps stay within
+	// 1e-12 of the closed form.
+	const Eigen::Vector3d  w(0.3, -1.1, 2.0);
+	const double           dt = 1e-4;
+	const int              n  = 1000;
+	const Eigen::Quaterniond start(Eigen::AngleAxisd(0.7, Eigen::Vector3d(1, 1, 0).normalized()));
+	Eigen::Quaterniond     q = start;
+	for (int i = 0; i < n; ++i) k::rotateSpherical(q, w, dt);
+	const Eigen::Quaterniond exact = Eigen::Quaterniond(Eigen::AngleAxisd(w.norm() * n * dt, w.normalized())) * start;
+	EXPECT_NEAR(q.angularDistance(exact), 0.0, 1e-12);
+	// Without spin only the normalisation acts.
+	Eigen::Quaterniond s(2, 0, 0, 0);
+	k::rotateSpherical(s, Z, dt);
+	EXPECT_TRUE(s.coeffs().isApprox(Eigen::Vector4d(0, 0, 0, 1), kRound));
+}
+
+TEST(Leapfrog, CundallDampingOpposesTheChangeOfSpeed)
+{
+	// Per component: an acceleration that speeds the body up is scaled by 1 - d, one that slows
+	// it down by 1 + d; d = 0 leaves it unchanged.
+	const double dt = 1e-4, d = 0.3;
+	const Vec    v(1.0, -1.0, 0.0);
+	Vec          a(2.0, 2.0, -5.0);
+	k::cundallDamp2nd(d, dt, v, a);
+	EXPECT_TRUE(a.isApprox(Vec(2.0 * (1 - d), 2.0 * (1 + d), -5.0 * (1 - d)), kRound));
+	Vec b(2.0, 2.0, -5.0);
+	k::cundallDamp2nd(0.0, dt, v, b);
+	EXPECT_EQ(b, Vec(2.0, 2.0, -5.0));
 }

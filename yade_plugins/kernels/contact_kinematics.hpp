@@ -3,13 +3,7 @@
 // order of operations are those of YADE's ScGeom (getIncidentVel, precompute), so a fused loop
 // calling these gives bit-identical results to YADE's functor path.
 #pragma once
-
-// Called once per contact per step from a loop the compiler otherwise leaves these out of.
-#if defined(__GNUC__)
-#define DRUMMIX_HOT_INLINE inline __attribute__((always_inline))
-#else
-#define DRUMMIX_HOT_INLINE inline
-#endif
+#include "hot_inline.hpp"
 
 namespace drummix::kernels {
 

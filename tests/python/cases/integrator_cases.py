@@ -11,22 +11,6 @@ from yade.wrapper import LeanNewtonIntegrator, NewtonIntegrator
 from drummix import scene
 from drummix.presets import paper_preset
 
-COPIED = ("gravity", "damping", "dampGravity", "exactAsphericalRot", "mask", "warnNoForceReset")
-
-
-def swap_integrator(cls, **attrs):
-    engines = O.engines
-    i = next(k for k, e in enumerate(engines) if isinstance(e, NewtonIntegrator))
-    new = cls(**{a: getattr(engines[i], a) for a in COPIED})
-    for a, v in attrs.items():
-        setattr(new, a, v)
-    engines[i] = new
-    O.engines = engines
-    # The collider keeps (and saves) a reference to the integrator whose displacement flag it reads.
-    next(e for e in O.engines if e.__class__.__name__ == "InsertionSortCollider").newton = new
-    return new
-
-
 def bodies():
     return [[b.id, *b.state.pos, *b.state.vel, *b.state.angVel, *b.state.ori] for b in O.bodies]
 
@@ -52,7 +36,7 @@ def case_compare(p):
     out = {}
     for name, cls in (("newton", NewtonIntegrator), ("lean", LeanNewtonIntegrator)):
         O.load(path)
-        eng = swap_integrator(cls, **p.get("attrs", {}))
+        eng = scene.swap_integrator(cls, **p.get("attrs", {}))
         collider = next(e for e in O.engines if e.__class__.__name__ == "InsertionSortCollider")
         runs0 = collider.numAction
         O.run(p.get("steps", 200), True)
