@@ -1,8 +1,10 @@
 #include "LeanNewtonIntegrator.hpp"
+#include "CohHertzMindlin.hpp"
 #include "kernels/leapfrog.hpp"
 #include <core/Scene.hpp>
 #include <algorithm>
 #include <cmath>
+#include <limits>
 #ifdef YADE_OPENMP
 #include <omp.h>
 #endif
@@ -12,13 +14,17 @@ namespace yade {
 YADE_PLUGIN((LeanNewtonIntegrator));
 CREATE_LOGGER(LeanNewtonIntegrator);
 
-bool LeanNewtonIntegrator::leanApplies() const
+bool LeanNewtonIntegrator::leanFlags() const
 {
 	if (scene->trackEnergy || densityScaling) return false;
 #ifdef YADE_BODY_CALLBACK
 	if (!callbacks.empty()) return false;
 #endif
-	if (scene->bodies->useRedirection) return false;
+	return !scene->bodies->useRedirection;
+}
+
+bool LeanNewtonIntegrator::leanBodies() const
+{
 	for (const auto& b : *scene->bodies) {
 		if (!b) continue;
 		if (b->clumpId != Body::ID_NONE) return false; // clump or clump member
@@ -31,12 +37,28 @@ bool LeanNewtonIntegrator::leanApplies() const
 // the comments name the NewtonIntegrator function each part repeats.
 void LeanNewtonIntegrator::action()
 {
-	if (!leanApplies()) {
-		fullSteps++;
-		NewtonIntegrator::action();
-		return;
-	}
+	const auto& bodies = *scene->bodies;
+	const long  nb     = static_cast<long>(bodies.size());
+	// Body objects, flags and clumps change only from Python or unknown engines (see StepWatch).
+	const bool quiet = leanFlags() && watch_.quiet(scene, this) && refs_.size() == static_cast<size_t>(nb);
+	if (!quiet) {
+		if (!leanFlags() || !leanBodies()) {
+			watch_.forget();
+			publishedIter_ = -1;
+			fullSteps++;
+			NewtonIntegrator::action();
+			return;
+		}
+		refs_.resize(nb);
+		for (long id = 0; id < nb; id++) {
+			const Body* b = bodies[id].get();
+			refs_[id]     = b ? BodyRef { b->state.get(), b->bound.get(), mask <= 0 || b->maskCompatible(mask) } : BodyRef {};
+		}
+	} else
+		quietSteps++;
 	leanSteps++;
+	const bool publish = publish_;
+	if (publish) motion_.resize(nb);
 	namespace k = drummix::kernels;
 	scene->forces.sync();
 	if (warnNoForceReset && scene->forces.lastReset < scene->iter)
@@ -62,31 +84,32 @@ void LeanNewtonIntegrator::action()
 	else
 		maxVelocitySq = 0;
 
-	const auto&   bodies = *scene->bodies;
-	const long    nb     = static_cast<long>(bodies.size());
 	ForceContainer& forces = scene->forces;
 	Real          maxDisp = 0;
 #ifdef YADE_OPENMP
 #pragma omp parallel for schedule(static) reduction(max : maxDisp)
 #endif
 	for (long id = 0; id < nb; id++) {
-		// The bodies' objects are apart on the heap: fetch them ahead in two stages, the body
-		// first, then (once it has arrived) the objects it points to.
-		if (id + 16 < nb) __builtin_prefetch(bodies[id + 16].get());
+		// The bodies' objects are apart on the heap: fetch them ahead.
 		if (id + 8 < nb) {
-			if (const Body* a = bodies[id + 8].get()) {
-				const State* s = a->state.get();
+			if (const State* s = refs_[id + 8].state) {
 				__builtin_prefetch(&s->se3);
 				__builtin_prefetch(&s->angVel);
 				__builtin_prefetch(&s->inertia);
 				__builtin_prefetch(&s->blockedDOFs);
-				if (a->bound) __builtin_prefetch(&a->bound->refPos);
 			}
+			if (const Bound* a = refs_[id + 8].bound) __builtin_prefetch(&a->refPos);
 		}
-		const shared_ptr<Body>& b = bodies[id];
-		if (!b) continue;
-		if ((mask > 0) and not b->maskCompatible(mask)) continue;
-		State*          state = b->state.get();
+		const BodyRef& ref   = refs_[id];
+		State*         state = ref.state;
+		if (!state || !ref.integrate) {
+			if (publish) {
+				if (state) motion_[id] = Law2_ScGeom_CohHertzMindlinPhys_CohHertzMindlin::motion(*state);
+				else
+					motion_[id].pos = Vector3r::Constant(std::numeric_limits<Real>::quiet_NaN());
+			}
+			continue;
+		}
 		const Vector3r& f     = forces.getForce(static_cast<Body::id_t>(id));
 		const Vector3r& m     = forces.getTorque(static_cast<Body::id_t>(id));
 		const Vector3r  fluctVel = isPeriodic ? cell.bodyFluctuationVel(state->pos, state->vel, prevVelGrad) : state->vel;
@@ -135,13 +158,17 @@ void LeanNewtonIntegrator::action()
 		if (isPeriodic && homo) state->angVel += dSpin;
 		k::rotateSpherical(state->ori, state->angVel, dt);
 		// saveMaximaDisplacement: 0.5 (moved, within the sweep) or 2 (beyond: the collider runs)
-		if (b->bound) {
-			const Vector3r disp = state->pos - b->bound->refPos;
+		if (const Bound* bound = ref.bound) {
+			const Vector3r disp = state->pos - bound->refPos;
 			Real           d    = std::max(std::abs(disp[0]), std::max(std::abs(disp[1]), std::abs(disp[2])));
-			d                   = (!d || d < b->bound->sweepLength) ? Real(0.5) : Real(2);
+			d                   = (!d || d < bound->sweepLength) ? Real(0.5) : Real(2);
 			maxDisp             = std::max(maxDisp, d);
 		}
+		if (publish) motion_[id] = Law2_ScGeom_CohHertzMindlinPhys_CohHertzMindlin::motion(*state);
 	}
+	watch_.mark(scene, this);
+	publishedScene_ = scene;
+	publishedIter_  = publish ? scene->iter : -1;
 	maxVelocitySq = std::max(maxVelocitySq, maxDisp);
 	if (isPeriodic) {
 		prevCellSize = cell.getSize();

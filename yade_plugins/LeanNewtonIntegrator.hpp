@@ -1,26 +1,58 @@
 // NewtonIntegrator with a lean loop for the common case: standalone bodies integrated with the
 // spherical rotation rule, no energy tracing, no density scaling.
 #pragma once
+#include "StepWatch.hpp"
+#include "kernels/contact_kinematics.hpp"
 #include <pkg/dem/NewtonIntegrator.hpp>
+#include <vector>
 
 namespace yade {
 
 class LeanNewtonIntegrator : public NewtonIntegrator {
 public:
 	void action() override;
+	using Motion = drummix::kernels::BodyMotion<Vector3r, Real>;
+	// VerletInteractionLoop asks for the bodies' motions as this engine leaves them (every body,
+	// NaN positions for erased ones) and takes them in the next step instead of reading every
+	// body again; both prove with a StepWatch that nothing else changed the bodies in between.
+	void publishMotion() { publish_ = true; }
+	bool takeMotion(const Scene* s, long iter, std::vector<Motion>& into)
+	{
+		if (s != publishedScene_ || iter != publishedIter_) return false;
+		into.swap(motion_);
+		publishedIter_ = -1;
+		return true;
+	}
 
 private:
-	bool leanApplies() const; // every condition of the lean loop, checked each step
+	bool leanFlags() const;  // the conditions of the lean loop that are not per body
+	bool leanBodies() const; // and those that are: read again whenever the step is not quiet
+	// Per body, read when the step is not quiet: where its state and bound are (state null: no
+	// body), and whether it is integrated (mask); saves reading each Body every step.
+	struct BodyRef {
+		State* state     = nullptr;
+		Bound* bound     = nullptr;
+		bool   integrate = false;
+	};
+	std::vector<BodyRef> refs_;
+	StepWatch            watch_;
+	std::vector<Motion>  motion_;
+	bool                 publish_        = false;
+	const Scene*         publishedScene_ = nullptr;
+	long                 publishedIter_  = -1;
 	// clang-format off
 	YADE_CLASS_BASE_DOC_ATTRS(LeanNewtonIntegrator, NewtonIntegrator,
 		"Drop-in :yref:`NewtonIntegrator` (same attributes, same results to the last bit) whose step, when every body "
 		"is standalone (no clumps) and rotates with the spherical rule (not :yref:`aspherical<Body.aspherical>` with "
 		":yref:`exactAsphericalRot<NewtonIntegrator.exactAsphericalRot>`), energy tracing and density scaling are off, "
 		"runs one tight loop over the bodies: forces read once, the maximum-displacement flag for the collider "
-		"kept per thread in a register instead of a shared array, the bodies' objects fetched ahead. "
+		"kept per thread in a register instead of a shared array, the bodies' objects fetched ahead, and, in steps that "
+		"follow the previous one with nothing but known engines in between, the per-body conditions and the Body objects "
+		"not read again (see :yref:`quietSteps<LeanNewtonIntegrator.quietSteps>`). "
 		"Otherwise the step is NewtonIntegrator's own.",
 		((long, leanSteps, 0, (Attr::readonly | Attr::noSave), "Steps taken by the lean loop since the engine was created [count]."))
 		((long, fullSteps, 0, (Attr::readonly | Attr::noSave), "Steps left to NewtonIntegrator's own loop (a condition of the lean loop not met) [count]."))
+		((long, quietSteps, 0, (Attr::readonly | Attr::noSave), "Of :yref:`leanSteps<LeanNewtonIntegrator.leanSteps>`, those that followed the previous one with nothing but known engines in between (no Python, no unknown engine, no periodic engine firing; see StepWatch), so the per-body conditions and the bodies' objects were not read again [count]."))
 	);
 	// clang-format on
 	DECLARE_LOGGER;

@@ -1,5 +1,7 @@
 #include "VerletInteractionLoop.hpp"
 #include "CohHertzMindlin.hpp"
+#include "DrumRotationEngine.hpp"
+#include "LeanNewtonIntegrator.hpp"
 #include <core/Scene.hpp>
 #include <pkg/common/InsertionSortCollider.hpp>
 #include <pkg/common/Facet.hpp>
@@ -110,11 +112,42 @@ bool VerletInteractionLoop::canUseVerlet()
 	return found && collider_ != nullptr && !collider_->dead;
 }
 
-bool VerletInteractionLoop::listsStale() const
+// In a quiet step the container changed only if the collider ran.
+bool VerletInteractionLoop::listsStale(bool quiet) const
 {
 	return keyScene_ != scene || keyIter_ + 1 != scene->iter || keyFuse_ != fuse || !sameDetectionFactors() || keyColliderRuns_ != collider_->numAction
 	        || keyBodies_ != scene->bodies->size() || keyFunctors_ != functorCount(*this) || (scene->isPeriodic && keyHSize_ != scene->cell->hSize)
-	        || !sameInteractions();
+	        || (!quiet && !sameInteractions());
+}
+
+// In a quiet step the bodies moved only in the integrator's step and in DrumRotationEngines: take
+// the motions the integrator left (if it is the only one, and comes after this engine, so it
+// wrote them in the previous iteration) and read the drum engines' bodies again. Asks the
+// integrator for the next step's motions either way.
+bool VerletInteractionLoop::takeMotion(bool quiet)
+{
+	LeanNewtonIntegrator* lean = nullptr;
+	int                   integrators = 0;
+	bool                  after       = false, leanAfter = false;
+	for (const auto& e : scene->engines) {
+		if (e.get() == this) after = true;
+		if (!e || e->dead || !dynamic_cast<const NewtonIntegrator*>(e.get())) continue;
+		integrators++;
+		if (typeid(*e) == typeid(LeanNewtonIntegrator)) {
+			lean      = static_cast<LeanNewtonIntegrator*>(e.get());
+			leanAfter = after;
+		}
+	}
+	if (integrators != 1 || !lean || !leanAfter) return false;
+	lean->publishMotion();
+	// Outside a quiet step the cached states may be gone (bodies erased from Python).
+	if (!quiet || !lean->takeMotion(scene, scene->iter - 1, motion_) || motion_.size() != scene->bodies->size()) return false;
+	for (const auto& e : scene->engines) {
+		if (!e || e->dead || typeid(*e) != typeid(DrumRotationEngine)) continue;
+		for (const Body::id_t id : static_cast<const DrumRotationEngine*>(e.get())->ids)
+			if (id >= 0 && static_cast<size_t>(id) < state_.size() && state_[id]) motion_[id] = Law2_ScGeom_CohHertzMindlinPhys_CohHertzMindlin::motion(*state_[id]);
+	}
+	return true;
 }
 
 // Erasing one interaction and creating another keeps the count: compare the container itself.
@@ -503,6 +536,7 @@ void VerletInteractionLoop::action()
 {
 	if (!canUseVerlet()) {
 		keyScene_ = nullptr; // lists are rebuilt when the Verlet path resumes
+		watch_.forget();
 		InteractionLoop::action();
 		nVisited = scene->interactions->size();
 		nChecked = 0;
@@ -519,14 +553,22 @@ void VerletInteractionLoop::action()
 #ifdef YADE_OPENMP
 	threads = ompThreads > 0 ? std::min(ompThreads, omp_get_max_threads()) : omp_get_max_threads();
 #endif
-	const bool stale = listsStale();
+	const bool quiet = watch_.quiet(scene, this);
+	const bool stale = listsStale(quiet);
 	if (stale) rebuild(true);
-	keyIter_             = scene->iter;
-	const Gathered found = gatherBodies(stale, threads);
-	if (found.changed || (found.moved && nSkipped > 0)) {
-		rebuild(!found.moved); // a moved body: check every potential sphere pair this step
-		gatherBodies(true, threads);
+	keyIter_ = scene->iter;
+	if (takeMotion(quiet && !stale)) motionSteps++;
+	else {
+		const Gathered found = gatherBodies(stale, threads);
+		if (found.changed || (found.moved && nSkipped > 0)) {
+			rebuild(!found.moved); // a moved body: check every potential sphere pair this step
+			gatherBodies(true, threads);
+		}
 	}
+	quietSteps += quiet;
+	// Fused entries whose interaction was reset (erased from Python, by another engine) go to the
+	// full visit, as InteractionLoop sees them; in a quiet step nothing else has touched them.
+	const bool guard = !quiet;
 
 	const Matrix3r cellHsize = scene->isPeriodic ? scene->cell->hSize : Matrix3r::Zero();
 	for (auto& sh : shifts_)
@@ -567,13 +609,11 @@ void VerletInteractionLoop::action()
 		for (long i = 0; i < n; i++) {
 			// Fused and facet entries read one field of the interaction (is it still this contact? is it
 			// real?): fetch it ahead, the objects are scattered on the heap.
-			if (i + 16 < n && entries_[i + 16].readsI) __builtin_prefetch(&entries_[i + 16].I->geom);
+			if (i + 16 < n && entries_[i + 16].readsI && (guard || entries_[i + 16].kind == Kind::Facet)) __builtin_prefetch(&entries_[i + 16].I->geom);
 			Entry& e = entries_[i];
 			switch (e.kind) {
 				case Kind::Fused:
-					// Entries whose interaction was reset (erased from Python, by another engine) go to
-					// the full visit, as InteractionLoop sees them.
-					if (e.I->geom.get() == e.geom && e.I->phys.get() == e.phys) {
+					if (!guard || (e.I->geom.get() == e.geom && e.I->phys.get() == e.phys)) {
 						nfused++;
 						fused(e, forces, torques);
 						continue;
@@ -587,7 +627,7 @@ void VerletInteractionLoop::action()
 					e.kind = Kind::Full;
 					break;
 				case Kind::FusedFacet:
-					if (e.I->geom.get() == e.geom && e.I->phys.get() == e.phys && fusedFacet(e, forces, torques)) {
+					if ((!guard || (e.I->geom.get() == e.geom && e.I->phys.get() == e.phys)) && fusedFacet(e, forces, torques)) {
 						nfused++;
 						nfacets++;
 						continue;
@@ -616,6 +656,7 @@ void VerletInteractionLoop::action()
 	nFusedFacets = nfacets;
 	nVisited = visited;
 	nChecked = checked;
+	watch_.mark(scene, this);
 }
 
 } // namespace yade

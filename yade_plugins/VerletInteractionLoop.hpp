@@ -1,6 +1,7 @@
 // InteractionLoop with a Verlet list for sphere-sphere pairs that are only potential contacts.
 #pragma once
 #include "CohHertzMindlin.hpp"
+#include "StepWatch.hpp"
 #include <core/InteractionLoop.hpp>
 #include <memory>
 #include <vector>
@@ -14,6 +15,7 @@ class Shape;
 class Ig2_Sphere_Sphere_ScGeom;
 class Ig2_Facet_Sphere_ScGeom;
 class Law2_ScGeom_CohHertzMindlinPhys_CohHertzMindlin;
+class LeanNewtonIntegrator;
 
 class VerletInteractionLoop : public InteractionLoop {
 public:
@@ -81,7 +83,9 @@ private:
 	std::vector<std::pair<const Ig2_Sphere_Sphere_ScGeom*, Real>> detectionFactors_;
 
 	bool canUseVerlet();
-	bool listsStale() const;
+	bool listsStale(bool quiet) const;
+	StepWatch watch_; // a quiet step keeps the previous step's reads of bodies and interactions
+	bool      takeMotion(bool quiet); // the bodies' motions from LeanNewtonIntegrator, if it is the only integrator
 	bool sameDetectionFactors() const;
 	bool sameInteractions() const;
 	void rebuild(bool skipFar);
@@ -130,6 +134,8 @@ private:
 		((long, nChecked, 0, (Attr::readonly | Attr::noSave), "Potential sphere-sphere contacts checked against the position array in the last step [count]."))
 		((long, nSkipped, 0, (Attr::readonly | Attr::noSave), "Potential contacts left out of the list at the last rebuild, as out of reach until the next collider run [count]."))
 		((long, nRebuilds, 0, (Attr::readonly | Attr::noSave), "Times the list was rebuilt [count]."))
+		((long, quietSteps, 0, (Attr::readonly | Attr::noSave), "Steps on the Verlet path that followed the previous one with nothing but known engines in between (no Python, no unknown engine, no periodic engine such as PyRunner firing; see StepWatch): the container was not compared with the list, fused contacts were not checked for resets, and the bodies' flags, radii and objects were not read again [count]."))
+		((long, motionSteps, 0, (Attr::readonly | Attr::noSave), "Of :yref:`quietSteps<VerletInteractionLoop.quietSteps>`, those that took the bodies' motions as :yref:`LeanNewtonIntegrator` (the only integrator, after this engine) left them, instead of reading every body; the bodies of a :yref:`DrumRotationEngine` are read again [count]."))
 	);
 	// clang-format on
 	DECLARE_LOGGER;

@@ -150,8 +150,19 @@ def test_exact_comparison_sees_a_change_of_summation_order(yade_case):
     assert r["plain"]["fn_abs"] == pytest.approx(r["plain+sorted"]["fn_abs"], rel=1e-9)
 
 
+def assert_between_runs_path(v, plain, count_every, runs):
+    """With the per-step counter, the Verlet path was used (assert_verlet_path_used). Without it,
+    every step but the first of each of the runs (O.run calls) was quiet."""
+    if count_every:
+        assert_verlet_path_used(v, plain)
+    else:
+        assert v["quietSteps"] == STEPS - runs, (v["quietSteps"], runs)
+        assert v["counters"]["steps"] == 0
+
+
 # --- 4. erasure from Python ---------------------------------------------------------------------
-def test_erasing_interactions_between_runs_periodic(yade_case):
+@pytest.mark.parametrize("count_every", [1, 0])
+def test_erasing_interactions_between_runs_periodic(yade_case, count_every):
     """Periodic drum. After 100 steps, three real sphere-sphere contacts, two real sphere-facet
     contacts and three potential sphere-sphere pairs are erased with O.interactions.erase, which
     resets them in place without changing the container's size. After 200 steps the first three
@@ -160,26 +171,28 @@ def test_erasing_interactions_between_runs_periodic(yade_case):
     interactions Python had reset, and re-created them as InteractionLoop did. (Erasing bodies is
     tested aperiodic only. In this YADE, erasing the two particles with the most contacts after
     200 steps of this drum made InsertionSortCollider::insertionSortPeri hang about 12 steps
-    later, with InteractionLoop too.)"""
+    later, with InteractionLoop too.) Also without the per-step counter (count_every=0), where
+    the steps within a run are quiet (StepWatch) and the erasures land between runs."""
     plan = [[100, dict(contacts=3, facet_contacts=2, potential=3)], [200, dict(contacts=3)]]
-    r = runs(yade_case, "drum_periodic", ["plain", "verlet"], between=plan)
+    r = runs(yade_case, "drum_periodic", ["plain", "verlet"], between=plan, count_every=count_every)
     plain, v = r["plain"], r["verlet"]
     assert v["erased"] == plain["erased"]
     assert [len(e["interactions"]) for e in v["erased"]] == [8, 3]
     assert_identical(plain, v)
     assert v["reformed"] == plain["reformed"] > 0
-    assert_verlet_path_used(v, plain)
+    assert_between_runs_path(v, plain, count_every, runs=3)
 
 
-def test_erasing_interactions_and_bodies_between_runs_aperiodic(yade_case):
+@pytest.mark.parametrize("count_every", [1, 0])
+def test_erasing_interactions_and_bodies_between_runs_aperiodic(yade_case, count_every):
     """Box. After 100 steps the same interactions as in the periodic test are erased. After 200
     steps the two particles with the most real contacts are erased with O.bodies.erase, which
     erases their interactions and reorders the container. Nothing crashes, and the results are
     exactly InteractionLoop's. The body erasure rebuilt the lists without a collider run: there is
     one more rebuild than collider runs (deterministic here, since the collider does not run at
-    step 201)."""
+    step 201). With and without the per-step counter, as above."""
     plan = [[100, dict(contacts=3, facet_contacts=2, potential=3)], [200, dict(bodies=2)]]
-    r = runs(yade_case, "box", ["plain", "verlet"], between=plan)
+    r = runs(yade_case, "box", ["plain", "verlet"], between=plan, count_every=count_every)
     plain, v = r["plain"], r["verlet"]
     assert v["erased"] == plain["erased"]
     assert len(v["erased"][0]["interactions"]) == 8 and len(v["erased"][1]["bodies"]) == 2
@@ -187,7 +200,10 @@ def test_erasing_interactions_and_bodies_between_runs_aperiodic(yade_case):
     erased_ids = set(v["erased"][1]["bodies"])
     assert not erased_ids & {row[0] for row in v["bodies"]}
     assert v["nRebuilds"] == v["collider_runs"] + 1, (v["nRebuilds"], v["collider_runs"])
-    assert v["counters"]["checked"] > 0 and v["counters"]["visited"] < v["counters"]["container"]
+    if count_every:
+        assert v["counters"]["checked"] > 0 and v["counters"]["visited"] < v["counters"]["container"]
+    else:
+        assert_between_runs_path(v, plain, count_every, runs=3)
 
 
 # --- 5. no facet-facet pairs in the drum --------------------------------------------------------
@@ -217,10 +233,11 @@ def test_negative_interaction_detection_factor(yade_case):
     assert_identical(r["plain"], r["verlet"])
 
 
-def test_grow_particles_between_runs(yade_case):
+@pytest.mark.parametrize("count_every", [1, 0])
+def test_grow_particles_between_runs(yade_case, count_every):
     """utils.growParticles(1.04) after 100 steps (radius + 0.14 mm against a sweep of 0.875 mm).
     The results must be exactly InteractionLoop's."""
-    r = runs(yade_case, "box", ["plain", "verlet"], between=[[100, dict(grow=1.04)]])
+    r = runs(yade_case, "box", ["plain", "verlet"], between=[[100, dict(grow=1.04)]], count_every=count_every)
     assert_identical(r["plain"], r["verlet"])
 
 
@@ -231,21 +248,23 @@ def test_dead_collider(yade_case):
     assert_identical(r["plain"], r["verlet"])
 
 
-def test_sphere_moved_from_python_between_runs(yade_case):
+@pytest.mark.parametrize("count_every", [1, 0])
+def test_sphere_moved_from_python_between_runs(yade_case, count_every):
     """A sphere moved 2 mm (over twice its sweep length) from Python between runs: the collider
     only notices after the next step's integration, while InteractionLoop already tests the
     existing potential pairs; the Verlet list must check every pair for that step. The results
     must be exactly InteractionLoop's."""
-    r = runs(yade_case, "box", ["plain", "verlet"], between=[[100, dict(teleport=0.002)]])
+    r = runs(yade_case, "box", ["plain", "verlet"], between=[[100, dict(teleport=0.002)]], count_every=count_every)
     assert_identical(r["plain"], r["verlet"])
     # the move was seen: one list without skipping beyond the collider's own runs
     assert r["verlet"]["nRebuilds"] > r["verlet"]["collider_runs"], (r["verlet"]["nRebuilds"], r["verlet"]["collider_runs"])
 
 
-def test_interactions_created_from_python_between_runs(yade_case):
+@pytest.mark.parametrize("count_every", [1, 0])
+def test_interactions_created_from_python_between_runs(yade_case, count_every):
     """utils.createInteraction on potential pairs replaces them at the container's end: its size
     stays, its order does not. The results must be exactly InteractionLoop's."""
-    r = runs(yade_case, "box", ["plain", "verlet"], between=[[100, dict(create=3)]])
+    r = runs(yade_case, "box", ["plain", "verlet"], between=[[100, dict(create=3)]], count_every=count_every)
     assert_identical(r["plain"], r["verlet"])
     assert r["verlet"]["nRebuilds"] > r["verlet"]["collider_runs"], (r["verlet"]["nRebuilds"], r["verlet"]["collider_runs"])
 
@@ -270,6 +289,59 @@ def test_two_threads_agree_with_interaction_loop(tmp_path):
     assert A.shape == B.shape and np.array_equal(A[:, 0], B[:, 0])
     assert float(np.abs(A[:, 1:4] - B[:, 1:4]).max()) < 1e-12
     assert r["verlet"]["counters"]["fused"] > 0 and r["verlet"]["counters"]["checked"] > 0  # the Verlet path ran
+
+
+# --- 6. quiet steps ----------------------------------------------------------------------------
+@pytest.mark.parametrize("scene", ["drum_periodic", "box"])
+def test_quiet_steps_are_bitwise_interaction_loop(yade_case, scene):
+    """Without the per-step counter (a PyRunner), each step of a run but its first follows the
+    previous one with only engines StepWatch knows in between: the loop then does not compare the
+    container with its list, check fused contacts for resets or read the bodies' flags and objects
+    again, and in the drum (LeanNewtonIntegrator) takes the bodies' motions from the integrator.
+    The results are exactly InteractionLoop's. Counts: quietSteps = STEPS - 1 (O.run starts a new
+    run thread); motionSteps = the quiet steps without a collider run (then the list is rebuilt
+    and every body read), in the drum only (the box has NewtonIntegrator, which publishes none);
+    the lean integrator's quiet steps are STEPS - 1 next to either loop."""
+    r = runs(yade_case, scene, ["plain", "verlet"], count_every=0)
+    plain, v = r["plain"], r["verlet"]
+    assert_identical(plain, v)
+    assert v["quietSteps"] == STEPS - 1, v["quietSteps"]
+    if scene == "drum_periodic":
+        assert v["integrator"] == "LeanNewtonIntegrator"
+        assert 0 <= STEPS - 1 - v["collider_runs"] <= v["motionSteps"] <= STEPS - v["collider_runs"], (v["motionSteps"], v["collider_runs"])
+        assert plain["integrator_quiet"] == v["integrator_quiet"] == STEPS - 1
+    else:
+        assert v["integrator"] == "NewtonIntegrator" and v["motionSteps"] == 0
+
+
+@pytest.mark.parametrize("change", [{"kick": 37}, {"translate": 0.05}])
+def test_changes_within_a_run_end_quiet_steps(yade_case, change):
+    """Bodies changed within a run: a PyRunner (after the integrator) kicking a sphere's velocity
+    and spin every 37 steps, or a TranslationEngine (unknown to StepWatch) driving a sphere. The
+    step after each firing of the PyRunner is not quiet, and no step is with the unknown engine;
+    the results are exactly InteractionLoop's. The changes matter: without them the run ends
+    more than 1e-6 (m, m/s, rad/s) elsewhere, so a loop that kept the integrator's motions over
+    them would fail the comparison."""
+    r = runs(yade_case, "drum_periodic", ["plain", "verlet", "verlet+again"], count_every=0, **change)
+    plain, v = r["plain"], r["verlet"]
+    assert_identical(plain, v)
+    if "kick" in change:
+        firings = STEPS // 37
+        assert 0 < v["quietSteps"] <= STEPS - 1 - firings, v["quietSteps"]
+    else:
+        assert v["quietSteps"] == 0 and v["motionSteps"] == 0 and v["integrator_quiet"] == 0
+    control = runs(yade_case, "drum_periodic", ["verlet"], count_every=0)["verlet"]
+    assert difference(control, v) > 1e-6
+
+
+def test_steps_from_python_are_never_quiet(yade_case):
+    """O.step() from Python (here 300 of them, with a sphere moved 2 mm after 100): Python may run
+    between any two steps, so none is quiet; the results are exactly InteractionLoop's."""
+    r = runs(yade_case, "drum_periodic", ["plain", "verlet"], count_every=0, stepwise=True,
+             between=[[100, dict(teleport=0.002)]])
+    plain, v = r["plain"], r["verlet"]
+    assert_identical(plain, v)
+    assert v["quietSteps"] == 0 and v["motionSteps"] == 0 and v["integrator_quiet"] == 0
 
 
 @pytest.mark.parametrize("compact", [True, False])

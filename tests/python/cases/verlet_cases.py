@@ -13,7 +13,7 @@ import tempfile
 
 from yade import Vector3, O, geom, pack, utils
 from yade.wrapper import (Bo1_Facet_Aabb, Bo1_Sphere_Aabb, ForceResetter, InsertionSortCollider, InteractionLoop,
-                          NewtonIntegrator, PyRunner, SumIntrForcesCb)
+                          NewtonIntegrator, PyRunner, SumIntrForcesCb, TranslationEngine)
 
 from drummix import materials, scene
 from drummix.presets import ParticleMaterial, paper_preset
@@ -78,11 +78,13 @@ def collider_index():
     return [k for k, e in enumerate(O.engines) if isinstance(e, InsertionSortCollider)][0]
 
 
-def set_up(spec):
+def set_up(spec, count_every=1):
     """spec = kind[+mod...]: kind 'plain' (YADE's InteractionLoop with the saved loop's functor
     objects), 'verlet' (the saved VerletInteractionLoop) or 'verlet_off' (it, with verlet=False);
     mods: 'collider_after', 'sorted' (loopOnSortedInteractions), 'callback' (SumIntrForcesCb),
-    'nofuse' (fuse=False), 'nocompact' (compact=False), 'again' (none: the same spec run twice)."""
+    'nofuse' (fuse=False), 'nocompact' (compact=False), 'again' (none: the same spec run twice).
+    The per-step counters are a PyRunner firing every count_every steps (0: none); a firing
+    PyRunner is Python between two steps, so no step after it is quiet (StepWatch)."""
     kind, *mods = spec.split("+")
     engines = list(O.engines)
     k = loop_index()
@@ -114,7 +116,8 @@ def set_up(spec):
         else:
             raise ValueError(m)
     # Counters after the integrator, once per step: what this step's loop visited and checked.
-    engines.append(PyRunner(iterPeriod=1, command="_verlet_count()"))
+    if count_every:
+        engines.append(PyRunner(iterPeriod=count_every, command="_verlet_count()"))
     O.engines = engines
     return loop
 
@@ -215,9 +218,33 @@ def between(plan):
     return done
 
 
+def kick():
+    """From a PyRunner, mid-run: the sphere with the lowest id gets a velocity kick (x) and a spin,
+    so contacts must see the new motion in the next step."""
+    j = min(b.id for b in O.bodies if b and b.shape.__class__.__name__ == "Sphere")
+    s = O.bodies[j].state
+    s.vel = s.vel + Vector3(0.3, 0, 0)
+    s.angVel = s.angVel + Vector3(0, 0, 50.0)
+
+
+def in_run_changes(p):
+    """Engines that change bodies during a run: p["kick"] a PyRunner calling kick() every that many
+    steps (after the integrator, so the change lands between two steps); p["translate"] a
+    TranslationEngine (unknown to StepWatch) driving the sphere with the highest id along x."""
+    engines = list(O.engines)
+    if p.get("kick"):
+        builtins._verlet_kick = kick
+        engines.append(PyRunner(iterPeriod=p["kick"], command="_verlet_kick()"))
+    if p.get("translate"):
+        j = max(b.id for b in O.bodies if b and b.shape.__class__.__name__ == "Sphere")
+        engines.insert(1, TranslationEngine(ids=[j], velocity=p["translate"], translationAxis=(1, 0, 0)))
+    O.engines = engines
+
+
 def run_one(p, path, spec):
     O.load(path)
-    loop = set_up(spec)
+    loop = set_up(spec, p.get("count_every", 1))
+    in_run_changes(p)
     if p.get("energy"):
         O.trackEnergy = True
     if "detection_factor" in p:  # set in every run the same way, as YADE scripts do after the first step
@@ -229,11 +256,12 @@ def run_one(p, path, spec):
     start_real = {(i.id1, i.id2) for i in O.interactions if i.isReal}
     erased = []
     done = 0
+    advance = (lambda n: [O.step() for _ in range(n)]) if p.get("stepwise") else (lambda n: O.run(n, True))
     for at, plan in p.get("between", []):
-        O.run(at - done, True)
+        advance(at - done)
         done = at
         erased.append(between(plan))
-    O.run(p["steps"] - done, True)
+    advance(p["steps"] - done)
     rows, fn_sum, fn_abs = contact_state()
     end_real = {(r[0], r[1]) for r in rows}
     reformed = sum(1 for e in erased for a, b in e["interactions"] if (a, b) in end_real or (b, a) in end_real)
@@ -245,7 +273,11 @@ def run_one(p, path, spec):
         out["energy"] = {k: v for k, v in O.energy.items()}
     if hasattr(loop, "nRebuilds"):
         out.update(nRebuilds=loop.nRebuilds, nSkipped=loop.nSkipped, nChecked=loop.nChecked, nVisited=loop.nVisited,
-                   verlet=loop.verlet, fuse=getattr(loop, "fuse", None))
+                   verlet=loop.verlet, fuse=getattr(loop, "fuse", None), quietSteps=loop.quietSteps,
+                   motionSteps=loop.motionSteps)
+    integrator = next(e for e in O.engines if isinstance(e, NewtonIntegrator))
+    out.update(integrator=type(integrator).__name__, integrator_quiet=getattr(integrator, "quietSteps", None),
+               integrator_lean=getattr(integrator, "leanSteps", None))
     return out
 
 

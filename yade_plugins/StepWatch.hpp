@@ -1,0 +1,38 @@
+// Whether anything can have changed the bodies or the interactions, other than in known ways,
+// between two calls of an engine that keeps what it read from them.
+#pragma once
+#include <core/Engine.hpp>
+#include <core/Scene.hpp>
+#include <cstdint>
+#include <vector>
+
+namespace yade {
+
+class PeriodicEngine;
+
+// An engine calls quiet() at the start of its step and mark() at the end. quiet() is true only if
+// this call comes in the iteration after the marked one, in the same continuous run of the
+// simulation thread (Python runs between O.run calls, in O.step, or in engines: not in a run's
+// own thread between its steps), and every other engine of O.engines is either one that changes
+// neither body objects, flags nor the interaction container (ForceResetter, InsertionSortCollider,
+// whose runs the loop counts itself, the interaction loops, the integrators, DrumRotationEngine),
+// dead, or a PeriodicEngine (PyRunner, recorders) that has not fired since the mark. Anything else
+// (an unknown engine, Python, a loaded scene) makes the next step read everything again.
+class StepWatch {
+public:
+	bool quiet(const Scene* scene, const Engine* self) const;
+	void mark(const Scene* scene, const Engine* self);
+	void forget() { scene_ = nullptr; }
+	// Nonzero and unique to the current run of the simulation thread; 0 outside a continuous run
+	// (O.step, a single step from the GUI).
+	static uint64_t runToken();
+
+private:
+	const Scene* scene_ = nullptr;
+	long         iter_  = -1;
+	uint64_t     token_ = 0;
+	size_t       engines_ = 0;
+	std::vector<std::pair<const PeriodicEngine*, long>> periodic_; // and their nDone at the mark
+};
+
+} // namespace yade
