@@ -2,9 +2,11 @@
 #include "CohHertzMindlin.hpp"
 #include "kernels/leapfrog.hpp"
 #include <core/Scene.hpp>
+#include <pkg/common/InsertionSortCollider.hpp>
 #include <algorithm>
 #include <cmath>
 #include <limits>
+#include <typeinfo>
 #ifdef YADE_OPENMP
 #include <omp.h>
 #endif
@@ -33,6 +35,36 @@ bool LeanNewtonIntegrator::leanBodies() const
 	return true;
 }
 
+void LeanNewtonIntegrator::readBodies()
+{
+	const auto& bodies = *scene->bodies;
+	refs_.assign(bodies.size(), BodyRef {});
+	for (size_t id = 0; id < bodies.size(); id++) {
+		const Body* b = bodies[id].get();
+		if (!b) continue;
+		BodyRef& r  = refs_[id];
+		State*   s  = b->state.get();
+		r.state     = s;
+		r.bound     = b->bound.get();
+		r.inertia   = s->inertia;
+		r.minInertia = s->inertia.minCoeff();
+		r.mass      = s->mass;
+		r.blocked   = s->blockedDOFs;
+		r.isDamped  = s->isDamped;
+		r.integrate = mask <= 0 || b->maskCompatible(mask);
+	}
+	readBounds();
+}
+
+void LeanNewtonIntegrator::readBounds()
+{
+	for (auto& r : refs_)
+		if (r.bound) {
+			r.refPos      = r.bound->refPos;
+			r.sweepLength = r.bound->sweepLength;
+		}
+}
+
 // NewtonIntegrator::action for standalone bodies, line by line (same arithmetic, same order);
 // the comments name the NewtonIntegrator function each part repeats.
 void LeanNewtonIntegrator::action()
@@ -49,13 +81,22 @@ void LeanNewtonIntegrator::action()
 			NewtonIntegrator::action();
 			return;
 		}
-		refs_.resize(nb);
-		for (long id = 0; id < nb; id++) {
-			const Body* b = bodies[id].get();
-			refs_[id]     = b ? BodyRef { b->state.get(), b->bound.get(), mask <= 0 || b->maskCompatible(mask) } : BodyRef {};
-		}
-	} else
+		readBodies();
+	} else {
 		quietSteps++;
+		// Bounds change at the collider's runs (InsertionSortCollider counts them); without one
+		// known collider they are read every step.
+		const Engine* collider = nullptr;
+		long          runs     = -1;
+		for (const auto& e : scene->engines)
+			if (e && typeid(*e) == typeid(InsertionSortCollider)) {
+				runs     = collider ? -1 : static_cast<const InsertionSortCollider&>(*e).numAction;
+				collider = e.get();
+			}
+		if (runs < 0 || collider != boundsCollider_ || runs != boundsRuns_) readBounds();
+		boundsCollider_ = collider;
+		boundsRuns_     = runs;
+	}
 	leanSteps++;
 	const bool publish = publish_;
 	if (publish) motion_.resize(nb);
@@ -90,45 +131,45 @@ void LeanNewtonIntegrator::action()
 #pragma omp parallel for schedule(static) reduction(max : maxDisp)
 #endif
 	for (long id = 0; id < nb; id++) {
-		// The bodies' objects are apart on the heap: fetch them ahead.
-		if (id + 8 < nb) {
+		// The states are apart on the heap: fetch them ahead (the lines of the motion).
+		if (id + 8 < nb)
 			if (const State* s = refs_[id + 8].state) {
 				__builtin_prefetch(&s->se3);
 				__builtin_prefetch(&s->angVel);
-				__builtin_prefetch(&s->inertia);
-				__builtin_prefetch(&s->blockedDOFs);
 			}
-			if (const Bound* a = refs_[id + 8].bound) __builtin_prefetch(&a->refPos);
-		}
 		const BodyRef& ref   = refs_[id];
 		State*         state = ref.state;
 		if (!state || !ref.integrate) {
 			if (publish) {
-				if (state) motion_[id] = Law2_ScGeom_CohHertzMindlinPhys_CohHertzMindlin::motion(*state);
+				if (state) motion_[id] = { state->se3.position, state->vel, state->angVel, ref.minInertia };
 				else
 					motion_[id].pos = Vector3r::Constant(std::numeric_limits<Real>::quiet_NaN());
 			}
 			continue;
 		}
-		const Vector3r& f     = forces.getForce(static_cast<Body::id_t>(id));
-		const Vector3r& m     = forces.getTorque(static_cast<Body::id_t>(id));
-		const Vector3r  fluctVel = isPeriodic ? cell.bodyFluctuationVel(state->pos, state->vel, prevVelGrad) : state->vel;
-		const unsigned  blocked  = state->blockedDOFs;
+		Vector3r&       pos      = state->se3.position;
+		Vector3r&       vel      = state->vel;
+		Vector3r&       angVel   = state->angVel;
+		const Vector3r& f        = forces.getForce(static_cast<Body::id_t>(id));
+		const Vector3r& m        = forces.getTorque(static_cast<Body::id_t>(id));
+		const Vector3r  fluctVel = isPeriodic ? cell.bodyFluctuationVel(pos, vel, prevVelGrad) : vel;
+		const unsigned  blocked  = ref.blocked;
+		const Real      mass     = ref.mass;
 		if (blocked != State::DOF_ALL) {
 			// computeAccel / computeAccelWithoutGravity + addGravity, cundallDamp2nd
 			Vector3r linAccel = Vector3r::Zero();
 			if (dampGravity) {
-				if (blocked == 0) linAccel = f / state->mass + gravity;
+				if (blocked == 0) linAccel = f / mass + gravity;
 				else
 					for (int i = 0; i < 3; i++)
-						if (!(blocked & State::axisDOF(i, false))) linAccel[i] += f[i] / state->mass + gravity[i];
-				if (damped && state->isDamped) k::cundallDamp2nd(damping, dt, fluctVel, linAccel);
+						if (!(blocked & State::axisDOF(i, false))) linAccel[i] += f[i] / mass + gravity[i];
+				if (damped && ref.isDamped) k::cundallDamp2nd(damping, dt, fluctVel, linAccel);
 			} else {
-				if (blocked == 0) linAccel = f / state->mass;
+				if (blocked == 0) linAccel = f / mass;
 				else
 					for (int i = 0; i < 3; i++)
-						if (!(blocked & State::axisDOF(i, false))) linAccel[i] += f[i] / state->mass;
-				if (damped && state->isDamped) k::cundallDamp2nd(damping, dt, fluctVel, linAccel);
+						if (!(blocked & State::axisDOF(i, false))) linAccel[i] += f[i] / mass;
+				if (damped && ref.isDamped) k::cundallDamp2nd(damping, dt, fluctVel, linAccel);
 				Vector3r g = Vector3r::Zero();
 				if (blocked == 0) g = gravity;
 				else
@@ -136,35 +177,35 @@ void LeanNewtonIntegrator::action()
 						if (!(blocked & State::axisDOF(i, false))) g[i] = gravity[i];
 				linAccel += g;
 			}
-			if (isPeriodic && homo > 1) linAccel += prevVelGrad * state->vel;
-			state->vel += dt * linAccel;
+			if (isPeriodic && homo > 1) linAccel += prevVelGrad * vel;
+			vel += dt * linAccel;
 			// computeAngAccel, cundallDamp2nd
 			Vector3r angAccel = Vector3r::Zero();
-			if (blocked == 0) angAccel = m.cwiseQuotient(state->inertia);
+			if (blocked == 0) angAccel = m.cwiseQuotient(ref.inertia);
 			else
 				for (int i = 0; i < 3; i++)
-					if (!(blocked & State::axisDOF(i, true))) angAccel[i] += m[i] / state->inertia[i];
-			if (damped && state->isDamped) k::cundallDamp2nd(damping, dt, state->angVel, angAccel);
-			state->angVel += dt * angAccel;
+					if (!(blocked & State::axisDOF(i, true))) angAccel[i] += m[i] / ref.inertia[i];
+			if (damped && ref.isDamped) k::cundallDamp2nd(damping, dt, angVel, angAccel);
+			angVel += dt * angAccel;
 		} else if (isPeriodic && homo > 1)
-			state->vel += dt * prevVelGrad * state->vel;
+			vel += dt * prevVelGrad * vel;
 		// leapfrogTranslate
 		if (isPeriodic && homo) {
-			Vector3r dVel = dVelGrad * state->pos;
-			state->vel += dVel;
+			Vector3r dVel = dVelGrad * pos;
+			vel += dVel;
 		}
-		state->pos += state->vel * dt;
+		pos += vel * dt;
 		// leapfrogSphericalRotate
-		if (isPeriodic && homo) state->angVel += dSpin;
-		k::rotateSpherical(state->ori, state->angVel, dt);
+		if (isPeriodic && homo) angVel += dSpin;
+		k::rotateSpherical(state->se3.orientation, angVel, dt);
 		// saveMaximaDisplacement: 0.5 (moved, within the sweep) or 2 (beyond: the collider runs)
-		if (const Bound* bound = ref.bound) {
-			const Vector3r disp = state->pos - bound->refPos;
+		if (ref.bound) {
+			const Vector3r disp = pos - ref.refPos;
 			Real           d    = std::max(std::abs(disp[0]), std::max(std::abs(disp[1]), std::abs(disp[2])));
-			d                   = (!d || d < bound->sweepLength) ? Real(0.5) : Real(2);
+			d                   = (!d || d < ref.sweepLength) ? Real(0.5) : Real(2);
 			maxDisp             = std::max(maxDisp, d);
 		}
-		if (publish) motion_[id] = Law2_ScGeom_CohHertzMindlinPhys_CohHertzMindlin::motion(*state);
+		if (publish) motion_[id] = { pos, vel, angVel, ref.minInertia };
 	}
 	watch_.mark(scene, this);
 	publishedScene_ = scene;

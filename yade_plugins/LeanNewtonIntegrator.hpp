@@ -27,13 +27,23 @@ public:
 private:
 	bool leanFlags() const;  // the conditions of the lean loop that are not per body
 	bool leanBodies() const; // and those that are: read again whenever the step is not quiet
-	// Per body, read when the step is not quiet: where its state and bound are (state null: no
-	// body), and whether it is integrated (mask); saves reading each Body every step.
+	// Per body, read when the step is not quiet (state null: no body): what only Python or an
+	// unknown engine changes, side by side, so a quiet step reads the State only for the motion.
+	// The bound's reference position and sweep change at collider runs: read again after each.
 	struct BodyRef {
-		State* state     = nullptr;
-		Bound* bound     = nullptr;
-		bool   integrate = false;
+		State*   state   = nullptr;
+		Bound*   bound   = nullptr;
+		Vector3r inertia = Vector3r::Zero();
+		Vector3r refPos  = Vector3r::Zero();
+		Real     mass = 0, minInertia = 0, sweepLength = 0;
+		unsigned blocked   = 0;
+		bool     isDamped  = false;
+		bool     integrate = false; // mask
 	};
+	void                 readBodies();
+	void                 readBounds();
+	const Engine*        boundsCollider_ = nullptr;
+	long                 boundsRuns_     = -1;
 	std::vector<BodyRef> refs_;
 	StepWatch            watch_;
 	std::vector<Motion>  motion_;
