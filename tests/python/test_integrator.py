@@ -20,10 +20,14 @@ def assert_same(r):
 
 @pytest.mark.parametrize("attrs", [{}, {"damping": 0.3}, {"damping": 0.3, "dampGravity": False}])
 def test_lean_loop_is_bitwise_newton(yade_case, attrs):
-    """Default drum (damping 0), Cundall damping, and damping with gravity left undamped."""
+    """Default drum (damping 0), Cundall damping, and damping with gravity left undamped. One
+    O.run: every step but the first is quiet (StepWatch), so the per-body values (mass, inertia,
+    blocked DOFs) and the bounds come from the engine's own array, the bounds read again after
+    each collider run; the collider runs (triggered by the displacement flag) are the same."""
     r = compare(yade_case, attrs=attrs)
     assert_same(r)
     assert r["lean"]["lean_steps"] == 200 and r["lean"]["full_steps"] == 0
+    assert r["lean"]["quiet_steps"] == 199
 
 
 def test_lean_loop_with_blocked_dofs(yade_case):

@@ -42,6 +42,7 @@ def case_compare(p):
         O.run(p.get("steps", 200), True)
         out[name] = dict(bodies=bodies(), collider_runs=collider.numAction - runs0, maxVelocitySq=eng.maxVelocitySq,
                          lean_steps=getattr(eng, "leanSteps", None), full_steps=getattr(eng, "fullSteps", None),
+                         quiet_steps=getattr(eng, "quietSteps", None),
                          energy={k: O.energy[k] for k in O.energy.keys()})
     return out
 
