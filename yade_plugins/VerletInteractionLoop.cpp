@@ -467,18 +467,35 @@ bool VerletInteractionLoop::fusedFacet(Entry& e, Vector3r* forces, Vector3r* tor
 	return true;
 }
 
-void VerletInteractionLoop::addThreadForces()
+// Into the container's summed arrays (addForceUnsynced): ForceContainer::sync() adds the
+// threads' own arrays to those, so nothing is lost if other engines add forces, and when none
+// does, the step needs no sync at all. The arrays are first sized for every body.
+void VerletInteractionLoop::addThreadForces(int threads)
 {
-	const size_t nb = threadForces_.empty() ? 0 : threadForces_[0].size();
-	for (size_t id = 0; id < nb; id++) {
+	const long      nb = threadForces_.empty() ? 0 : static_cast<long>(threadForces_[0].size());
+	ForceContainer& fc = scene->forces;
+#ifdef YADE_OPENMP
+	if (nb > 0) {
+		fc.addMaxId(static_cast<Body::id_t>(nb - 1));
+		fc.syncSizesOfContainers();
+	}
+#pragma omp parallel for schedule(static) num_threads(threads)
+#endif
+	for (long id = 0; id < nb; id++) {
 		Vector3r f = Vector3r::Zero(), m = Vector3r::Zero();
 		for (size_t t = 0; t < threadForces_.size(); t++) {
 			f += threadForces_[t][id];
 			m += threadTorques_[t][id];
 			threadForces_[t][id] = threadTorques_[t][id] = Vector3r::Zero();
 		}
-		if (f != Vector3r::Zero()) scene->forces.addForce(static_cast<Body::id_t>(id), f);
-		if (m != Vector3r::Zero()) scene->forces.addTorque(static_cast<Body::id_t>(id), m);
+		const auto i = static_cast<Body::id_t>(id);
+#ifdef YADE_OPENMP
+		if (f != Vector3r::Zero()) fc.addForceUnsynced(i, f);
+		if (m != Vector3r::Zero()) fc.addTorqueUnsynced(i, m);
+#else
+		if (f != Vector3r::Zero()) fc.addForce(i, f);
+		if (m != Vector3r::Zero()) fc.addTorque(i, m);
+#endif
 	}
 }
 
@@ -651,7 +668,7 @@ void VerletInteractionLoop::action()
 		Law::sinkForces  = nullptr;
 		Law::sinkTorques = nullptr;
 	}
-	addThreadForces();
+	addThreadForces(threads);
 	nFused       = nfused;
 	nFusedFacets = nfacets;
 	nVisited = visited;

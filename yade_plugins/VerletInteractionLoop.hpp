@@ -101,7 +101,7 @@ private:
 	// With more than one thread, the fused pass sums forces and torques per thread here and adds
 	// them to scene->forces after the loop (see Law2_ScGeom_CohHertzMindlinPhys_CohHertzMindlin::Pair).
 	std::vector<std::vector<Vector3r>> threadForces_, threadTorques_;
-	void addThreadForces();
+	void addThreadForces(int threads);
 	enum class FacetTest { Apart, Contact, Defer };
 	FacetTest facetGeometry(const Entry& e, bool isReal, Vector3r& normal, Real& penetrationDepth) const;
 	int  shiftIndex(const Vector3i& cellDist, const Matrix3r& cellHsize);
