@@ -48,7 +48,11 @@ void DrumRotationEngine::action()
 	omega = speedAt(scene->time);
 	const Quaternionr rot(AngleAxisr(theta, axis));
 	const Vector3r    w = omega * axis;
-	for (size_t i = 0; i < ids.size(); ++i) {
+	// Each body's pose is its own: the bodies are shared among the threads.
+#ifdef YADE_OPENMP
+#pragma omp parallel for schedule(static)
+#endif
+	for (long i = 0; i < static_cast<long>(ids.size()); ++i) {
 		State* s  = Body::byId(ids[i], scene)->state.get();
 		s->pos    = center + rot * (refPose[i].position - center);
 		s->ori    = (rot * refPose[i].orientation).normalized();

@@ -37,18 +37,27 @@ namespace {
 		void* take(size_t bytes, size_t align)
 		{
 			size_t at = (used_ + align - 1) / align * align;
-			if (blocks_.empty() || at + bytes > capacity_) {
-				capacity_ = std::max(bytes, size_t(1) << 20);
-				blocks_.emplace_back(new std::max_align_t[(capacity_ + sizeof(std::max_align_t) - 1) / sizeof(std::max_align_t)]);
+			if (blocks_.empty() || at + bytes > blocks_.back().second) {
+				const size_t capacity = std::max(bytes, size_t(1) << 20);
+				blocks_.emplace_back(std::unique_ptr<std::max_align_t[]>(new std::max_align_t[(capacity + sizeof(std::max_align_t) - 1) / sizeof(std::max_align_t)]), capacity);
 				at = 0;
 			}
 			used_ = at + bytes;
-			return reinterpret_cast<char*>(blocks_.back().get()) + at;
+			return reinterpret_cast<char*>(blocks_.back().first.get()) + at;
+		}
+		bool owns(const void* p) const
+		{
+			const char* c = static_cast<const char*>(p);
+			for (const auto& b : blocks_) {
+				const char* begin = reinterpret_cast<const char*>(b.first.get());
+				if (c >= begin && c < begin + b.second) return true;
+			}
+			return false;
 		}
 
 	private:
-		std::vector<std::unique_ptr<std::max_align_t[]>> blocks_;
-		size_t                                           used_ = 0, capacity_ = 0;
+		std::vector<std::pair<std::unique_ptr<std::max_align_t[]>, size_t>> blocks_; // and their capacities
+		size_t                                                              used_ = 0;
 	};
 	template <class T> struct ArenaAllocator {
 		using value_type = T;
@@ -71,8 +80,18 @@ namespace {
 
 // Copies (exact: plain values) of the fused contacts' geometry and physics, side by side in the
 // order of the list; the interactions and the list take the copies, the originals are freed.
+// Between rebuilds only a few contacts are new: the block is made again only once more than an
+// eighth of the fused contacts' objects are outside it (new contacts' own objects are scattered).
 void VerletInteractionLoop::compactFused()
 {
+	size_t fusedCount = 0, outside = 0;
+	if (const auto* current = static_cast<const Arena*>(arena_.get()))
+		for (const auto& e : entries_) {
+			if (e.kind != Kind::Fused && e.kind != Kind::FusedFacet) continue;
+			fusedCount++;
+			outside += !current->owns(e.geom) || !current->owns(e.phys);
+		}
+	if (arena_ && outside * 8 <= fusedCount) return;
 	auto   arena = std::make_shared<Arena>();
 	size_t h     = 0;
 	for (auto& e : entries_) {
@@ -89,6 +108,8 @@ void VerletInteractionLoop::compactFused()
 		e.phys  = p.get();
 		held_[h++] = { std::move(g), std::move(p) };
 	}
+	arena_ = arena;
+	nCompactions++;
 }
 
 bool VerletInteractionLoop::canUseVerlet()

@@ -60,6 +60,7 @@ private:
 	std::vector<FusedFunctors> fusedFunctors_;
 	std::vector<std::pair<shared_ptr<IGeom>, shared_ptr<IPhys>>> held_;
 	void compactFused(); // see the compact attribute
+	std::shared_ptr<void> arena_; // the block of the last compaction (an Arena, in the .cpp)
 	// Per body, gathered once a step: what the candidates and fused contacts read.
 	// The bodies' rigid motions as the candidates and fused contacts read them: side by side, a
 	// fraction of the states' size, so they stay in cache while the contacts stream past (NaN
@@ -127,13 +128,14 @@ private:
 		"InsertionSortCollider placed before this engine, or when :yref:`verlet<VerletInteractionLoop.verlet>` is False.",
 		((bool, verlet, true, , "Use the Verlet list; False makes this engine exactly InteractionLoop [bool]."))
 		((bool, fuse, true, , "Compute real sphere-sphere and facet-sphere contacts of :yref:`Law2_ScGeom_CohHertzMindlinPhys_CohHertzMindlin` (with :yref:`Ig2_Sphere_Sphere_ScGeom` or :yref:`Ig2_Facet_Sphere_ScGeom` (not hertzian), and :yref:`Ip2_CohHertzMindlinMat_CohHertzMindlinMat_CohHertzMindlinPhys`) in one pass: the functors' own arithmetic, without dispatch, reading the bodies' motions from an array gathered once a step. ScGeom's private frame-rotation cache, read only by ScGeom.rotate within the law, is not updated [bool]."))
-		((bool, compact, true, , "At each rebuild, move the geometry and physics of the contacts of the fused pass into one contiguous block, in the order the pass visits them (the objects are otherwise scattered on the heap and the pass waits on memory). The values are copied exactly; the interactions get the new objects, so a Python reference to ``i.geom`` or ``i.phys`` kept across a collider run points to a stale copy: read them through the interaction [bool]."))
+		((bool, compact, true, , "At a rebuild, move the geometry and physics of the contacts of the fused pass into one contiguous block, in the order the pass visits them (the objects are otherwise scattered on the heap and the pass waits on memory); done again at a later rebuild once more than an eighth of the fused contacts' objects are outside the block (new contacts). The values are copied exactly; the interactions get the new objects, so a Python reference to ``i.geom`` or ``i.phys`` kept across a collider run may point to a stale copy: read them through the interaction [bool]."))
 		((long, nFused, 0, (Attr::readonly | Attr::noSave), "Real contacts computed in the fused pass in the last step (sphere-sphere and facet-sphere) [count]."))
 		((long, nFusedFacets, 0, (Attr::readonly | Attr::noSave), "Of :yref:`nFused<VerletInteractionLoop.nFused>`, the facet-sphere contacts [count]."))
 		((long, nVisited, 0, (Attr::readonly | Attr::noSave), "Interactions visited in full in the last step [count]."))
 		((long, nChecked, 0, (Attr::readonly | Attr::noSave), "Potential sphere-sphere contacts checked against the position array in the last step [count]."))
 		((long, nSkipped, 0, (Attr::readonly | Attr::noSave), "Potential contacts left out of the list at the last rebuild, as out of reach until the next collider run [count]."))
 		((long, nRebuilds, 0, (Attr::readonly | Attr::noSave), "Times the list was rebuilt [count]."))
+		((long, nCompactions, 0, (Attr::readonly | Attr::noSave), "Times the fused contacts' objects were moved into a new block (see :yref:`compact<VerletInteractionLoop.compact>`) [count]."))
 		((long, quietSteps, 0, (Attr::readonly | Attr::noSave), "Steps on the Verlet path that followed the previous one with nothing but known engines in between (no Python, no unknown engine, no periodic engine such as PyRunner firing; see StepWatch): the container was not compared with the list, fused contacts were not checked for resets, and the bodies' flags, radii and objects were not read again [count]."))
 		((long, motionSteps, 0, (Attr::readonly | Attr::noSave), "Of :yref:`quietSteps<VerletInteractionLoop.quietSteps>`, those that took the bodies' motions as :yref:`LeanNewtonIntegrator` (the only integrator, after this engine) left them, instead of reading every body; the bodies of a :yref:`DrumRotationEngine` are read again [count]."))
 	);

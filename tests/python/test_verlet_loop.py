@@ -346,15 +346,17 @@ def test_steps_from_python_are_never_quiet(yade_case):
 
 @pytest.mark.parametrize("compact", [True, False])
 def test_compact_moves_fused_contacts_objects(yade_case, compact):
-    """compact=True (the default) gives the fused contacts new geometry and physics objects at
-    each rebuild, as the docstring warns: a Python handle to i.phys taken before a collider run
-    no longer follows the contact, while the interaction's own phys does (and the values were
-    copied exactly: the trajectory test compares compact and compact=False runs bitwise). With
+    """compact=True (the default) gives the fused contacts new geometry and physics objects when
+    the block is made again (at a rebuild once more than an eighth of the fused contacts' objects
+    are new), as the docstring warns: a Python handle to i.phys taken before that no longer
+    follows the contact, while the interaction's own phys does (and the values were copied
+    exactly: the trajectory test compares compact and compact=False runs bitwise). With
     compact=False the handle stays the contact's. Contacts still alive after >= 2 collider runs
-    are compared; their normal force changes between steps, so a stale handle shows."""
+    (and, with compact, a new block) are compared; their normal force changes between steps, so
+    a stale handle shows. Rebuilds outnumber new blocks: most rebuilds keep the block."""
     r = yade_case("verlet_cases", "handles", scene="drum_periodic", warm=WARM, compact=compact)
     assert r["collider_runs"] >= 2 and r["alive"] > 20, r
     if compact:
-        assert r["stale"] == r["alive"], r
+        assert r["compactions"] >= 1 and r["stale"] == r["alive"], r
     else:
-        assert r["stale"] == 0, r
+        assert r["compactions"] == 0 and r["stale"] == 0, r

@@ -303,8 +303,12 @@ def case_handles(p):
     spheres = {b.id for b in O.bodies if b.shape.__class__.__name__ == "Sphere"}
     handles = {(i.id1, i.id2): i.phys for i in O.interactions if i.isReal and i.id1 in spheres and i.id2 in spheres}
     collider = O.engines[collider_index()]
-    runs0 = collider.numAction
-    while collider.numAction - runs0 < 2:
+    runs0, compactions0 = collider.numAction, loop.nCompactions
+    # Until the collider has run twice and (with compact) the block has been made again: it is
+    # made again only once enough contacts are new.
+    for _ in range(5000):
+        if collider.numAction - runs0 >= 2 and (not loop.compact or loop.nCompactions > compactions0):
+            break
         O.run(1, True)
     alive = stale = 0
     for (a, b), ph in handles.items():
@@ -313,7 +317,8 @@ def case_handles(p):
             continue
         alive += 1
         stale += tuple(ph.normalForce) != tuple(i.phys.normalForce)
-    return dict(alive=alive, stale=stale, collider_runs=collider.numAction - runs0, compact=loop.compact)
+    return dict(alive=alive, stale=stale, collider_runs=collider.numAction - runs0, compact=loop.compact,
+                compactions=loop.nCompactions - compactions0, rebuilds=loop.nRebuilds)
 
 
 def case_pairs(p):
