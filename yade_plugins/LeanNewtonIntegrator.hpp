@@ -62,7 +62,7 @@ private:
 		"Otherwise the step is NewtonIntegrator's own.",
 		((long, leanSteps, 0, (Attr::readonly | Attr::noSave), "Steps taken by the lean loop since the engine was created [count]."))
 		((long, fullSteps, 0, (Attr::readonly | Attr::noSave), "Steps left to NewtonIntegrator's own loop (a condition of the lean loop not met) [count]."))
-		((long, quietSteps, 0, (Attr::readonly | Attr::noSave), "Of :yref:`leanSteps<LeanNewtonIntegrator.leanSteps>`, those that followed the previous one with nothing but known engines in between (no Python, no unknown engine, no periodic engine firing; see StepWatch), so the per-body conditions and the bodies' objects were not read again [count]."))
+		((long, quietSteps, 0, (Attr::readonly | Attr::noSave), "Of :yref:`leanSteps<LeanNewtonIntegrator.leanSteps>`, those that followed the previous one with nothing but known engines in between (no Python, no unknown engine, no periodic engine firing; see StepWatch), so the per-body conditions and the bodies' objects were not read again [count]. Mass, inertia, blocked DOFs, isDamped and masks set from another Python thread while O.run is running (the prompt of a running simulation) are therefore seen from the next O.run on; positions and velocities at the next step, as with NewtonIntegrator."))
 	);
 	// clang-format on
 	DECLARE_LOGGER;
