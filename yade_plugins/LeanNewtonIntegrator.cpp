@@ -72,9 +72,10 @@ void LeanNewtonIntegrator::action()
 	const auto& bodies = *scene->bodies;
 	const long  nb     = static_cast<long>(bodies.size());
 	// Body objects, flags and clumps change only from Python or unknown engines (see StepWatch).
-	const bool quiet = leanFlags() && watch_.quiet(scene, this) && refs_.size() == static_cast<size_t>(nb);
+	const bool flags = leanFlags();
+	const bool quiet = flags && watch_.quiet(scene, this) && refs_.size() == static_cast<size_t>(nb);
 	if (!quiet) {
-		if (!leanFlags() || !leanBodies()) {
+		if (!flags || !leanBodies()) {
 			watch_.forget();
 			publishedIter_ = -1;
 			fullSteps++;
@@ -141,7 +142,7 @@ void LeanNewtonIntegrator::action()
 		State*         state = ref.state;
 		if (!state || !ref.integrate) {
 			if (publish) {
-				if (state) motion_[id] = { state->se3.position, state->vel, state->angVel, ref.minInertia };
+				if (state) motion_[id] = motionOf(*state, ref);
 				else
 					motion_[id].pos = Vector3r::Constant(std::numeric_limits<Real>::quiet_NaN());
 			}
@@ -205,7 +206,7 @@ void LeanNewtonIntegrator::action()
 			d                   = (!d || d < ref.sweepLength) ? Real(0.5) : Real(2);
 			maxDisp             = std::max(maxDisp, d);
 		}
-		if (publish) motion_[id] = { pos, vel, angVel, ref.minInertia };
+		if (publish) motion_[id] = motionOf(*state, ref);
 	}
 	watch_.mark(scene, this);
 	publishedScene_ = scene;

@@ -40,6 +40,8 @@ private:
 		bool     isDamped  = false;
 		bool     integrate = false; // mask
 	};
+	// Law2_...::motion(State) with the smallest inertia from the array (its State line not read)
+	static Motion motionOf(const State& s, const BodyRef& r) { return { s.se3.position, s.vel, s.angVel, r.minInertia }; }
 	void                 readBodies();
 	void                 readBounds();
 	const Engine*        boundsCollider_ = nullptr;
