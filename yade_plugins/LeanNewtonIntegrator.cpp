@@ -2,7 +2,11 @@
 #include "CohHertzMindlin.hpp"
 #include "kernels/leapfrog.hpp"
 #include <core/Scene.hpp>
+#include <lib/pyutil/gil.hpp>
 #include <pkg/common/InsertionSortCollider.hpp>
+#include <boost/python/converter/shared_ptr_deleter.hpp>
+#include <boost/python/extract.hpp>
+#include <boost/smart_ptr/make_shared.hpp>
 #include <algorithm>
 #include <cmath>
 #include <limits>
@@ -33,6 +37,91 @@ bool LeanNewtonIntegrator::leanBodies() const
 		if (exactAsphericalRot && b->isAspherical() && (b->state->blockedDOFs & State::DOF_RXRYRZ) == State::DOF_NONE) return false;
 	}
 	return true;
+}
+
+namespace {
+	// Whether the body's pointer is the only way to reach its State: then a copy in its place is
+	// invisible. A State set from Python is held through its Python object (boost.python's
+	// shared_ptr_deleter): that object must have no other reference, and the pointer it holds no
+	// other owner. Called with the GIL held where Python runs.
+	bool onlyBodyHolds(const shared_ptr<State>& s)
+	{
+		if (s.use_count() != 1) return false;
+		const auto* d = boost::get_deleter<boost::python::converter::shared_ptr_deleter>(s);
+		if (!d) return true;
+		PyObject* o = d->owner.get();
+		if (!o || Py_REFCNT(o) != 1) return false;
+		boost::python::extract<shared_ptr<State>&> held(o);
+		return held.check() && held().get() == s.get() && held().use_count() == 1;
+	}
+	// Every attribute State declares (with YADE's build options), as ThermalState copies them.
+	void copyState(State& to, const State& from)
+	{
+		to.se3            = from.se3;
+		to.vel            = from.vel;
+		to.mass           = from.mass;
+		to.angVel         = from.angVel;
+		to.angMom         = from.angMom;
+		to.inertia        = from.inertia;
+		to.refPos         = from.refPos;
+		to.refOri         = from.refOri;
+		to.blockedDOFs    = from.blockedDOFs;
+		to.isDamped       = from.isDamped;
+		to.densityScaling = from.densityScaling;
+#ifdef YADE_SPH
+		to.rho   = from.rho;
+		to.rho0  = from.rho0;
+		to.press = from.press;
+#endif
+#ifdef YADE_LIQMIGRATION
+		to.Vf   = from.Vf;
+		to.Vmin = from.Vmin;
+#endif
+#ifdef YADE_DEFORM
+		to.dR = from.dR;
+#endif
+	}
+}
+
+// The States are allocated one by one as bodies are made (or loaded), between their shapes,
+// bounds and Python objects: a pass over them misses the cache and the TLB once a body. Copies
+// side by side in id order make it a stream. Cheap test first (no GIL): how many plain States
+// lie outside the current block; only past an eighth are the holders checked and the block made.
+bool LeanNewtonIntegrator::compactStateBlock()
+{
+	if (!compactStates) return false;
+	auto&  bodies = *scene->bodies;
+	size_t plain = 0, outside = 0;
+	for (const auto& b : bodies) {
+		if (!b || !b->state || typeid(*b->state) != typeid(State)) continue;
+		plain++;
+		outside += !stateArena_ || !stateArena_->owns(b->state.get());
+	}
+	if (outside * 8 <= plain) return false;
+	// Python may hold States (and reads Body.state) only under the GIL: hold it while checking
+	// and while the originals are released.
+	std::unique_ptr<gilLock> gil;
+	if (Py_IsInitialized()) gil = std::make_unique<gilLock>();
+	std::vector<Body*> movable;
+	movable.reserve(plain);
+	size_t gain = 0; // movable States outside the block
+	for (const auto& b : bodies)
+		if (b && b->state && typeid(*b->state) == typeid(State) && onlyBodyHolds(b->state)) {
+			movable.push_back(b.get());
+			gain += !stateArena_ || !stateArena_->owns(b->state.get());
+		}
+	// States held elsewhere stay where they are: no new block if they are what lies outside.
+	if (gain * 8 <= plain) return false;
+	auto arena = std::make_shared<drummix::Arena>();
+	for (Body* b : movable) {
+		auto s = boost::allocate_shared<State>(drummix::ArenaAllocator<State>(arena));
+		copyState(*s, *b->state);
+		b->state = s;
+	}
+	stateArena_ = arena;
+	nStateCompactions++;
+	movedStates = static_cast<long>(movable.size());
+	return !movable.empty();
 }
 
 void LeanNewtonIntegrator::readBodies()
@@ -74,6 +163,7 @@ void LeanNewtonIntegrator::action()
 	// Body objects, flags and clumps change only from Python or unknown engines (see StepWatch).
 	const bool flags = leanFlags();
 	const bool quiet = flags && watch_.quiet(scene, this) && refs_.size() == static_cast<size_t>(nb);
+	bool       moved = false; // States replaced: what VerletInteractionLoop cached of them is gone
 	if (!quiet) {
 		if (!flags || !leanBodies()) {
 			watch_.forget();
@@ -82,6 +172,7 @@ void LeanNewtonIntegrator::action()
 			NewtonIntegrator::action();
 			return;
 		}
+		moved = compactStateBlock();
 		readBodies();
 	} else {
 		quietSteps++;
@@ -210,7 +301,7 @@ void LeanNewtonIntegrator::action()
 	}
 	watch_.mark(scene, this);
 	publishedScene_ = scene;
-	publishedIter_  = publish ? scene->iter : -1;
+	publishedIter_  = publish && !moved ? scene->iter : -1;
 	maxVelocitySq = std::max(maxVelocitySq, maxDisp);
 	if (isPeriodic) {
 		prevCellSize = cell.getSize();

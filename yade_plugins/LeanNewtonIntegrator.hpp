@@ -1,6 +1,7 @@
 // NewtonIntegrator with a lean loop for the common case: standalone bodies integrated with the
 // spherical rotation rule, no energy tracing, no density scaling.
 #pragma once
+#include "Arena.hpp"
 #include "StepWatch.hpp"
 #include "kernels/contact_kinematics.hpp"
 #include <pkg/dem/NewtonIntegrator.hpp>
@@ -43,10 +44,12 @@ private:
 	// Law2_...::motion(State) with the smallest inertia from the array (its State line not read)
 	static Motion motionOf(const State& s, const BodyRef& r) { return { s.se3.position, s.vel, s.angVel, r.minInertia }; }
 	void                 readBodies();
+	bool                 compactStateBlock(); // true if any body's State was replaced
 	void                 readBounds();
 	const Engine*        boundsCollider_ = nullptr;
 	long                 boundsRuns_     = -1;
 	std::vector<BodyRef> refs_;
+	std::shared_ptr<drummix::Arena> stateArena_; // the block of the last compaction of the states
 	StepWatch            watch_;
 	std::vector<Motion>  motion_;
 	bool                 publish_        = false;
@@ -65,6 +68,9 @@ private:
 		((long, leanSteps, 0, (Attr::readonly | Attr::noSave), "Steps taken by the lean loop since the engine was created [count]."))
 		((long, fullSteps, 0, (Attr::readonly | Attr::noSave), "Steps left to NewtonIntegrator's own loop (a condition of the lean loop not met) [count]."))
 		((long, quietSteps, 0, (Attr::readonly | Attr::noSave), "Of :yref:`leanSteps<LeanNewtonIntegrator.leanSteps>`, those that followed the previous one with nothing but known engines in between (no Python, no unknown engine, no periodic engine firing; see StepWatch), so the per-body conditions and the bodies' objects were not read again [count]. Mass, inertia, blocked DOFs, isDamped and masks set from another Python thread while O.run is running (the prompt of a running simulation) are therefore seen from the next O.run on; positions and velocities at the next step, as with NewtonIntegrator."))
+		((bool, compactStates, true, Attr::noSave, "Keep the bodies' :yref:`State` objects side by side in memory, in the order of their ids: in a step that is not quiet, once more than an eighth of the bodies' plain State objects lie outside the block of the last compaction, each State that only its body holds (none held from Python or by another C++ object) is replaced by an exact copy in a new block (huge pages where the kernel gives them). The integrator then reads the states as a stream instead of one cache and TLB miss per body. A State held elsewhere is left where it is (so a reference to it from Python keeps seeing the body); C++ engines of other plugins that keep raw State pointers across steps need this off. Not saved: a loaded scene starts with true [bool]."))
+		((long, nStateCompactions, 0, (Attr::readonly | Attr::noSave), "Compactions of the bodies' states (see :yref:`compactStates<LeanNewtonIntegrator.compactStates>`) since the engine was created [count]."))
+		((long, movedStates, 0, (Attr::readonly | Attr::noSave), "States copied into the block at the last compaction: those of all bodies but the ones whose State is held elsewhere or is not a plain :yref:`State` [count]."))
 	);
 	// clang-format on
 	DECLARE_LOGGER;

@@ -1,6 +1,7 @@
 #include "VerletInteractionLoop.hpp"
 #include "CohHertzMindlin.hpp"
 #include "DrumRotationEngine.hpp"
+#include "Arena.hpp"
 #include "LeanNewtonIntegrator.hpp"
 #include <core/Scene.hpp>
 #include <pkg/common/InsertionSortCollider.hpp>
@@ -30,52 +31,6 @@ namespace {
 	// The functors whose arithmetic the list repeats: exactly these classes, not subclasses.
 	template <class T, class B> T* exactly(B* f) { return f && typeid(*f) == typeid(T) ? static_cast<T*>(f) : nullptr; }
 
-	// Bump allocation in 1 MiB blocks; nothing is freed until the last object allocated here
-	// is gone (each object's control block holds an allocator, which holds the arena).
-	class Arena {
-	public:
-		void* take(size_t bytes, size_t align)
-		{
-			size_t at = (used_ + align - 1) / align * align;
-			if (blocks_.empty() || at + bytes > blocks_.back().second) {
-				const size_t capacity = std::max(bytes, size_t(1) << 20);
-				blocks_.emplace_back(std::unique_ptr<std::max_align_t[]>(new std::max_align_t[(capacity + sizeof(std::max_align_t) - 1) / sizeof(std::max_align_t)]), capacity);
-				at = 0;
-			}
-			used_ = at + bytes;
-			return reinterpret_cast<char*>(blocks_.back().first.get()) + at;
-		}
-		bool owns(const void* p) const
-		{
-			const char* c = static_cast<const char*>(p);
-			for (const auto& b : blocks_) {
-				const char* begin = reinterpret_cast<const char*>(b.first.get());
-				if (c >= begin && c < begin + b.second) return true;
-			}
-			return false;
-		}
-
-	private:
-		std::vector<std::pair<std::unique_ptr<std::max_align_t[]>, size_t>> blocks_; // and their capacities
-		size_t                                                              used_ = 0;
-	};
-	template <class T> struct ArenaAllocator {
-		using value_type = T;
-		std::shared_ptr<Arena> arena;
-		explicit ArenaAllocator(std::shared_ptr<Arena> a)
-		        : arena(std::move(a))
-		{
-		}
-		template <class U>
-		ArenaAllocator(const ArenaAllocator<U>& o)
-		        : arena(o.arena)
-		{
-		}
-		T*   allocate(size_t n) { return static_cast<T*>(arena->take(n * sizeof(T), alignof(T))); }
-		void deallocate(T*, size_t) noexcept { } // with the arena
-		template <class U> bool operator==(const ArenaAllocator<U>& o) const { return arena == o.arena; }
-		template <class U> bool operator!=(const ArenaAllocator<U>& o) const { return arena != o.arena; }
-	};
 }
 
 // Copies (exact: plain values) of the fused contacts' geometry and physics, side by side in the
@@ -85,23 +40,23 @@ namespace {
 void VerletInteractionLoop::compactFused()
 {
 	size_t fusedCount = 0, outside = 0;
-	if (const auto* current = static_cast<const Arena*>(arena_.get()))
+	if (const auto* current = static_cast<const drummix::Arena*>(arena_.get()))
 		for (const auto& e : entries_) {
 			if (e.kind != Kind::Fused && e.kind != Kind::FusedFacet) continue;
 			fusedCount++;
 			outside += !current->owns(e.geom) || !current->owns(e.phys);
 		}
 	if (arena_ && outside * 8 <= fusedCount) return;
-	auto   arena = std::make_shared<Arena>();
+	auto   arena = std::make_shared<drummix::Arena>();
 	size_t h     = 0;
 	for (auto& e : entries_) {
 		if (e.kind != Kind::Fused && e.kind != Kind::FusedFacet) continue;
 		const shared_ptr<Interaction>& I = snapshot_[e.at];
 		// ScGeom's copy constructor would bind radius1/radius2 (references) to the original's
 		// members: construct, then assign (its operator= copies every value).
-		auto g = boost::allocate_shared<ScGeom>(ArenaAllocator<ScGeom>(arena));
+		auto g = boost::allocate_shared<ScGeom>(drummix::ArenaAllocator<ScGeom>(arena));
 		*g     = *static_cast<const ScGeom*>(e.geom);
-		auto p = boost::allocate_shared<CohHertzMindlinPhys>(ArenaAllocator<CohHertzMindlinPhys>(arena), *static_cast<const CohHertzMindlinPhys*>(e.phys));
+		auto p = boost::allocate_shared<CohHertzMindlinPhys>(drummix::ArenaAllocator<CohHertzMindlinPhys>(arena), *static_cast<const CohHertzMindlinPhys*>(e.phys));
 		I->geom = g;
 		I->phys = p;
 		e.geom  = g.get();
@@ -396,10 +351,13 @@ VerletInteractionLoop::Gathered VerletInteractionLoop::gatherBodies(bool rebuild
 			motion_[id].pos = Vector3r::Constant(nan);
 			continue;
 		}
-		if (b->state.get() != state_[id] || b->shape.get() != shape_[id]) {
+		if (b->shape.get() != shape_[id]) {
 			changed = 1; // replaced from Python
 			continue;
 		}
+		// A State replaced (from Python, or moved by LeanNewtonIntegrator into its block) changes
+		// nothing in the list: only this pointer is kept, and its values are read below.
+		state_[id] = b->state.get();
 		motion_[id]  = Law2_ScGeom_CohHertzMindlinPhys_CohHertzMindlin::motion(*b->state);
 		dynamic_[id] = b->isDynamic();
 		if (sphere_[id]) {

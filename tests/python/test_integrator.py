@@ -46,3 +46,28 @@ def test_outside_the_lean_loop_newton_takes_the_step(yade_case, change):
     assert r["lean"]["lean_steps"] == 0 and r["lean"]["full_steps"] == 200
     if change.get("trackEnergy"):
         assert r["lean"]["energy"] == r["newton"]["energy"] and "kinetic" in r["lean"]["energy"]
+
+
+@pytest.mark.parametrize("how", [{}, {"python_states": True}, {"python_states": True, "step": True}, {"load": True}])
+def test_states_are_moved_into_one_block_unseen(yade_case, how):
+    """compactStates: the first (not quiet) step copies every State only its body holds into
+    one block. States built by scene.build, made in Python (held through their Python objects,
+    released under the GIL; also from O.step in the main thread) and loaded from a file. What
+    must not show: every attribute of a sphere carrying unusual values in all of them (all DOFs
+    blocked, so none may change) is the same after, exactly; a State held from Python during the
+    run is left in place and sees its body move (it is still the body's State)."""
+    r = yade_case("integrator_cases", "states", **how)
+    assert r["compactions"] == 1
+    assert r["moved"] == r["n_bodies"] - 1  # all but the held one
+    assert r["after"] == r["before"]
+    assert r["held_pos"] == r["body_pos"] and r["held_pos"] != r["held_pos0"]
+    if how.get("python_states") and not how.get("load"):
+        assert r["same_object"]  # O.bodies[i].state still returns the very Python object held
+
+
+def test_compaction_changes_no_trajectory(yade_case):
+    """The same run with compactStates off moves no State and gives the same bodies, bit for bit."""
+    on = yade_case("integrator_cases", "states", python_states=True)
+    off = yade_case("integrator_cases", "states", python_states=True, off=True)
+    assert off["compactions"] == 0 and off["moved"] == 0 and on["moved"] > 0
+    assert float(np.abs(np.array(on["bodies"]) - np.array(off["bodies"])).max()) == 0.0

@@ -334,6 +334,22 @@ def test_changes_within_a_run_end_quiet_steps(yade_case, change):
     assert difference(control, v) > 1e-6
 
 
+def test_states_replaced_within_a_run(yade_case):
+    """Every body's State replaced from Python (same values) every 37 steps: the step after is
+    not quiet, the loop takes the new States without a rebuild, LeanNewtonIntegrator moves them
+    into a new block (one compaction at the start, one after each replacement) and withholds its
+    motion for a step, since the loop's cached State pointers are then gone. The results are
+    exactly InteractionLoop's, and exactly those of a run without the replacements."""
+    r = runs(yade_case, "drum_periodic", ["plain", "verlet"], count_every=0, restate=37)
+    plain, v = r["plain"], r["verlet"]
+    assert_identical(plain, v)
+    firings = 1 + (STEPS - 1) // 37  # the PyRunner's last run starts at iteration 0: it fires at once
+    assert v["integrator_compactions"] == plain["integrator_compactions"] == 1 + firings, v["integrator_compactions"]
+    assert 0 < v["motionSteps"] and 0 < v["quietSteps"] <= STEPS - 1 - firings, (v["motionSteps"], v["quietSteps"])
+    control = runs(yade_case, "drum_periodic", ["verlet"], count_every=0)["verlet"]
+    assert_identical(control, v)
+
+
 def test_steps_from_python_are_never_quiet(yade_case):
     """O.step() from Python (here 300 of them, with a sphere moved 2 mm after 100): Python may run
     between any two steps, so none is quiet; the results are exactly InteractionLoop's."""

@@ -13,7 +13,7 @@ import tempfile
 
 from yade import Vector3, O, geom, pack, utils
 from yade.wrapper import (Bo1_Facet_Aabb, Bo1_Sphere_Aabb, ForceResetter, InsertionSortCollider, InteractionLoop,
-                          NewtonIntegrator, PyRunner, SumIntrForcesCb, TranslationEngine)
+                          NewtonIntegrator, PyRunner, State, SumIntrForcesCb, TranslationEngine)
 
 from drummix import materials, scene
 from drummix.presets import ParticleMaterial, paper_preset
@@ -227,14 +227,28 @@ def kick():
     s.angVel = s.angVel + Vector3(0, 0, 50.0)
 
 
+def restate():
+    """From a PyRunner, mid-run: every body gets a new State made in Python with the same values
+    (invisible to the physics; LeanNewtonIntegrator moves them into a new block next step)."""
+    for b in O.bodies:
+        if b is not None:
+            fresh = State()
+            fresh.updateAttrs(b.state.dict())
+            b.state = fresh
+
+
 def in_run_changes(p):
     """Engines that change bodies during a run: p["kick"] a PyRunner calling kick() every that many
-    steps (after the integrator, so the change lands between two steps); p["translate"] a
-    TranslationEngine (unknown to StepWatch) driving the sphere with the highest id along x."""
+    steps (after the integrator, so the change lands between two steps); p["restate"] one calling
+    restate() so; p["translate"] a TranslationEngine (unknown to StepWatch) driving the sphere with
+    the highest id along x."""
     engines = list(O.engines)
     if p.get("kick"):
         builtins._verlet_kick = kick
         engines.append(PyRunner(iterPeriod=p["kick"], command="_verlet_kick()"))
+    if p.get("restate"):
+        builtins._verlet_restate = restate
+        engines.append(PyRunner(iterPeriod=p["restate"], command="_verlet_restate()"))
     if p.get("translate"):
         j = max(b.id for b in O.bodies if b and b.shape.__class__.__name__ == "Sphere")
         engines.insert(1, TranslationEngine(ids=[j], velocity=p["translate"], translationAxis=(1, 0, 0)))
@@ -277,6 +291,7 @@ def run_one(p, path, spec):
                    motionSteps=loop.motionSteps)
     integrator = next(e for e in O.engines if isinstance(e, NewtonIntegrator))
     out.update(integrator=type(integrator).__name__, integrator_quiet=getattr(integrator, "quietSteps", None),
+               integrator_compactions=getattr(integrator, "nStateCompactions", None),
                integrator_lean=getattr(integrator, "leanSteps", None))
     return out
 
