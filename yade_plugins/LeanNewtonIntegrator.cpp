@@ -210,6 +210,12 @@ void LeanNewtonIntegrator::action()
 	const Matrix3r R        = .5 * (dVelGrad - dVelGrad.transpose());
 	const Vector3r dSpin(-R(1, 2), R(0, 2), -R(0, 1));
 	const bool     isPeriodic = scene->isPeriodic;
+	// A periodic cell at rest (the drum's, both gradients exactly zero) makes the terms of the
+	// homogeneous deformation exact zeros: they are left out. Adding a zero changes nothing but
+	// the sign of a zero (-0 + +0 = +0), so the results are NewtonIntegrator's to the last bit
+	// but for signs of exact zeros (equal values).
+	const bool gradTerms  = isPeriodic && homo > 1 && prevVelGrad != Matrix3r::Zero();
+	const bool dGradTerms = isPeriodic && homo && dVelGrad != Matrix3r::Zero();
 	// Zero damping scales by 1 - 0 * sign(...) = 1 exactly: the signs are not worth computing.
 	const bool damped = damping != 0;
 	if (isPeriodic && ((prevCellSize != cell.getSize())) && !math::isnan(prevCellSize[0]))
@@ -217,6 +223,10 @@ void LeanNewtonIntegrator::action()
 	else
 		maxVelocitySq = 0;
 
+	// The fluctuation velocity (for damping only), read before vel changes as NewtonIntegrator does.
+	const auto fluctVel = [&](const Vector3r& pos, const Vector3r& vel) -> Vector3r {
+		return isPeriodic ? cell.bodyFluctuationVel(pos, vel, prevVelGrad) : vel;
+	};
 	ForceContainer& forces = scene->forces;
 	Real          maxDisp = 0;
 #ifdef YADE_OPENMP
@@ -244,7 +254,6 @@ void LeanNewtonIntegrator::action()
 		Vector3r&       angVel   = state->angVel;
 		const Vector3r& f        = forces.getForce(static_cast<Body::id_t>(id));
 		const Vector3r& m        = forces.getTorque(static_cast<Body::id_t>(id));
-		const Vector3r  fluctVel = isPeriodic ? cell.bodyFluctuationVel(pos, vel, prevVelGrad) : vel;
 		const unsigned  blocked  = ref.blocked;
 		const Real      mass     = ref.mass;
 		if (blocked != State::DOF_ALL) {
@@ -255,13 +264,13 @@ void LeanNewtonIntegrator::action()
 				else
 					for (int i = 0; i < 3; i++)
 						if (!(blocked & State::axisDOF(i, false))) linAccel[i] += f[i] / mass + gravity[i];
-				if (damped && ref.isDamped) k::cundallDamp2nd(damping, dt, fluctVel, linAccel);
+				if (damped && ref.isDamped) k::cundallDamp2nd(damping, dt, fluctVel(pos, vel), linAccel);
 			} else {
 				if (blocked == 0) linAccel = f / mass;
 				else
 					for (int i = 0; i < 3; i++)
 						if (!(blocked & State::axisDOF(i, false))) linAccel[i] += f[i] / mass;
-				if (damped && ref.isDamped) k::cundallDamp2nd(damping, dt, fluctVel, linAccel);
+				if (damped && ref.isDamped) k::cundallDamp2nd(damping, dt, fluctVel(pos, vel), linAccel);
 				Vector3r g = Vector3r::Zero();
 				if (blocked == 0) g = gravity;
 				else
@@ -269,7 +278,7 @@ void LeanNewtonIntegrator::action()
 						if (!(blocked & State::axisDOF(i, false))) g[i] = gravity[i];
 				linAccel += g;
 			}
-			if (isPeriodic && homo > 1) linAccel += prevVelGrad * vel;
+			if (gradTerms) linAccel += prevVelGrad * vel;
 			vel += dt * linAccel;
 			// computeAngAccel, cundallDamp2nd
 			Vector3r angAccel = Vector3r::Zero();
@@ -279,16 +288,16 @@ void LeanNewtonIntegrator::action()
 					if (!(blocked & State::axisDOF(i, true))) angAccel[i] += m[i] / ref.inertia[i];
 			if (damped && ref.isDamped) k::cundallDamp2nd(damping, dt, angVel, angAccel);
 			angVel += dt * angAccel;
-		} else if (isPeriodic && homo > 1)
+		} else if (gradTerms)
 			vel += dt * prevVelGrad * vel;
 		// leapfrogTranslate
-		if (isPeriodic && homo) {
+		if (dGradTerms) {
 			Vector3r dVel = dVelGrad * pos;
 			vel += dVel;
 		}
 		pos += vel * dt;
 		// leapfrogSphericalRotate
-		if (isPeriodic && homo) angVel += dSpin;
+		if (dGradTerms) angVel += dSpin; // dSpin is zero with dVelGrad
 		k::rotateSpherical(state->se3.orientation, angVel, dt);
 		// saveMaximaDisplacement: 0.5 (moved, within the sweep) or 2 (beyond: the collider runs)
 		if (ref.bound) {
