@@ -9,7 +9,8 @@ for a fixed number of rotation steps with
 
 Every variant starts from the loaded state with its interactions cleared, so all rebuild their
 contact network alike in the warm-up. Variants are interleaved over --repeats rounds (this
-machine is a VM with noisy neighbours); the best round is the figure, the median is printed too.
+machine is a VM with noisy neighbours); the best round is the figure, the median is printed too,
+and so is the median over rounds of each variant's throughput over YADE's in the same round.
 With --check, ours and ours-verlet are also run side by side from one state and the largest
 difference of positions and angular velocities after --check steps is reported (0 expected:
 both visit the real contacts in the same order with the same functors).
@@ -157,11 +158,16 @@ for v in variants:
     b = best[v]
     print(f"  {v:12s} {b['particle_steps_per_second']:10.4g} particle-steps/s (median {median[v]:.4g}), "
           f"{b['us_per_contact_step']:.3f} us per contact-step, {b['contacts']} contacts of {b['interactions']} interactions")
-ratios = {}
+ratios, paired = {}, {}
 if "yade" in best:
     base = best["yade"]["particle_steps_per_second"]
     ratios = {v: best[v]["particle_steps_per_second"] / base for v in variants}
     print("  throughput / yade: " + ", ".join(f"{v} {x:.2f}" for v, x in ratios.items()))
+    # The VM's speed drifts over minutes: a variant against YADE's law in the same round (run
+    # next to each other) is steadier than the best of each; the median of those is reported too.
+    paired = {v: statistics.median(x["particle_steps_per_second"] / y["particle_steps_per_second"]
+                                   for x, y in zip(rounds[v], rounds["yade"])) for v in variants}
+    print("  median over rounds of throughput / yade in the same round: " + ", ".join(f"{v} {x:.2f}" for v, x in paired.items()))
 diff = None
 if args.check:
     diff = trajectory_difference(state, args.check)
@@ -169,5 +175,5 @@ if args.check:
 if args.out:
     atomic_write_json(args.out, dict(provenance(sys.argv), threads=O.numThreads, length_factor=args.length_factor,
                                      steps=args.steps, warmup=args.warmup, repeats=args.repeats, best=best, median=median,
-                                     rounds=rounds, ratios=ratios, trajectory_check_steps=args.check,
+                                     rounds=rounds, ratios=ratios, paired_ratios=paired, trajectory_check_steps=args.check,
                                      trajectory_max_difference=diff))

@@ -54,22 +54,24 @@ def render() -> str:
     rows.sort(key=lambda d: (d["length_factor"], d["threads"]))
     lines = ["# Drum benchmarks", "",
              f"Machine: {cpu_model()}, {os.cpu_count()} cores (a VM: expect +-20 % between runs; each figure is the best "
-             "of interleaved rounds). Regenerate with `/usr/bin/python3 bench/run_benchmarks.py`.", "",
+             "of interleaved rounds; the last ratio is the median over rounds of the variant against YADE's law in the "
+             "same round, steadier when the VM's speed drifts). Regenerate with `/usr/bin/python3 bench/run_benchmarks.py`.", "",
              "Scene: paper preset (Table 1), cohesion 4500 J/m^3, 4 baffles of L_b/R = 0.5, dt = 0.2 T_R, 10 rpm, "
              "settled and turned 1 s; every variant starts from that state with its interactions cleared. "
              "`yade` = InteractionLoop + Law2_ScGeom_MindlinPhys_Mindlin (no cohesion) + NewtonIntegrator; `ours` = "
              "InteractionLoop + our law + NewtonIntegrator; `ours-verlet` = VerletInteractionLoop + our law + "
              "LeanNewtonIntegrator (what drum scenes use); `yade-verlet` = VerletInteractionLoop + YADE's law + "
              "NewtonIntegrator. Rows are kept per file: each names the commit that produced it.", "",
-             "| drum | particles | threads | variant | particle-steps/s | median | us per contact-step | contacts | / yade | commit | command |",
-             "|---|---|---|---|---|---|---|---|---|---|---|"]
+             "| drum | particles | threads | variant | particle-steps/s | median | us per contact-step | contacts | / yade | / yade, same round (median) | commit | command |",
+             "|---|---|---|---|---|---|---|---|---|---|---|---|"]
     checks = []
     for d in rows:
         for v, b in d["best"].items():
             ratio = d["ratios"].get(v)
+            paired = d.get("paired_ratios", {}).get(v)
             lines.append(f"| {d['length_factor']}x | {b['particles']} | {d['threads']} | {v} | {b['particle_steps_per_second']:.3g} | "
                          f"{d['median'][v]:.3g} | {b['us_per_contact_step']:.3f} | {b['contacts']} | "
-                         f"{'' if ratio is None else f'{ratio:.2f}'} | {d['commit'][:10]}{' (dirty)' if d['dirty'] else ''} | "
+                         f"{'' if ratio is None else f'{ratio:.2f}'} | {'' if paired is None else f'{paired:.2f}'} | {d['commit'][:10]}{' (dirty)' if d['dirty'] else ''} | "
                          f"`{d['command']}` |")
         if d.get("trajectory_check_steps"):
             checks.append(f"- {d['length_factor']}x drum, {d['threads']} thread: ours vs ours-verlet after "
