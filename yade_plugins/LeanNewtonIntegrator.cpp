@@ -90,13 +90,15 @@ namespace {
 bool LeanNewtonIntegrator::compactStateBlock()
 {
 	if (!compactStates) return false;
-	auto&  bodies = *scene->bodies;
-	size_t plain = 0, outside = 0;
-	for (const auto& b : bodies) {
-		if (!b || !b->state || typeid(*b->state) != typeid(State)) continue;
-		plain++;
-		outside += !stateArena_ || !stateArena_->owns(b->state.get());
-	}
+	auto&      bodies     = *scene->bodies;
+	const auto plainOf    = [](const shared_ptr<Body>& b) { return b && b->state && typeid(*b->state) == typeid(State); };
+	const auto outOfBlock = [this](const Body& b) { return !stateArena_ || !stateArena_->owns(b.state.get()); };
+	size_t     plain = 0, outside = 0;
+	for (const auto& b : bodies)
+		if (plainOf(b)) {
+			plain++;
+			outside += outOfBlock(*b);
+		}
 	if (outside * 8 <= plain) return false;
 	// Python may hold States (and reads Body.state) only under the GIL: hold it while checking
 	// and while the originals are released.
@@ -106,9 +108,9 @@ bool LeanNewtonIntegrator::compactStateBlock()
 	movable.reserve(plain);
 	size_t gain = 0; // movable States outside the block
 	for (const auto& b : bodies)
-		if (b && b->state && typeid(*b->state) == typeid(State) && onlyBodyHolds(b->state)) {
+		if (plainOf(b) && onlyBodyHolds(b->state)) {
 			movable.push_back(b.get());
-			gain += !stateArena_ || !stateArena_->owns(b->state.get());
+			gain += outOfBlock(*b);
 		}
 	// States held elsewhere stay where they are: no new block if they are what lies outside.
 	if (gain * 8 <= plain) return false;

@@ -118,7 +118,9 @@ def test_yade_batch_runs_the_main_job_from_a_table(tmp_path):
     table = tmp_path / "cases.table"
     table.write_text("\n".join(lines) + "\n")
     env = dict(os.environ, OMP_NUM_THREADS="1")
-    p = subprocess.run([str(REPO / "bin" / "yade-batch"), "-j", "1", "--disable-pynotify", str(table), str(SCRIPT)],
+    # --log: yade-batch would otherwise write each job's log next to the script, in the source tree.
+    p = subprocess.run([str(REPO / "bin" / "yade-batch"), "-j", "1", "--disable-pynotify", "--log", str(tmp_path / "@.log"),
+                        str(table), str(SCRIPT)],
                        capture_output=True, text=True, timeout=600, cwd=tmp_path, env=env, stdin=subprocess.DEVNULL)
     logs = "".join(f.read_text()[-2000:] for f in tmp_path.glob("*.log"))
     assert p.returncode == 0, (p.stdout[-3000:], logs)
