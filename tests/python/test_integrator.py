@@ -30,6 +30,18 @@ def test_lean_loop_is_bitwise_newton(yade_case, attrs):
     assert r["lean"]["quiet_steps"] == 199
 
 
+def test_lean_loop_in_a_deforming_cell(yade_case):
+    """The drum's periodic cell sheared and compressed slowly (velGrad set before the saved state):
+    NewtonIntegrator's homogeneous-deformation terms (velGrad * vel, dVelGrad * pos, the spin) are
+    no longer zeros and the lean loop must add them as it does; they move the bodies measurably."""
+    grad = [0.0, 0.0, 0.05, 0.0, -0.02, 0.0, 0.0, 0.0, 0.0]
+    r = compare(yade_case, velGrad=grad)
+    assert_same(r)
+    assert r["lean"]["lean_steps"] == 200
+    still = compare(yade_case)
+    assert float(np.abs(np.array(still["lean"]["bodies"]) - np.array(r["lean"]["bodies"])).max()) > 1e-9
+
+
 def test_lean_loop_with_blocked_dofs(yade_case):
     """Particles with translations in x and z and all rotations blocked (axis by axis)."""
     r = compare(yade_case, blocked="xzXYZ")

@@ -5,7 +5,7 @@ import os
 import sys
 import tempfile
 
-from yade import O, Quaternion
+from yade import Matrix3, O, Quaternion
 from yade.wrapper import LeanNewtonIntegrator, NewtonIntegrator, State
 
 from drummix import scene
@@ -30,6 +30,8 @@ def case_compare(p):
             b.state.angVel = (3.0, -2.0, 1.0)
     if p.get("aspherical"):
         O.bodies[len(O.bodies) - 1].aspherical = True
+    if p.get("velGrad"):  # the periodic cell deforming: the homogeneous-deformation terms are not zeros
+        O.cell.velGrad = Matrix3(*p["velGrad"])
     O.trackEnergy = p.get("trackEnergy", False)
     path = os.path.join(tempfile.mkdtemp(), "state.yade.bz2")
     O.save(path)
