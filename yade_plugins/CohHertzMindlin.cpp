@@ -176,90 +176,99 @@ bool Law2_ScGeom_CohHertzMindlinPhys_CohHertzMindlin::contact(ScGeom* g, CohHert
 		p->kn = p->ks = 0;
 		return true;
 	}
+	// Everything is read before anything is written: the force arrays are plain doubles that may
+	// alias the geometry, the physics and the motions as far as the compiler knows, so a write in
+	// between would make it read them all again (the arithmetic and its order are unchanged).
 	const Real       dt  = scene->dt;
 	const Body::id_t id1 = b.id1, id2 = b.id2;
 	const Motion&    s1 = *b.m1;
 	const Motion&    s2 = *b.m2;
-	const Vector3r&  n  = g->normal;
-	const auto addForce = [&](Body::id_t id, const Vector3r& f) {
-		if (b.forces) b.forces[id] += f;
-		else
-			scene->forces.addForce(id, f);
-	};
-	const auto addTorque = [&](Body::id_t id, const Vector3r& t) {
-		if (b.torques) b.torques[id] += t;
-		else
-			scene->forces.addTorque(id, t);
-	};
+	const Vector3r   n  = g->normal;
+	const Real       K = p->K, Estar = p->Estar, Gstar = p->Gstar, Rstar = p->Rstar, mstar = p->mstar, beta = p->beta;
+	const Real       muS = p->tangensOfFrictionAngle, muR = p->rollingFriction, kCoh = p->cohesionEnergyDensity;
+	const k::CohesionPair<Real> pair { p->particleRadius, p->partnerRadius, Rstar };
 
 	const Vector3r relVel   = k::incidentVelocity(g->contactPoint, s1, s2, b.shift2, b.shiftVel);
 	const Real     deltaDot = -n.dot(relVel);
 
 	// Normal: Hertz + EDEM damping, then cohesion.
-	const auto     fn   = k::hertzNormal(p->K, p->Estar, p->Rstar, p->mstar, p->beta, delta, deltaDot, clipRepulsive);
-	const k::CohesionPair<Real> pair { p->particleRadius, p->partnerRadius, p->Rstar };
-	const Real     fcoh = p->cohesionEnergyDensity > 0 ? k::cohesionForce(area_, pair, p->cohesionEnergyDensity, delta) : Real(0);
-	const Real     fnet = fn.total() - fcoh;
-	p->elasticForce     = fn.elastic;
-	p->dampingForce     = fn.damping;
-	p->cohesionForce    = fcoh;
-	p->kn               = k::normalStiffness(p->Estar, p->Rstar, delta);
-	p->ks               = k::tangentialStiffness(p->Gstar, p->Rstar, delta);
-	p->normalForce      = fnet * n;
+	const auto     fn     = k::hertzNormal(K, Estar, Rstar, mstar, beta, delta, deltaDot, clipRepulsive);
+	const Real     fcoh   = kCoh > 0 ? k::cohesionForce(area_, pair, kCoh, delta) : Real(0);
+	const Real     fnet   = fn.total() - fcoh;
+	const Real     kn     = k::normalStiffness(Estar, Rstar, delta);
+	const Real     ks     = k::tangentialStiffness(Gstar, Rstar, delta);
+	const Vector3r normalForce = fnet * n;
 
 	// Tangential: Mindlin spring in the current tangent plane, damping, Coulomb limit.
-	if (b.frame) k::rotateWithFrame(p->shearDisp, *b.frame);
+	Vector3r xi = p->shearDisp;
+	if (b.frame) k::rotateWithFrame(xi, *b.frame);
 	else
-		g->rotate(p->shearDisp);
-	const Vector3r& dxi     = g->shearIncrement();
-	const Vector3r  vt      = dxi / dt;
-	const Real      ct      = k::dampingCoefficient(p->beta, p->ks, p->mstar);
-	const Real      coulomb = p->tangensOfFrictionAngle * std::abs(cohesionReducesFriction ? fnet : fn.total());
-	const auto      ft      = k::mindlinTangential(p->shearDisp, dxi, vt, p->ks, ct, coulomb);
-	p->shearForce           = ft.force;
-	p->isSliding            = ft.sliding;
+		g->rotate(xi);
+	const Vector3r dxi     = g->shearIncrement();
+	const Vector3r vt      = dxi / dt;
+	const Real     ct      = k::dampingCoefficient(beta, ks, mstar);
+	const Real     coulomb = muS * std::abs(cohesionReducesFriction ? fnet : fn.total());
+	const auto     ft      = k::mindlinTangential(xi, dxi, vt, ks, ct, coulomb);
 
 	// Forces and torques; the arm form avoids contact-point positions, which periodic cells wrap.
-	const Vector3r f1   = -(p->normalForce + p->shearForce);
+	const Vector3r f1   = -(normalForce + ft.force);
 	const Real     arm1 = g->radius1 - delta / 2, arm2 = g->radius2 - delta / 2;
-	addForce(id1, f1);
-	addForce(id2, -f1);
-	addTorque(id1, arm1 * n.cross(f1));
-	addTorque(id2, arm2 * n.cross(f1));
+	const Vector3r nf1  = n.cross(f1);
 
-	// Rolling friction.
-	Real rollingPower = 0;
-	if (p->rollingFriction > 0) {
+	// Rolling friction; only dynamic bodies get a rolling torque (facets and walls are kinematic).
+	Vector3r rolling1 = Vector3r::Zero(), rolling2 = Vector3r::Zero();
+	bool     rolls1 = false, rolls2 = false;
+	Real     rollingPower = 0;
+	if (muR > 0) {
 		const Real fr = rollingForce_ == RollingForce::Elastic ? fn.elastic : (rollingForce_ == RollingForce::Net ? fnet : fn.total());
-		// Only dynamic bodies get a rolling torque (facets and walls are kinematic).
 		const bool dyn1 = b.dyn1, dyn2 = b.dyn2;
-		const int  n1 = b.n1, n2 = b.n2;
 		if (rolling_ == Rolling::Standard) {
-			if (dyn1) {
-				const Vector3r t1 = k::rollingTorqueStandard(p->rollingFriction, fr, arm1, s1.angVel, s1.inertia, dt, n1);
-				addTorque(id1, t1);
-				rollingPower += t1.dot(s1.angVel);
+			if ((rolls1 = dyn1)) {
+				rolling1 = k::rollingTorqueStandard(muR, fr, arm1, s1.angVel, s1.inertia, dt, b.n1);
+				rollingPower += rolling1.dot(s1.angVel);
 			}
-			if (dyn2) {
-				const Vector3r t2 = k::rollingTorqueStandard(p->rollingFriction, fr, arm2, s2.angVel, s2.inertia, dt, n2);
-				addTorque(id2, t2);
-				rollingPower += t2.dot(s2.angVel);
+			if ((rolls2 = dyn2)) {
+				rolling2 = k::rollingTorqueStandard(muR, fr, arm2, s2.angVel, s2.inertia, dt, b.n2);
+				rollingPower += rolling2.dot(s2.angVel);
 			}
 		} else {
-			const Real     i1 = dyn1 ? s1.inertia : Real(0), i2 = dyn2 ? s2.inertia : Real(0);
-			const Vector3r t1 = k::rollingTorqueRelative(
-			        p->rollingFriction, fr, p->Rstar, s1.angVel, s2.angVel, n, k::effectivePair(i1, i2), dt, std::max(n1, n2));
-			if (dyn1) addTorque(id1, t1);
-			if (dyn2) addTorque(id2, -t1);
-			rollingPower += t1.dot(s1.angVel - s2.angVel);
+			const Real i1 = dyn1 ? s1.inertia : Real(0), i2 = dyn2 ? s2.inertia : Real(0);
+			rolling1 = k::rollingTorqueRelative(muR, fr, Rstar, s1.angVel, s2.angVel, n, k::effectivePair(i1, i2), dt, std::max(b.n1, b.n2));
+			rolling2 = -rolling1;
+			rolls1 = dyn1, rolls2 = dyn2;
+			rollingPower += rolling1.dot(s1.angVel - s2.angVel);
 		}
 	}
 
+	p->elasticForce  = fn.elastic;
+	p->dampingForce  = fn.damping;
+	p->cohesionForce = fcoh;
+	p->kn            = kn;
+	p->ks            = ks;
+	p->normalForce   = normalForce;
+	p->shearDisp     = xi;
+	p->shearForce    = ft.force;
+	p->isSliding     = ft.sliding;
+	if (b.forces) {
+		b.forces[id1] += f1;
+		b.forces[id2] += -f1;
+		b.torques[id1] += arm1 * nf1;
+		b.torques[id2] += arm2 * nf1;
+		if (rolls1) b.torques[id1] += rolling1;
+		if (rolls2) b.torques[id2] += rolling2;
+	} else {
+		ForceContainer& fc = scene->forces;
+		fc.addForce(id1, f1);
+		fc.addForce(id2, -f1);
+		fc.addTorque(id1, arm1 * nf1);
+		fc.addTorque(id2, arm2 * nf1);
+		if (rolls1) fc.addTorque(id1, rolling1);
+		if (rolls2) fc.addTorque(id2, rolling2);
+	}
+
 	if (scene->trackEnergy) {
-		scene->energy->add(
-		        k::hertzElasticEnergy(p->K, delta) + k::tangentialElasticEnergy(p->shearDisp, p->ks), "elastPotential", elastPotIx, /*reset*/ true);
-		if (p->cohesionEnergyDensity > 0)
-			scene->energy->add(k::cohesionEnergy(area_, pair, p->cohesionEnergyDensity, delta), "cohesionPotential", cohPotIx, /*reset*/ true);
+		scene->energy->add(k::hertzElasticEnergy(K, delta) + k::tangentialElasticEnergy(xi, ks), "elastPotential", elastPotIx, /*reset*/ true);
+		if (kCoh > 0) scene->energy->add(k::cohesionEnergy(area_, pair, kCoh, delta), "cohesionPotential", cohPotIx, /*reset*/ true);
 		scene->energy->add(fn.damping * deltaDot * dt, "normDampDissip", normDampIx, false);
 		scene->energy->add(ft.dampingPower * dt, "tangDampDissip", tangDampIx, false);
 		scene->energy->add(ft.slipWork, "frictionDissip", frictionIx, false);
