@@ -22,6 +22,27 @@ set(YADE_PREFIX "" CACHE PATH "YADE install prefix (holds bin/yade)")
 set(DRUMMIX_OVERLAY "${CMAKE_BINARY_DIR}/yade-overlay" CACHE PATH
     "YADE prefix overlay: YADE's install tree as symlinks plus our plugin; bin/yade runs it")
 
+set(DRUMMIX_AVX2 AUTO CACHE STRING
+    "Compile the plugin for AVX2 with floating-point contraction off (results bit-identical to the generic build): AUTO (when this compiler and this machine have it), ON, OFF")
+set_property(CACHE DRUMMIX_AVX2 PROPERTY STRINGS AUTO ON OFF)
+string(TOUPPER "${DRUMMIX_AVX2}" _avx2)
+if(NOT _avx2 MATCHES "^(AUTO|ON|OFF)$")
+  message(FATAL_ERROR "DRUMMIX_AVX2=${DRUMMIX_AVX2} (allowed: AUTO, ON, OFF)")
+endif()
+if(_avx2 STREQUAL "AUTO")
+  # The plugin is built where it runs (scripts/setup.sh): ask this machine's CPU.
+  set(_probe "${CMAKE_BINARY_DIR}/avx2_probe.cpp")
+  file(WRITE "${_probe}" "int main() { __builtin_cpu_init(); return __builtin_cpu_supports(\"avx2\") ? 0 : 1; }\n")
+  try_run(_avx2_run _avx2_compiles "${CMAKE_BINARY_DIR}/avx2_probe" "${_probe}" COMPILE_DEFINITIONS -mavx2)
+  if(_avx2_compiles AND _avx2_run EQUAL 0)
+    set(_avx2 ON)
+  else()
+    set(_avx2 OFF)
+  endif()
+endif()
+set(DRUMMIX_AVX2_ENABLED ${_avx2} CACHE INTERNAL "DRUMMIX_AVX2 as resolved")
+message(STATUS "drummix plugin for AVX2: ${_avx2} (DRUMMIX_AVX2=${DRUMMIX_AVX2})")
+
 find_package(Eigen3 REQUIRED NO_MODULE)
 
 # --- kernels (header-only) and their tests --------------------------------------------
@@ -87,6 +108,11 @@ if(YADE_BUILD_DIR)
   # -fno-math-errno: sqrt inlined without its errno branch, so repeated roots can be shared;
   # results are unchanged (IEEE sqrt either way).
   target_compile_options(drummix PRIVATE ${YADE_CXX_DEFINES} ${YADE_CXX_FLAGS} -Wextra -fno-math-errno)
+  if(DRUMMIX_AVX2_ENABLED)
+    # Three-operand VEX forms and some 2-4 wide arithmetic: -10 % instructions a drum step.
+    # Contraction stays off (no FMA), so every result rounds as in YADE's own build.
+    target_compile_options(drummix PRIVATE -mavx2 -ffp-contract=off)
+  endif()
   set_target_properties(drummix PROPERTIES BUILD_RPATH "${YADE_LIB_DIR}" INSTALL_RPATH "${YADE_LIB_DIR}")
   target_link_options(drummix PRIVATE -fopenmp)
 

@@ -158,6 +158,11 @@ yade_from_user() {
 }
 
 main() {
+  # Checked before anything is installed or built (CMake would only see it after YADE's build).
+  case ${DRUMMIX_AVX2:-AUTO} in
+    [Aa][Uu][Tt][Oo] | [Oo][Nn] | [Oo][Ff][Ff]) ;;
+    *) die "DRUMMIX_AVX2='${DRUMMIX_AVX2}' (allowed: auto, on, off)" ;;
+  esac
   install_packages
   check_tools
   if [[ -n ${DRUMMIX_YADE_BUILD:-}${DRUMMIX_YADE_PREFIX:-} ]]; then
@@ -171,7 +176,7 @@ main() {
   say "building drummix plugins in $BUILD"
   mkdir -p "$BUILD"
   cmake -S "$REPO" -B "$BUILD" -DYADE_SOURCE_DIR="$YSRC" -DYADE_BUILD_DIR="$YBLD" \
-    -DYADE_PREFIX="$YPREFIX" -DCMAKE_BUILD_TYPE=Release > "$BUILD/configure.log" 2>&1 \
+    -DYADE_PREFIX="$YPREFIX" -DCMAKE_BUILD_TYPE=Release -DDRUMMIX_AVX2="${DRUMMIX_AVX2:-AUTO}" > "$BUILD/configure.log" 2>&1 \
     || { cat "$BUILD/configure.log" >&2; die "drummix configure failed"; }
   cmake --build "$BUILD" -j"$JOBS" >&2 || die "drummix build failed"
   cmake --install "$BUILD" > /dev/null || die "drummix overlay install failed"

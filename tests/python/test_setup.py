@@ -85,3 +85,58 @@ def test_unusable_user_trees_are_refused(tmp_path):
         (fake_src / rel).write_text("")
     r = run_setup(tmp_path, DRUMMIX_YADE_SRC=str(fake_src), DRUMMIX_YADE_BUILD=str(empty), DRUMMIX_YADE_PREFIX=str(empty))
     assert r.returncode != 0 and f"DRUMMIX_YADE_BUILD={empty} is not a configured YADE build tree" in r.stderr
+
+
+def test_bad_avx2_setting_stops_before_anything_is_installed(tmp_path):
+    r = run_setup(tmp_path, DRUMMIX_AVX2="maybe")
+    assert r.returncode != 0
+    assert "DRUMMIX_AVX2='maybe' (allowed: auto, on, off)" in r.stderr
+    assert not (tmp_path / "cache").exists()  # checked before the cache is touched
+
+
+def configure_kernels_only(tmp_path, *options):
+    """CMake without YADE (only the kernels and their tests): seconds."""
+    return subprocess.run(["cmake", "-S", str(REPO), "-B", str(tmp_path / "b"), *options],
+                          capture_output=True, text=True, timeout=120)
+
+
+def cache_value(build: Path, name: str) -> str:
+    line = next(x for x in (build / "CMakeCache.txt").read_text().splitlines() if x.startswith(name + ":"))
+    return line.split("=", 1)[1]
+
+
+def machine_has_avx2() -> bool:
+    flags = next(x for x in Path("/proc/cpuinfo").read_text().splitlines() if x.startswith("flags"))
+    return "avx2" in flags.split()
+
+
+@pytest.mark.parametrize("setting, expected", [("AUTO", None), ("auto", None), ("ON", "ON"), ("off", "OFF")])
+def test_avx2_setting_resolves(tmp_path, setting, expected):
+    r = configure_kernels_only(tmp_path, f"-DDRUMMIX_AVX2={setting}")
+    assert r.returncode == 0, r.stderr
+    want = expected or ("ON" if machine_has_avx2() else "OFF")
+    assert cache_value(tmp_path / "b", "DRUMMIX_AVX2_ENABLED") == want
+    assert f"drummix plugin for AVX2: {want}" in r.stdout
+
+
+def test_bad_avx2_setting_is_refused_by_cmake(tmp_path):
+    r = configure_kernels_only(tmp_path, "-DDRUMMIX_AVX2=maybe")
+    assert r.returncode != 0
+    assert "DRUMMIX_AVX2=maybe (allowed: AUTO, ON, OFF)" in r.stderr
+
+
+def test_plugin_is_built_as_its_avx2_setting_says_and_never_contracts():
+    """The built plugin holds VEX arithmetic exactly when AVX2 was resolved on, and no fused
+    multiply-add either way (contraction would change roundings against YADE's own build; the
+    bit-for-bit trajectory tests of the optimised path check the rest)."""
+    build = REPO / "build"
+    enabled = cache_value(build, "DRUMMIX_AVX2_ENABLED") == "ON"
+    if cache_value(build, "DRUMMIX_AVX2").upper() == "AUTO":
+        assert enabled == machine_has_avx2()
+    asm = subprocess.run(["objdump", "-d", "--no-show-raw-insn", str(build / "libdrummix.so")],
+                         capture_output=True, text=True, check=True).stdout
+    mnemonics = [line.split("\t")[1].split()[0] for line in asm.splitlines() if line.count("\t") >= 1 and ":\t" in line]
+    vex = sum(1 for m in mnemonics if m in ("vmulsd", "vaddsd", "vsubsd", "vdivsd", "vmulpd", "vaddpd"))
+    fma = sum(1 for m in mnemonics if m.startswith(("vfmadd", "vfmsub", "vfnmadd", "vfnmsub")))
+    assert fma == 0
+    assert (vex > 100) == enabled, f"{vex} VEX arithmetic instructions with DRUMMIX_AVX2_ENABLED={enabled}"
