@@ -572,14 +572,30 @@ void VerletInteractionLoop::action()
 	const long n       = static_cast<long>(entries_.size());
 	long       visited = 0, checked = 0, nfused = 0, nfacets = 0;
 	// Contacts of the cohesive law sum their forces and torques per thread (ForceContainer::addForce
-	// writes shared flags and checks sizes on every call), added to scene->forces after the loop.
-	// One thread sums them in InteractionLoop's order.
+	// writes shared flags and checks sizes on every call), added to scene->forces after the loop,
+	// in InteractionLoop's order on one thread.
 	const size_t nb = scene->bodies->size();
-	threadForces_.resize(threads);
-	threadTorques_.resize(threads);
-	for (int t = 0; t < threads; t++) {
-		threadForces_[t].resize(nb, Vector3r::Zero()); // zeroed by addThreadForces()
-		threadTorques_[t].resize(nb, Vector3r::Zero());
+	// On one thread they go straight into the container's summed arrays instead (what
+	// addForceUnsynced adds to): after ForceResetter these hold zeros, so each body's sum is the
+	// same bits as summed apart and added after the loop, without the pass over every body.
+	Vector3r *directForces = nullptr, *directTorques = nullptr;
+	if (threads == 1 && nb > 0) {
+		ForceContainer& fc = scene->forces;
+		const auto      last = static_cast<Body::id_t>(nb - 1);
+		fc.addMaxId(last);
+		fc.syncSizesOfContainers();
+		// The arrays are the container's own (not const): getForceUnsynced is how it lends them.
+		auto* f0 = const_cast<Vector3r*>(&fc.getForceUnsynced(0));
+		auto* t0 = const_cast<Vector3r*>(&fc.getTorqueUnsynced(0));
+		if (&fc.getForceUnsynced(last) == f0 + last && &fc.getTorqueUnsynced(last) == t0 + last) directForces = f0, directTorques = t0;
+	}
+	if (!directForces) {
+		threadForces_.resize(threads);
+		threadTorques_.resize(threads);
+		for (int t = 0; t < threads; t++) {
+			threadForces_[t].resize(nb, Vector3r::Zero()); // zeroed by addThreadForces()
+			threadTorques_[t].resize(nb, Vector3r::Zero());
+		}
 	}
 	using Law = Law2_ScGeom_CohHertzMindlinPhys_CohHertzMindlin;
 #ifdef YADE_OPENMP
@@ -591,8 +607,8 @@ void VerletInteractionLoop::action()
 #else
 		const int t = 0;
 #endif
-		Vector3r* const forces  = threadForces_[t].data();
-		Vector3r* const torques = threadTorques_[t].data();
+		Vector3r* const forces  = directForces ? directForces : threadForces_[t].data();
+		Vector3r* const torques = directTorques ? directTorques : threadTorques_[t].data();
 		// The law's own go() (contacts visited in full) adds to the same arrays, on this thread,
 		// for the duration of the loop only.
 		Law::sinkForces  = forces;
@@ -647,7 +663,7 @@ void VerletInteractionLoop::action()
 		Law::sinkForces  = nullptr;
 		Law::sinkTorques = nullptr;
 	}
-	addThreadForces(threads);
+	if (!directForces) addThreadForces(threads);
 	nFused       = nfused;
 	nFusedFacets = nfacets;
 	nVisited = visited;

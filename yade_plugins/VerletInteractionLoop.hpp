@@ -120,7 +120,7 @@ private:
 		"order (real sphere-sphere and facet-sphere contacts of the cohesive Hertz-Mindlin law in a fused pass, see "
 		":yref:`fuse<VerletInteractionLoop.fuse>` and :yref:`compact<VerletInteractionLoop.compact>`). Contacts of that "
 		"law sum their forces and torques per thread and add them to :yref:`O.forces<Omega.forces>` after the loop (on "
-		"one thread in the container's order; a body that also gets forces from other laws or engines in the same step "
+		"one thread straight into O.forces' summed arrays, in the container's order; a body that also gets forces from other laws or engines in the same step "
 		"may then differ from InteractionLoop's sum in the last bit). Real contacts, geometry, physics, laws, "
 		"energies and :yref:`O.interactions<Omega.interactions>` are therefore the same as with InteractionLoop. "
 		"Falls back to InteractionLoop's own loop when :yref:`callbacks<InteractionLoop.callbacks>` or "

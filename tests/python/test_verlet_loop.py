@@ -334,6 +334,20 @@ def test_changes_within_a_run_end_quiet_steps(yade_case, change):
     assert difference(control, v) > 1e-6
 
 
+def test_forces_from_python_are_added_to_the_contacts(yade_case):
+    """O.forces.addF/addT from a PyRunner every step before the loop and permanent forces on
+    another sphere. On one thread the law adds straight into the container's summed arrays and
+    these come in at sync(), after it: the two pushed bodies sum their forces in another order
+    than InteractionLoop (push first there), which is documented as last-bit noise; it grows to
+    at most ~1e-10 (m, m/s, rad/s) over the run here, so 1e-8 bounds it. A force lost or counted
+    twice would move the bodies by more than 1e-6, as the run without the forces shows."""
+    r = runs(yade_case, "drum_periodic", ["plain", "verlet"], count_every=0, push=True)
+    assert difference(r["plain"], r["verlet"]) < 1e-8
+    assert r["plain"]["n_real_end"] == r["verlet"]["n_real_end"]
+    control = runs(yade_case, "drum_periodic", ["verlet"], count_every=0)["verlet"]
+    assert difference(control, r["verlet"]) > 1e-6
+
+
 def test_states_replaced_within_a_run(yade_case):
     """Every body's State replaced from Python (same values) every 37 steps: the step after is
     not quiet, the loop takes the new States without a rebuild, LeanNewtonIntegrator moves them

@@ -237,10 +237,19 @@ def restate():
             b.state = fresh
 
 
+def push():
+    """From a PyRunner before the loop, every step: the sphere with the lowest id gets a force and
+    a torque through O.forces (the container's per-thread arrays, summed at sync)."""
+    j = min(b.id for b in O.bodies if b and b.shape.__class__.__name__ == "Sphere")
+    O.forces.addF(j, (2e-3, 0, 1e-3))
+    O.forces.addT(j, (0, 1e-7, 0))
+
+
 def in_run_changes(p):
     """Engines that change bodies during a run: p["kick"] a PyRunner calling kick() every that many
     steps (after the integrator, so the change lands between two steps); p["restate"] one calling
-    restate() so; p["translate"] a TranslationEngine (unknown to StepWatch) driving the sphere with
+    restate() so; p["push"] forces and torques from Python (push(), every step before the loop)
+    and permanent ones; p["translate"] a TranslationEngine (unknown to StepWatch) driving the sphere with
     the highest id along x."""
     engines = list(O.engines)
     if p.get("kick"):
@@ -249,6 +258,12 @@ def in_run_changes(p):
     if p.get("restate"):
         builtins._verlet_restate = restate
         engines.append(PyRunner(iterPeriod=p["restate"], command="_verlet_restate()"))
+    if p.get("push"):  # forces from Python each step, and a permanent force on the highest sphere
+        builtins._verlet_push = push
+        engines.insert(1, PyRunner(iterPeriod=1, command="_verlet_push()"))
+        j = max(b.id for b in O.bodies if b and b.shape.__class__.__name__ == "Sphere")
+        O.forces.setPermF(j, (-1e-3, 0, 0))
+        O.forces.setPermT(j, (0, 0, 2e-7))
     if p.get("translate"):
         j = max(b.id for b in O.bodies if b and b.shape.__class__.__name__ == "Sphere")
         engines.insert(1, TranslationEngine(ids=[j], velocity=p["translate"], translationAxis=(1, 0, 0)))
