@@ -406,7 +406,7 @@ void VerletInteractionLoop::fused(Entry& e, Vector3r* forces, Vector3r* torques)
 
 // The rest of ScGeom::precompute on an existing geometry (the frame change to the new normal),
 // then the law; a contact that ends goes back to the dispatchers.
-void VerletInteractionLoop::frameAndLaw(Entry& e, ScGeom* g, const Vector3r& normal, const Vector3r& relVel, Vector3r* forces, Vector3r* torques)
+DRUMMIX_HOT_INLINE void VerletInteractionLoop::frameAndLaw(Entry& e, ScGeom* g, const Vector3r& normal, const Vector3r& relVel, Vector3r* forces, Vector3r* torques)
 {
 	const auto&  m1 = motion_[e.id1];
 	const auto&  m2 = motion_[e.id2];
