@@ -260,8 +260,8 @@ VerletInteractionLoop::FacetTest VerletInteractionLoop::facetGeometry(const Entr
 	const Ig2_Facet_Sphere_ScGeom& fs           = *fusedFunctors_[e.fusedFunctors].fs;
 	const Real                     sphereRadius = radius_[e.id2];
 	if (!facet || !sphere_[e.id2] || !s1) return FacetTest::Defer;
-	const Matrix3r facetAxisT = s1->se3.orientation.toRotationMatrix();
-	const Matrix3r facetAxis  = facetAxisT.transpose();
+	const Matrix3r& facetAxisT = facetAxisT_[e.id1];
+	const Matrix3r  facetAxis  = facetAxisT.transpose();
 	const Vector3r cl         = facetAxis * (motion_[e.id2].pos + shifts_[e.shift].shift2 - s1->se3.position);
 	Vector3r       normal     = facet->normal;
 	Real           L          = normal.dot(cl);
@@ -311,6 +311,8 @@ VerletInteractionLoop::Gathered VerletInteractionLoop::gatherBodies(bool rebuild
 		shape_.assign(nb, nullptr);
 		sphere_.assign(nb, nullptr);
 		facet_.assign(nb, nullptr);
+		facetIds_.clear();
+		facetAxisT_.resize(nb);
 		nIntrs_.assign(nb, 0);
 		radius_.assign(nb, nan);
 		for (size_t id = 0; id < nb; id++) {
@@ -320,6 +322,7 @@ VerletInteractionLoop::Gathered VerletInteractionLoop::gatherBodies(bool rebuild
 			shape_[id]  = b->shape.get();
 			sphere_[id] = dynamic_cast<const Sphere*>(b->shape.get());
 			facet_[id]  = dynamic_cast<const Facet*>(b->shape.get());
+			if (facet_[id]) facetIds_.push_back(static_cast<Body::id_t>(id));
 			// Interaction counts change only with the container, which rebuilds the list.
 			nIntrs_[id] = static_cast<int>(b->intrs.size());
 		}
@@ -566,6 +569,11 @@ void VerletInteractionLoop::action()
 	// full visit, as InteractionLoop sees them; in a quiet step nothing else has touched them.
 	const bool guard = !quiet;
 
+	// Each facet's rotation, as Ig2_Facet_Sphere_ScGeom computes it per contact, once a step: its
+	// potential contacts (several a facet) all read the same matrix (orientations do not change
+	// within the loop).
+	for (const Body::id_t id : facetIds_)
+		if (const State* s = state_[id]) facetAxisT_[id] = s->se3.orientation.toRotationMatrix();
 	const Matrix3r cellHsize = scene->isPeriodic ? scene->cell->hSize : Matrix3r::Zero();
 	for (auto& sh : shifts_)
 		sh.shiftVel = scene->isPeriodic ? scene->cell->intrShiftVel(sh.cellDist) : Vector3r::Zero();

@@ -70,6 +70,8 @@ private:
 	std::vector<const Shape*>  shape_;
 	std::vector<const Sphere*> sphere_;
 	std::vector<const Facet*>  facet_;
+	std::vector<Body::id_t>    facetIds_;   // the bodies with a facet_
+	std::vector<Matrix3r>      facetAxisT_; // their rotation matrices in this step (by id)
 	std::vector<shared_ptr<Interaction>> snapshot_; // the container as listed
 	std::vector<Real>     radius_;
 	std::vector<char>     dynamic_;
