@@ -452,9 +452,9 @@ bool VerletInteractionLoop::fusedFacet(Entry& e, Vector3r* forces, Vector3r* tor
 // Into the container's summed arrays (addForceUnsynced): ForceContainer::sync() adds the
 // threads' own arrays to those, so nothing is lost if other engines add forces, and when none
 // does, the step needs no sync at all. The arrays are first sized for every body.
-void VerletInteractionLoop::addThreadForces(int threads)
+void VerletInteractionLoop::addThreadForces(int threads, int first)
 {
-	const long      nb = threadForces_.empty() ? 0 : static_cast<long>(threadForces_[0].size());
+	const long      nb = static_cast<long>(threadForces_.size()) > first ? static_cast<long>(threadForces_[first].size()) : 0;
 	ForceContainer& fc = scene->forces;
 #ifdef YADE_OPENMP
 	if (nb > 0) {
@@ -465,7 +465,7 @@ void VerletInteractionLoop::addThreadForces(int threads)
 #endif
 	for (long id = 0; id < nb; id++) {
 		Vector3r f = Vector3r::Zero(), m = Vector3r::Zero();
-		for (size_t t = 0; t < threadForces_.size(); t++) {
+		for (size_t t = first; t < threadForces_.size(); t++) {
 			f += threadForces_[t][id];
 			m += threadTorques_[t][id];
 			threadForces_[t][id] = threadTorques_[t][id] = Vector3r::Zero();
@@ -583,11 +583,12 @@ void VerletInteractionLoop::action()
 	// writes shared flags and checks sizes on every call), added to scene->forces after the loop,
 	// in InteractionLoop's order on one thread.
 	const size_t nb = scene->bodies->size();
-	// On one thread they go straight into the container's summed arrays instead (what
+	// The first thread's go straight into the container's summed arrays instead (what
 	// addForceUnsynced adds to): after ForceResetter these hold zeros, so each body's sum is the
-	// same bits as summed apart and added after the loop, without the pass over every body.
+	// same bits as summed apart and added after the loop; on one thread there is then no pass
+	// over every body after the loop, on more it adds the other threads' arrays only.
 	Vector3r *directForces = nullptr, *directTorques = nullptr;
-	if (threads == 1 && nb > 0) {
+	if (nb > 0) {
 		ForceContainer& fc = scene->forces;
 		const auto      last = static_cast<Body::id_t>(nb - 1);
 		fc.addMaxId(last);
@@ -597,13 +598,13 @@ void VerletInteractionLoop::action()
 		auto* t0 = const_cast<Vector3r*>(&fc.getTorqueUnsynced(0));
 		if (&fc.getForceUnsynced(last) == f0 + last && &fc.getTorqueUnsynced(last) == t0 + last) directForces = f0, directTorques = t0;
 	}
-	if (!directForces) {
-		threadForces_.resize(threads);
-		threadTorques_.resize(threads);
-		for (int t = 0; t < threads; t++) {
-			threadForces_[t].resize(nb, Vector3r::Zero()); // zeroed by addThreadForces()
-			threadTorques_[t].resize(nb, Vector3r::Zero());
-		}
+	const int firstArray = directForces ? 1 : 0; // the per-thread arrays in use
+	threadForces_.resize(threads);
+	threadTorques_.resize(threads);
+	for (int t = 0; t < threads; t++) {
+		const size_t size = t < firstArray ? 0 : nb;
+		threadForces_[t].resize(size, Vector3r::Zero()); // zeroed by addThreadForces()
+		threadTorques_[t].resize(size, Vector3r::Zero());
 	}
 	using Law = Law2_ScGeom_CohHertzMindlinPhys_CohHertzMindlin;
 #ifdef YADE_OPENMP
@@ -615,8 +616,8 @@ void VerletInteractionLoop::action()
 #else
 		const int t = 0;
 #endif
-		Vector3r* const forces  = directForces ? directForces : threadForces_[t].data();
-		Vector3r* const torques = directTorques ? directTorques : threadTorques_[t].data();
+		Vector3r* const forces  = t < firstArray ? directForces : threadForces_[t].data();
+		Vector3r* const torques = t < firstArray ? directTorques : threadTorques_[t].data();
 		// The law's own go() (contacts visited in full) adds to the same arrays, on this thread,
 		// for the duration of the loop only.
 		Law::sinkForces  = forces;
@@ -671,7 +672,7 @@ void VerletInteractionLoop::action()
 		Law::sinkForces  = nullptr;
 		Law::sinkTorques = nullptr;
 	}
-	if (!directForces) addThreadForces(threads);
+	if (threads > firstArray) addThreadForces(threads, firstArray);
 	nFused       = nfused;
 	nFusedFacets = nfacets;
 	nVisited = visited;

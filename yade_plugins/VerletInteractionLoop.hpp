@@ -104,7 +104,7 @@ private:
 	// With more than one thread, the fused pass sums forces and torques per thread here and adds
 	// them to scene->forces after the loop (see Law2_ScGeom_CohHertzMindlinPhys_CohHertzMindlin::Pair).
 	std::vector<std::vector<Vector3r>> threadForces_, threadTorques_;
-	void addThreadForces(int threads);
+	void addThreadForces(int threads, int first); // the arrays of threads first.. (thread 0's may be O.forces' own)
 	enum class FacetTest { Apart, Contact, Defer };
 	FacetTest facetGeometry(const Entry& e, bool isReal, Vector3r& normal, Real& penetrationDepth) const;
 	int  shiftIndex(const Vector3i& cellDist, const Matrix3r& cellHsize);
@@ -122,7 +122,7 @@ private:
 		"order (real sphere-sphere and facet-sphere contacts of the cohesive Hertz-Mindlin law in a fused pass, see "
 		":yref:`fuse<VerletInteractionLoop.fuse>` and :yref:`compact<VerletInteractionLoop.compact>`). Contacts of that "
 		"law sum their forces and torques per thread and add them to :yref:`O.forces<Omega.forces>` after the loop (on "
-		"one thread straight into O.forces' summed arrays, in the container's order; a body that also gets forces from other laws or engines in the same step "
+		"one thread straight into O.forces' summed arrays (with more, the first thread's), in the container's order; a body that also gets forces from other laws or engines in the same step "
 		"may then differ from InteractionLoop's sum in the last bit). Real contacts, geometry, physics, laws, "
 		"energies and :yref:`O.interactions<Omega.interactions>` are therefore the same as with InteractionLoop. "
 		"Falls back to InteractionLoop's own loop when :yref:`callbacks<InteractionLoop.callbacks>` or "
