@@ -1,4 +1,5 @@
 #include "LeanNewtonIntegrator.hpp"
+#include "ForceArrays.hpp"
 #include "CohHertzMindlin.hpp"
 #include "kernels/leapfrog.hpp"
 #include <core/Scene.hpp>
@@ -195,6 +196,9 @@ void LeanNewtonIntegrator::action()
 	const bool publish = publish_;
 	if (publish) motion_.resize(nb);
 	namespace k = drummix::kernels;
+	// The summed forces and torques are two arrays indexed by id (sized before sync(), which then
+	// adds into them); getForce is a call into libyade (and a sync check) per body and vector.
+	const ForceArrays summed = summedForceArrays(scene->forces, static_cast<size_t>(nb));
 	scene->forces.sync();
 	if (warnNoForceReset && scene->forces.lastReset < scene->iter)
 		LOG_WARN(
@@ -230,15 +234,6 @@ void LeanNewtonIntegrator::action()
 		return isPeriodic ? cell.bodyFluctuationVel(pos, vel, prevVelGrad) : vel;
 	};
 	ForceContainer& forces = scene->forces;
-	// After sync() the summed forces and torques are two arrays indexed by id, sized for every
-	// body inserted; getForce is a call into libyade (and a sync check) per body and vector. The
-	// arrays are read directly once the last body's entries are seen where the first's say (a
-	// short container would answer a shared zero; a serial one grows on the call, asked first).
-	const Vector3r* lastForce  = nb > 0 ? &forces.getForce(static_cast<Body::id_t>(nb - 1)) : nullptr;
-	const Vector3r* lastTorque = nb > 0 ? &forces.getTorque(static_cast<Body::id_t>(nb - 1)) : nullptr;
-	const Vector3r* forceAt    = nb > 0 ? &forces.getForce(0) : nullptr;
-	const Vector3r* torqueAt   = nb > 0 ? &forces.getTorque(0) : nullptr;
-	const bool      direct     = nb > 0 && lastForce == forceAt + (nb - 1) && lastTorque == torqueAt + (nb - 1);
 	Real          maxDisp = 0;
 #ifdef YADE_OPENMP
 #pragma omp parallel for schedule(static) reduction(max : maxDisp)
@@ -263,8 +258,8 @@ void LeanNewtonIntegrator::action()
 		Vector3r&       pos      = state->se3.position;
 		Vector3r&       vel      = state->vel;
 		Vector3r&       angVel   = state->angVel;
-		const Vector3r& f        = direct ? forceAt[id] : forces.getForce(static_cast<Body::id_t>(id));
-		const Vector3r& m        = direct ? torqueAt[id] : forces.getTorque(static_cast<Body::id_t>(id));
+		const Vector3r& f        = summed.forces ? summed.forces[id] : forces.getForce(static_cast<Body::id_t>(id));
+		const Vector3r& m        = summed.torques ? summed.torques[id] : forces.getTorque(static_cast<Body::id_t>(id));
 		const unsigned  blocked  = ref.blocked;
 		const Real      mass     = ref.mass;
 		if (blocked != State::DOF_ALL) {

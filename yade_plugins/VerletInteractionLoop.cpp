@@ -1,4 +1,5 @@
 #include "VerletInteractionLoop.hpp"
+#include "ForceArrays.hpp"
 #include "CohHertzMindlin.hpp"
 #include "DrumRotationEngine.hpp"
 #include "Arena.hpp"
@@ -587,17 +588,8 @@ void VerletInteractionLoop::action()
 	// addForceUnsynced adds to): after ForceResetter these hold zeros, so each body's sum is the
 	// same bits as summed apart and added after the loop; on one thread there is then no pass
 	// over every body after the loop, on more it adds the other threads' arrays only.
-	Vector3r *directForces = nullptr, *directTorques = nullptr;
-	if (nb > 0) {
-		ForceContainer& fc = scene->forces;
-		const auto      last = static_cast<Body::id_t>(nb - 1);
-		fc.addMaxId(last);
-		fc.syncSizesOfContainers();
-		// The arrays are the container's own (not const): getForceUnsynced is how it lends them.
-		auto* f0 = const_cast<Vector3r*>(&fc.getForceUnsynced(0));
-		auto* t0 = const_cast<Vector3r*>(&fc.getTorqueUnsynced(0));
-		if (&fc.getForceUnsynced(last) == f0 + last && &fc.getTorqueUnsynced(last) == t0 + last) directForces = f0, directTorques = t0;
-	}
+	const ForceArrays summed = summedForceArrays(scene->forces, nb);
+	Vector3r *const directForces = summed.forces, *const directTorques = summed.torques;
 	const int firstArray = directForces ? 1 : 0; // the per-thread arrays in use
 	threadForces_.resize(threads);
 	threadTorques_.resize(threads);
