@@ -102,7 +102,8 @@ if(YADE_BUILD_DIR)
     yade_plugins/DrumRotationEngine.cpp
     yade_plugins/VerletInteractionLoop.cpp
     yade_plugins/LeanNewtonIntegrator.cpp
-    yade_plugins/StepWatch.cpp)
+    yade_plugins/StepWatch.cpp
+    yade_plugins/GridCollider.cpp)
   target_link_libraries(drummix PRIVATE drummix_kernels ${YADE_LIB_yade} ${YADE_LIB_pkg_common} ${YADE_LIB_pkg_dem})
   target_include_directories(drummix SYSTEM PRIVATE ${YADE_INCLUDE_DIRS})
   # -fno-math-errno: sqrt inlined without its errno branch, so repeated roots can be shared;

@@ -2,18 +2,21 @@
 L_b/R = 0.5), settled and turned for --spin-up seconds once, then the same saved state timed
 for a fixed number of rotation steps with
 
-  yade          InteractionLoop        + YADE's Law2_ScGeom_MindlinPhys_Mindlin (EDEM damping, no cohesion), NewtonIntegrator
-  ours          InteractionLoop        + our Law2_ScGeom_CohHertzMindlinPhys_CohHertzMindlin (YADE's functor path), NewtonIntegrator
-  ours-verlet   VerletInteractionLoop  + our law, LeanNewtonIntegrator (the optimised path; what drum scenes use)
-  yade-verlet   VerletInteractionLoop  + YADE's law, NewtonIntegrator (how much of the gain is the loop's)
+  yade          InsertionSortCollider, InteractionLoop + YADE's Law2_ScGeom_MindlinPhys_Mindlin (EDEM damping, no cohesion), NewtonIntegrator
+  ours          InsertionSortCollider, InteractionLoop + our Law2_ScGeom_CohHertzMindlinPhys_CohHertzMindlin (YADE's functor path), NewtonIntegrator
+  ours-verlet   GridCollider, VerletInteractionLoop + our law, LeanNewtonIntegrator (the optimised path; what drum scenes use)
+  yade-verlet   InsertionSortCollider, VerletInteractionLoop + YADE's law, NewtonIntegrator (how much of the gain is the loop's)
 
 Every variant starts from the loaded state with its interactions cleared, so all rebuild their
 contact network alike in the warm-up. Variants are interleaved over --repeats rounds (this
 machine is a VM with noisy neighbours); the best round is the figure, the median is printed too,
 and so is the median over rounds of each variant's throughput over YADE's in the same round.
-With --check, ours and ours-verlet are also run side by side from one state and the largest
-difference of positions and angular velocities after --check steps is reported (0 expected:
-both visit the real contacts in the same order with the same functors).
+With --check, ours and ours-verlet (with InsertionSortCollider) are also run side by side from one
+state and the largest difference of positions and angular velocities after --check steps is
+reported (0 expected: both visit the real contacts in the same order with the same functors), and
+so is ours-verlet's with GridCollider against it (the same pairs, created in another order, so
+forces summed in another order: rounding-level differences, amplified by the contacts over the
+steps).
 
 --length-factor m builds a drum m times longer with m times the particles, placed by tiling the
 settled 1x bed along the (periodic) axis, for the scaling series.
@@ -104,8 +107,9 @@ def settled_state(factor: int) -> str:
     return path
 
 
-def configure(state: str, variant: str) -> None:
+def configure(state: str, variant: str, collider: str | None = None) -> None:
     O.load(state)
+    scene.swap_collider(collider or ("grid" if variant == "ours-verlet" else "insertion"))
     engines = O.engines
     i = next(k for k, e in enumerate(engines) if isinstance(e, InteractionLoop))
     old = engines[i]
@@ -119,7 +123,7 @@ def configure(state: str, variant: str) -> None:
     # Contacts cache their functors: drop them (for every variant alike) and let a full re-sort
     # find them again; the warm-up rebuilds the contact network.
     O.interactions.clear()
-    next(e for e in O.engines if e.__class__.__name__ == "InsertionSortCollider").doSort = True
+    next(e for e in O.engines if e.__class__.__name__ in scene.COLLIDER_CLASSES.values()).doSort = True
 
 
 def timed(state: str, variant: str) -> dict:
@@ -134,13 +138,16 @@ def timed(state: str, variant: str) -> dict:
                 interactions=len(O.interactions), us_per_contact_step=wall / args.steps / max(contacts, 1) * 1e6)
 
 
-def trajectory_difference(state: str, steps: int) -> float:
-    def run(variant):
-        configure(state, variant)
+def trajectory_difference(state: str, steps: int) -> tuple[float, float]:
+    """(ours-verlet against ours, both with InsertionSortCollider; ours-verlet with GridCollider against that)."""
+    def run(variant, collider):
+        configure(state, variant, collider)
         O.run(steps, True)
         return [tuple(b.state.pos) + tuple(b.state.angVel) for b in O.bodies]
-    a, b = run("ours"), run("ours-verlet")
-    return max(abs(x - y) for p, q in zip(a, b) for x, y in zip(p, q))
+    def diff(a, b):
+        return max(abs(x - y) for p, q in zip(a, b) for x, y in zip(p, q))
+    ref, verlet = run("ours", "insertion"), run("ours-verlet", "insertion")
+    return diff(ref, verlet), diff(verlet, run("ours-verlet", "grid"))
 
 
 state = settled_state(args.length_factor)
@@ -168,12 +175,13 @@ if "yade" in best:
     paired = {v: statistics.median(x["particle_steps_per_second"] / y["particle_steps_per_second"]
                                    for x, y in zip(rounds[v], rounds["yade"])) for v in variants}
     print("  median over rounds of throughput / yade in the same round: " + ", ".join(f"{v} {x:.2f}" for v, x in paired.items()))
-diff = None
+diff = grid_diff = None
 if args.check:
-    diff = trajectory_difference(state, args.check)
-    print(f"  ours vs ours-verlet after {args.check} steps: max |difference| of positions [m] and angular velocities [rad/s] = {diff:.3g}")
+    diff, grid_diff = trajectory_difference(state, args.check)
+    print(f"  ours vs ours-verlet after {args.check} steps: max |difference| of positions [m] and angular velocities [rad/s] = {diff:.3g}"
+          f" (both with InsertionSortCollider; ours-verlet with GridCollider against it: {grid_diff:.3g})")
 if args.out:
     atomic_write_json(args.out, dict(provenance(sys.argv), threads=O.numThreads, length_factor=args.length_factor,
                                      steps=args.steps, warmup=args.warmup, repeats=args.repeats, best=best, median=median,
                                      rounds=rounds, ratios=ratios, paired_ratios=paired, trajectory_check_steps=args.check,
-                                     trajectory_max_difference=diff))
+                                     trajectory_max_difference=diff, grid_collider_max_difference=grid_diff))

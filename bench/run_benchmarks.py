@@ -58,10 +58,11 @@ def render() -> str:
              "same round, steadier when the VM's speed drifts). Regenerate with `/usr/bin/python3 bench/run_benchmarks.py`.", "",
              "Scene: paper preset (Table 1), cohesion 4500 J/m^3, 4 baffles of L_b/R = 0.5, dt = 0.2 T_R, 10 rpm, "
              "settled and turned 1 s; every variant starts from that state with its interactions cleared. "
-             "`yade` = InteractionLoop + Law2_ScGeom_MindlinPhys_Mindlin (no cohesion) + NewtonIntegrator; `ours` = "
-             "InteractionLoop + our law + NewtonIntegrator; `ours-verlet` = VerletInteractionLoop + our law + "
-             "LeanNewtonIntegrator (what drum scenes use); `yade-verlet` = VerletInteractionLoop + YADE's law + "
-             "NewtonIntegrator. Rows are kept per file: each names the commit that produced it.", "",
+             "`yade` = InsertionSortCollider + InteractionLoop + Law2_ScGeom_MindlinPhys_Mindlin (no cohesion) + "
+             "NewtonIntegrator; `ours` = InsertionSortCollider + InteractionLoop + our law + NewtonIntegrator; "
+             "`ours-verlet` = GridCollider + VerletInteractionLoop + our law + LeanNewtonIntegrator (what drum scenes "
+             "use); `yade-verlet` = InsertionSortCollider + VerletInteractionLoop + YADE's law + NewtonIntegrator. "
+             "Rows are kept per file: each names the commit that produced it.", "",
              "| drum | particles | threads | variant | particle-steps/s | median | us per contact-step | contacts | / yade | / yade, same round (median) | commit | command |",
              "|---|---|---|---|---|---|---|---|---|---|---|---|"]
     checks = []
@@ -76,8 +77,12 @@ def render() -> str:
         if d.get("trajectory_check_steps"):
             checks.append(f"- {d['length_factor']}x drum, {d['threads']} thread: ours vs ours-verlet after "
                           f"{d['trajectory_check_steps']} steps, max |difference| of positions and angular velocities "
-                          f"= {d['trajectory_max_difference']:.3g}")
-    lines += ["", "Trajectory checks (identical physics of the optimised path; 0 expected on one thread):", *checks, ""]
+                          f"= {d['trajectory_max_difference']:.3g} (both with InsertionSortCollider)"
+                          + ("" if d.get("grid_collider_max_difference") is None else
+                             f"; ours-verlet with GridCollider against it: {d['grid_collider_max_difference']:.3g} "
+                             "(the same pairs created in another order: forces summed in another order)"))
+    lines += ["", "Trajectory checks (identical physics of the optimised path; 0 expected on one thread with the same "
+              "collider, rounding-level with GridCollider):", *checks, ""]
     return "\n".join(lines)
 
 

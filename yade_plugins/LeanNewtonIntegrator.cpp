@@ -4,7 +4,7 @@
 #include "kernels/leapfrog.hpp"
 #include <core/Scene.hpp>
 #include <lib/pyutil/gil.hpp>
-#include <pkg/common/InsertionSortCollider.hpp>
+#include "Colliders.hpp"
 #include <boost/python/converter/shared_ptr_deleter.hpp>
 #include <boost/python/extract.hpp>
 #include <boost/smart_ptr/make_shared.hpp>
@@ -179,13 +179,13 @@ void LeanNewtonIntegrator::action()
 		readBodies();
 	} else {
 		quietSteps++;
-		// Bounds change at the collider's runs (InsertionSortCollider counts them); without one
+		// Bounds change at the collider's runs (the known colliders count them); without one
 		// known collider they are read every step.
 		const Engine* collider = nullptr;
 		long          runs     = -1;
 		for (const auto& e : scene->engines)
-			if (e && typeid(*e) == typeid(InsertionSortCollider)) {
-				runs     = collider ? -1 : static_cast<const InsertionSortCollider&>(*e).numAction;
+			if (e && colliderRuns(*e) >= 0) {
+				runs     = collider ? -1 : colliderRuns(*e);
 				collider = e.get();
 			}
 		if (runs < 0 || collider != boundsCollider_ || runs != boundsRuns_) readBounds();

@@ -5,7 +5,7 @@
 #include <core/InteractionLoop.hpp>
 #include <core/Omega.hpp>
 #include <pkg/common/ForceResetter.hpp>
-#include <pkg/common/InsertionSortCollider.hpp>
+#include "Colliders.hpp"
 #include <pkg/common/PeriodicEngines.hpp>
 #include <pkg/dem/NewtonIntegrator.hpp>
 #include <atomic>
@@ -19,7 +19,7 @@ namespace {
 	bool known(const Engine& e)
 	{
 		const std::type_info& t = typeid(e);
-		if (t == typeid(ForceResetter) || t == typeid(InsertionSortCollider) || t == typeid(DrumRotationEngine) || t == typeid(NewtonIntegrator)
+		if (t == typeid(ForceResetter) || colliderRuns(e) >= 0 || t == typeid(DrumRotationEngine) || t == typeid(NewtonIntegrator)
 		    || t == typeid(LeanNewtonIntegrator))
 			return true;
 		// Interaction callbacks are arbitrary code.

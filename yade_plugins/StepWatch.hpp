@@ -14,7 +14,7 @@ class PeriodicEngine;
 // this call comes in the iteration after the marked one, in the same continuous run of the
 // simulation thread (Python runs between O.run calls, in O.step, or in engines: not in a run's
 // own thread between its steps), and every other engine of O.engines is either one that changes
-// neither body objects, flags nor the interaction container (ForceResetter, InsertionSortCollider,
+// neither body objects, flags nor the interaction container (ForceResetter, InsertionSortCollider, GridCollider,
 // whose runs the loop counts itself, the interaction loops, the integrators, DrumRotationEngine),
 // dead, or a PeriodicEngine (PyRunner, recorders) that has not fired since the mark. Anything else
 // (an unknown engine, Python, a loaded scene) makes the next step read everything again.

@@ -5,7 +5,7 @@
 #include "Arena.hpp"
 #include "LeanNewtonIntegrator.hpp"
 #include <core/Scene.hpp>
-#include <pkg/common/InsertionSortCollider.hpp>
+#include "Colliders.hpp"
 #include <pkg/common/Facet.hpp>
 #include <pkg/common/Sphere.hpp>
 #include <pkg/dem/Ig2_Facet_Sphere_ScGeom.hpp>
@@ -73,7 +73,7 @@ bool VerletInteractionLoop::canUseVerlet()
 	if (!verlet || !callbacks.empty() || loopOnSortedInteractions) return false;
 	// Colliders that leave erasing unseen interactions to the loop are not handled.
 	if (scene->interactions->iterColliderLastRun >= 0) return false;
-	// The out-of-reach test relies on InsertionSortCollider re-running, before this engine, as soon
+	// The out-of-reach test relies on a known collider (Colliders.hpp) re-running, before this engine, as soon
 	// as a body has moved by its sweep length along any axis.
 	// (Only at the top level of O.engines: inside a ParallelEngine the order is not known.)
 	collider_  = nullptr;
@@ -83,7 +83,7 @@ bool VerletInteractionLoop::canUseVerlet()
 			found = true;
 			break;
 		}
-		if (e && typeid(*e) == typeid(InsertionSortCollider)) collider_ = static_cast<InsertionSortCollider*>(e.get());
+		if (e && colliderRuns(*e) >= 0) collider_ = e.get();
 	}
 	// A dead collider no longer re-runs when bodies move: every potential contact must be checked.
 	return found && collider_ != nullptr && !collider_->dead;
@@ -92,7 +92,7 @@ bool VerletInteractionLoop::canUseVerlet()
 // In a quiet step the container changed only if the collider ran.
 bool VerletInteractionLoop::listsStale(bool quiet) const
 {
-	return keyScene_ != scene || keyIter_ + 1 != scene->iter || keyFuse_ != fuse || !sameDetectionFactors() || keyColliderRuns_ != collider_->numAction
+	return keyScene_ != scene || keyIter_ + 1 != scene->iter || keyFuse_ != fuse || !sameDetectionFactors() || keyColliderRuns_ != colliderRuns(*collider_)
 	        || keyBodies_ != scene->bodies->size() || keyFunctors_ != functorCount(*this) || (scene->isPeriodic && keyHSize_ != scene->cell->hSize)
 	        || (!quiet && !sameInteractions());
 }
@@ -234,7 +234,7 @@ void VerletInteractionLoop::rebuild(bool skipFar)
 	if (compact) compactFused();
 	keyScene_        = scene;
 	keyFuse_         = fuse;
-	keyColliderRuns_ = collider_->numAction;
+	keyColliderRuns_ = colliderRuns(*collider_);
 	keyBodies_       = scene->bodies->size();
 	keyFunctors_     = functorCount(*this);
 	keyHSize_        = cellHsize;

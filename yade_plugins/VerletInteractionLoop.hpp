@@ -8,7 +8,6 @@
 
 namespace yade {
 
-class InsertionSortCollider;
 class Sphere;
 class Facet;
 class Shape;
@@ -81,7 +80,7 @@ private:
 	long                  keyIter_ = -1, keyColliderRuns_ = -1;
 	size_t                keyBodies_ = 0, keyFunctors_ = 0;
 	Matrix3r              keyHSize_ = Matrix3r::Zero();
-	InsertionSortCollider* collider_ = nullptr;
+	const Engine*          collider_ = nullptr; // InsertionSortCollider or GridCollider
 	bool                   keyFuse_  = true;
 	std::vector<std::pair<const Ig2_Sphere_Sphere_ScGeom*, Real>> detectionFactors_;
 

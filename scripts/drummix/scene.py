@@ -209,7 +209,7 @@ def load_mesh(path: str, geometry: DrumGeometry, periodic: bool = False) -> Mesh
 # For a sphere on a wall both give the same torque.
 ROLLING_MODEL = "relative"
 
-# In an axially periodic cell no body's bounds may span half the period (InsertionSortCollider).
+# In an axially periodic cell no body's bounds may span half the period (both colliders).
 # Facets spanning the whole period with allowBiggerThanPeriod lost contacts once particles
 # crossed the period boundary (seen here: 3 of 120 particles fell out of a 50 mm drum within
 # 0.3 s, though not in every run: the behaviour is undefined), so the shell and baffles are
@@ -217,17 +217,26 @@ ROLLING_MODEL = "relative"
 PERIODIC_AXIAL_SEGMENTS = 3
 
 
+# Drum scenes use drummix's GridCollider: the same potential contacts as YADE's
+# InsertionSortCollider at a fraction of the cost in a flowing periodic bed (the sort pays for
+# every bound passing another, serially); "insertion" gives YADE's own.
+COLLIDERS = ("grid", "insertion")
+
+
 def build(preset: DrumPreset, dt: float | None = None, settle: bool = True, collider_options: dict | None = None,
-          axial_segments: int | None = None, progress: Callable[[str], None] | None = None, mesh_file: str | None = None) -> DrumScene:
+          axial_segments: int | None = None, progress: Callable[[str], None] | None = None, mesh_file: str | None = None,
+          collider: str = "grid") -> DrumScene:
     """Build the scene in YADE's current ``O`` (reset first); settle and colour unless ``settle``
     is False. ``mesh_file`` replaces the generated drum by an STL (axis along y through x = z = 0).
-    Refuses bad parameters before anything runs."""
+    ``collider`` is one of ``COLLIDERS``. Refuses bad parameters before anything runs."""
     from yade import O, utils
-    from yade.wrapper import (Bo1_Facet_Aabb, Bo1_Sphere_Aabb, DrumRotationEngine, ForceResetter,
+    from yade.wrapper import (Bo1_Facet_Aabb, Bo1_Sphere_Aabb, DrumRotationEngine, ForceResetter, GridCollider,
                               InsertionSortCollider, LeanNewtonIntegrator)
     from .materials import interaction_loop
     from yade.wrapper import Ip2_CohHertzMindlinMat_CohHertzMindlinMat_CohHertzMindlinPhys, MatchMaker
 
+    if collider not in COLLIDERS:
+        raise ValueError(f"collider={collider!r} (allowed: {', '.join(COLLIDERS)})")
     dt = validate(preset, dt)
     if axial_segments is None:
         axial_segments = PERIODIC_AXIAL_SEGMENTS if preset.periodic else 1
@@ -265,7 +274,7 @@ def build(preset: DrumPreset, dt: float | None = None, settle: bool = True, coll
         opts["allowBiggerThanPeriod"] = True  # only on explicit request: see PERIODIC_AXIAL_SEGMENTS
     opts.update(collider_options or {})
     O.engines = [ForceResetter(), drum,
-                 InsertionSortCollider([Bo1_Sphere_Aabb(), Bo1_Facet_Aabb()], **opts),
+                 {"grid": GridCollider, "insertion": InsertionSortCollider}[collider]([Bo1_Sphere_Aabb(), Bo1_Facet_Aabb()], **opts),
                  loop, LeanNewtonIntegrator(gravity=(0, 0, -9.81), damping=0.0, label="newton")]
     O.dt = dt
     ds = DrumScene(preset, geometry, center, particle_ids, facet_ids, baffle_ids, drum, dt)
@@ -282,7 +291,7 @@ INTEGRATOR_ATTRIBUTES = ("gravity", "damping", "dampGravity", "exactAsphericalRo
 
 def swap_integrator(cls, **attrs):
     """Replace the NewtonIntegrator (or subclass) in O.engines by a new ``cls`` with the same
-    settings (``INTEGRATOR_ATTRIBUTES``, then ``attrs``); return it. The InsertionSortCollider
+    settings (``INTEGRATOR_ATTRIBUTES``, then ``attrs``); return it. The collider
     keeps (and saves) a reference to the integrator whose displacement flag it reads: it is
     handed the new one, else it would never be triggered again."""
     from yade import O
@@ -295,8 +304,32 @@ def swap_integrator(cls, **attrs):
     engines[i] = new
     O.engines = engines
     for e in O.engines:
-        if e.__class__.__name__ == "InsertionSortCollider":
+        if e.__class__.__name__ in COLLIDER_CLASSES.values():
             e.newton = new
+    return new
+
+
+COLLIDER_CLASSES = {"grid": "GridCollider", "insertion": "InsertionSortCollider"}
+# What both colliders take alike (GridCollider's strides and tolerances are InsertionSortCollider's).
+COLLIDER_ATTRIBUTES = ("verletDist", "avoidSelfInteractionMask", "allowBiggerThanPeriod", "targetInterv",
+                       "updatingDispFactor", "minSweepDistFactor", "overlapTolerance", "newton", "label")
+
+
+def swap_collider(kind: str):
+    """Replace the scene's collider by a new one of ``kind`` (one of ``COLLIDERS``) with the same
+    bound functors and settings (``COLLIDER_ATTRIBUTES``); return it. It finds every pair anew at
+    its first run."""
+    from yade import O
+    import yade.wrapper
+    if kind not in COLLIDERS:
+        raise ValueError(f"collider={kind!r} (allowed: {', '.join(COLLIDERS)})")
+    engines = O.engines
+    i = next(k for k, e in enumerate(engines) if e.__class__.__name__ in COLLIDER_CLASSES.values())
+    old = engines[i]
+    new = getattr(yade.wrapper, COLLIDER_CLASSES[kind])(list(old.boundDispatcher.functors),
+                                                        **{a: getattr(old, a) for a in COLLIDER_ATTRIBUTES})
+    engines[i] = new
+    O.engines = engines
     return new
 
 

@@ -33,12 +33,13 @@ def test_lean_loop_is_bitwise_newton(yade_case, attrs):
 def test_lean_loop_in_a_deforming_cell(yade_case):
     """The drum's periodic cell sheared and compressed slowly (velGrad set before the saved state):
     NewtonIntegrator's homogeneous-deformation terms (velGrad * vel, dVelGrad * pos, the spin) are
-    no longer zeros and the lean loop must add them as it does; they move the bodies measurably."""
+    no longer zeros and the lean loop must add them as it does; they move the bodies measurably.
+    (With InsertionSortCollider: GridCollider refuses sheared cells.)"""
     grad = [0.0, 0.0, 0.05, 0.0, -0.02, 0.0, 0.0, 0.0, 0.0]
-    r = compare(yade_case, velGrad=grad)
+    r = compare(yade_case, velGrad=grad, collider="insertion")
     assert_same(r)
     assert r["lean"]["lean_steps"] == 200
-    still = compare(yade_case)
+    still = compare(yade_case, collider="insertion")
     assert float(np.abs(np.array(still["lean"]["bodies"]) - np.array(r["lean"]["bodies"])).max()) > 1e-9
 
 

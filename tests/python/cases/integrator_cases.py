@@ -21,7 +21,7 @@ def case_compare(p):
     return both runs' bodies, collider runs and the lean engine's step counters."""
     # The paper preset shrunk (as in verlet_cases): the loose cloud falls into the turning drum.
     ds = scene.build(paper_preset(4500.0).with_overrides(drum_radius=0.07, drum_length=0.035, n_particles=p.get("n", 200)),
-                     settle=False)
+                     settle=False, collider=p.get("collider", "grid"))
     scene.start_rotation(ds)
     O.run(p.get("warm", 100), True)
     if p.get("blocked"):  # some particles with blocked DOFs, one spun up
@@ -39,7 +39,7 @@ def case_compare(p):
     for name, cls in (("newton", NewtonIntegrator), ("lean", LeanNewtonIntegrator)):
         O.load(path)
         eng = scene.swap_integrator(cls, **p.get("attrs", {}))
-        collider = next(e for e in O.engines if e.__class__.__name__ == "InsertionSortCollider")
+        collider = next(e for e in O.engines if e.__class__.__name__ in scene.COLLIDER_CLASSES.values())
         runs0 = collider.numAction
         O.run(p.get("steps", 200), True)
         out[name] = dict(bodies=bodies(), collider_runs=collider.numAction - runs0, maxVelocitySq=eng.maxVelocitySq,

@@ -12,7 +12,7 @@ import sys
 import tempfile
 
 from yade import Vector3, O, geom, pack, utils
-from yade.wrapper import (Bo1_Facet_Aabb, Bo1_Sphere_Aabb, ForceResetter, InsertionSortCollider, InteractionLoop,
+from yade.wrapper import (Bo1_Facet_Aabb, Bo1_Sphere_Aabb, ForceResetter, GridCollider, InsertionSortCollider, InteractionLoop,
                           NewtonIntegrator, PyRunner, State, SumIntrForcesCb, TranslationEngine)
 
 from drummix import materials, scene
@@ -74,8 +74,11 @@ def loop_index():
     return ix[0]
 
 
+COLLIDERS = (InsertionSortCollider, GridCollider)
+
+
 def collider_index():
-    return [k for k, e in enumerate(O.engines) if isinstance(e, InsertionSortCollider)][0]
+    return [k for k, e in enumerate(O.engines) if isinstance(e, COLLIDERS)][0]
 
 
 def set_up(spec, count_every=1):
@@ -100,7 +103,7 @@ def set_up(spec, count_every=1):
     engines[k] = loop
     for m in mods:
         if m == "collider_after":
-            c = engines.pop([j for j, e in enumerate(engines) if isinstance(e, InsertionSortCollider)][0])
+            c = engines.pop([j for j, e in enumerate(engines) if isinstance(e, COLLIDERS)][0])
             engines.insert(engines.index(loop) + 1, c)
         elif m == "sorted":
             loop.loopOnSortedInteractions = True

@@ -1,0 +1,458 @@
+#include "GridCollider.hpp"
+#include "kernels/aabb_overlap.hpp"
+#include <core/BodyContainer.hpp>
+#include <core/InteractionContainer.hpp>
+#include <core/Scene.hpp>
+#include <core/Dispatching.hpp>
+#include <pkg/common/Sphere.hpp>
+#include <algorithm>
+#include <cmath>
+#include <limits>
+#include <omp.h>
+#include <stdexcept>
+#include <string>
+
+namespace yade {
+
+YADE_PLUGIN((GridCollider));
+CREATE_LOGGER(GridCollider);
+
+namespace k = drummix::kernels;
+
+namespace {
+	// More cells than this per binned body only cost memory and empty scans.
+	constexpr double maxCellsPerBody = 4;
+	// Bodies at most this many times the median extent are binned; larger ones (facets, walls,
+	// which may be many: 13 % of the paper drum's bodies) are tested against the cells they cover.
+	constexpr double binnedExtentFactor = 1.5;
+}
+
+// As InsertionSortCollider::isActivated, with the bodies' count kept here.
+bool GridCollider::isActivated()
+{
+	if (!strideActive_ || !newton) return true;
+	fastestBodyMaxDist = newton->maxVelocitySq;
+	if (fastestBodyMaxDist >= 1 || fastestBodyMaxDist == 0) return true;
+	if (scene->bodies->size() != lastBodies_) return true;
+	if (scene->interactions->dirty || scene->doSort || doSort) return true;
+	return false;
+}
+
+bool GridCollider::overlap(Body::id_t id1, Body::id_t id2, Vector3i& cellDist) const
+{
+	const Real* a0 = &minima_[3 * id1];
+	const Real* a1 = &maxima_[3 * id1];
+	const Real* b0 = &minima_[3 * id2];
+	const Real* b1 = &maxima_[3 * id2];
+	for (int ax = 0; ax < 3; ax++) {
+		if (!periodic_) {
+			if (!k::intervalsOverlap(a0[ax], a1[ax], b0[ax], b1[ax])) return false;
+			cellDist[ax] = 0;
+			continue;
+		}
+		int p = 0;
+		switch (k::periodicIntervalsOverlap(a0[ax], a1[ax], b0[ax], b1[ax], invSize_[ax], overlapTolerance, p)) {
+			case k::PeriodicOverlap::Apart: return false;
+			case k::PeriodicOverlap::Overlap: cellDist[ax] = p; break;
+			case k::PeriodicOverlap::TooLarge: cellDist[ax] = 0; break; // allowBiggerThanPeriod (checked at gathering)
+		}
+	}
+	return true;
+}
+
+bool GridCollider::shouldBeErased(Body::id_t id1, Body::id_t id2, Scene*) const
+{
+	const Body::id_t n = static_cast<Body::id_t>(bounded_.size());
+	if (id1 < 0 || id2 < 0 || id1 >= n || id2 >= n || !bounded_[id1] || !bounded_[id2]) return true;
+	Vector3i cellDist;
+	return !overlap(id1, id2, cellDist);
+}
+
+void GridCollider::gatherBounds()
+{
+	const auto&  bodies = *scene->bodies;
+	const size_t nb     = bodies.size();
+	minima_.assign(3 * nb, 0);
+	maxima_.assign(3 * nb, 0);
+	bounded_.assign(nb, 0);
+	mask_.assign(nb, 0);
+	standalone_.assign(nb, 0);
+	periodic_ = scene->isPeriodic;
+	if (periodic_) {
+		if (scene->cell->hasShear())
+			throw std::invalid_argument("GridCollider: the periodic cell is sheared (allowed: an orthogonal cell; use InsertionSortCollider)");
+		size_ = scene->cell->getSize();
+		for (int ax = 0; ax < 3; ax++)
+			invSize_[ax] = 1 / size_[ax];
+	}
+	for (size_t id = 0; id < nb; id++) {
+		const shared_ptr<Body>& b = bodies[id];
+		if (!b || !b->bound) continue;
+		mask_[id]          = b->groupMask;
+		standalone_[id]    = b->isStandalone();
+		const Vector3r& lo = b->bound->min;
+		const Vector3r& hi = b->bound->max;
+		for (int ax = 0; ax < 3; ax++) {
+			minima_[3 * id + ax] = lo[ax];
+			maxima_[3 * id + ax] = hi[ax];
+			if (periodic_ && !allowBiggerThanPeriod && (hi[ax] - lo[ax]) * invSize_[ax] > Real(0.5))
+				throw std::invalid_argument(
+				        "GridCollider: body " + std::to_string(id) + " has bounds " + std::to_string(hi[ax] - lo[ax]) + " m long on axis "
+				        + std::to_string(ax) + " (allowed: at most half the periodic cell, " + std::to_string(0.5 * size_[ax])
+				        + " m; or set allowBiggerThanPeriod)");
+		}
+		bounded_[id] = lo.allFinite() && hi.allFinite();
+	}
+}
+
+void GridCollider::buildGrid()
+{
+	const size_t nb = bounded_.size();
+	// Cell width: the extents of the binned bodies (all but the few much larger ones).
+	std::vector<Real> extents;
+	extents.reserve(nb);
+	for (size_t id = 0; id < nb; id++)
+		if (bounded_[id]) extents.push_back((Vector3r::Map(&maxima_[3 * id]) - Vector3r::Map(&minima_[3 * id])).maxCoeff());
+	large_.clear();
+	boxes_.clear();
+	if (extents.empty()) {
+		n_ = Vector3i::Ones();
+		cellStart_.assign(2, 0);
+		return;
+	}
+	auto q = extents.begin() + static_cast<long>(extents.size() / 2);
+	std::nth_element(extents.begin(), q, extents.end());
+	const Real limit = binnedExtentFactor * *q;
+	Real       h     = 0;
+	for (const Real e : extents)
+		if (e <= limit) h = std::max(h, e);
+	// Box lows in range for the aperiodic axes.
+	Vector3r lo = Vector3r::Constant(std::numeric_limits<Real>::infinity()), hi = -lo;
+	size_t   binned = 0;
+	for (size_t id = 0; id < nb; id++) {
+		if (!bounded_[id]) continue;
+		const Vector3r mn = Vector3r::Map(&minima_[3 * id]);
+		if ((Vector3r::Map(&maxima_[3 * id]) - mn).maxCoeff() > h) {
+			large_.push_back(static_cast<Body::id_t>(id));
+			continue;
+		}
+		lo = lo.cwiseMin(mn);
+		hi = hi.cwiseMax(mn);
+		binned++;
+	}
+	// Two bodies whose bounds overlap (within the tolerance on periodic axes) have lows in
+	// neighbouring cells when a cell is wider than h and the tolerance; rounding is covered by the margins.
+	Vector3r span;
+	for (int ax = 0; ax < 3; ax++) {
+		span[ax] = periodic_ ? size_[ax] : std::max(hi[ax] - lo[ax], Real(0));
+		if (periodic_) lo[ax] = 0;
+	}
+	Real w = h * (1 + 1e-9) + (periodic_ ? 4 * overlapTolerance * span.maxCoeff() : 0) + 1e-12 * span.maxCoeff();
+	if (!(w > 0)) w = 1; // every body a point at one place: a single cell
+	auto cells = [&](Real width, Vector3i& n) {
+		double total = 1;
+		for (int ax = 0; ax < 3; ax++) {
+			const double c = std::floor(span[ax] / width);
+			n[ax]          = static_cast<int>(std::clamp(periodic_ ? c : c + 1, 1.0, 1e6));
+			total *= n[ax];
+		}
+		return total;
+	};
+	const double maxCells = maxCellsPerBody * static_cast<double>(binned) + 64;
+	double       total    = cells(w, n_);
+	while (total > maxCells) { // sparse bodies: wider cells
+		w *= std::max(1.01, std::cbrt(total / maxCells));
+		total = cells(w, n_);
+	}
+	for (int ax = 0; ax < 3; ax++) {
+		width_[ax]    = periodic_ ? size_[ax] / n_[ax] : w;
+		invWidth_[ax] = 1 / width_[ax];
+	}
+	lo_ = lo;
+	// Bin by the low corner (wrapped into the cell on periodic axes), stably by id.
+	const int nCells = n_[0] * n_[1] * n_[2];
+	cellStart_.assign(nCells + 1, 0);
+	std::vector<int> cellOf;
+	cellOf.reserve(binned);
+	boxes_.resize(binned);
+	std::vector<Box> unsorted;
+	unsorted.reserve(binned);
+	for (size_t id = 0, li = 0; id < nb; id++) {
+		if (!bounded_[id]) continue;
+		if (li < large_.size() && large_[li] == static_cast<Body::id_t>(id)) {
+			li++;
+			continue;
+		}
+		Box b { Vector3r::Map(&minima_[3 * id]), Vector3r::Map(&maxima_[3 * id]), static_cast<Body::id_t>(id) };
+		int c[3];
+		for (int ax = 0; ax < 3; ax++) {
+			if (periodic_) {
+				int        p  = 0;
+				const Real wl = k::wrapPeriodic(b.lo[ax], size_[ax], invSize_[ax], p);
+				b.hi[ax] -= p * size_[ax];
+				b.lo[ax] = wl;
+			}
+			c[ax] = k::gridCell(b.lo[ax], lo_[ax], invWidth_[ax], n_[ax]);
+		}
+		const int cell = (c[2] * n_[1] + c[1]) * n_[0] + c[0];
+		cellOf.push_back(cell);
+		cellStart_[cell + 1]++;
+		unsorted.push_back(b);
+	}
+	for (int c = 0; c < nCells; c++)
+		cellStart_[c + 1] += cellStart_[c];
+	std::vector<int> next(cellStart_.begin(), cellStart_.end() - 1);
+	for (size_t i = 0; i < unsorted.size(); i++)
+		boxes_[next[cellOf[i]]++] = unsorted[i];
+	nLarge   = static_cast<long>(large_.size());
+	gridSize = n_;
+	cellSize = width_;
+}
+
+int GridCollider::wrapCell(int axis, int c) const
+{
+	const int n = n_[axis];
+	return ((c % n) + n) % n;
+}
+
+void GridCollider::cellRange(int axis, Real lo, Real hi, int& first, int& count) const
+{
+	// A binned body that overlaps [lo, hi] has its low within a cell width below lo.
+	const Real f = std::floor((lo - lo_[axis]) * invWidth_[axis]) - 1;
+	const Real l = std::floor((hi - lo_[axis]) * invWidth_[axis]) + 1;
+	if (periodic_) {
+		if (!(l - f + 1 < n_[axis])) {
+			first = 0, count = n_[axis];
+			return;
+		}
+		first = static_cast<int>(f);
+		count = static_cast<int>(l - f + 1);
+		return;
+	}
+	const Real f0 = std::max(f, Real(0)), l0 = std::min(l, Real(n_[axis] - 1));
+	first         = static_cast<int>(f0);
+	count         = l0 >= f0 ? static_cast<int>(l0 - f0 + 1) : 0;
+}
+
+// Erase the potential interactions whose bounds parted and list the others' pairs by the smaller
+// id: one pass over the container (its objects' ids side by side, loads that overlap) instead of
+// a lookup in a body's map of interactions (a chain of dependent loads) for every pair found.
+void GridCollider::scanInteractions(int threads)
+{
+	InteractionContainer& ic = *scene->interactions;
+	const long            n  = static_cast<long>(ic.size());
+	const Body::id_t      nb = static_cast<Body::id_t>(bounded_.size());
+	pairIds_.resize(n);
+#pragma omp parallel for schedule(static) num_threads(threads)
+	for (long pos = 0; pos < n; pos++) {
+		const Interaction& I = *ic[pos];
+		Body::id_t         a = I.getId1(), b = I.getId2();
+		if (a > b) std::swap(a, b);
+		// Out-of-range ids are InteractionContainer::erase's to reject, as in conditionalyEraseNonReal.
+		const bool erase = !I.isReal() && shouldBeErased(a, b, scene);
+		pairIds_[pos]    = { a, b, erase };
+	}
+	partnerStart_.assign(static_cast<size_t>(nb) + 1, 0);
+	long erased = 0;
+	for (const auto& p : pairIds_) {
+		if (p.erase) erased++;
+		else if (p.id1 >= 0 && p.id1 < nb)
+			partnerStart_[p.id1 + 1]++;
+	}
+	for (Body::id_t id = 0; id < nb; id++)
+		partnerStart_[id + 1] += partnerStart_[id];
+	partners_.resize(partnerStart_[nb]);
+	std::vector<int> next(partnerStart_.begin(), partnerStart_.end() - 1);
+	for (const auto& p : pairIds_)
+		if (!p.erase && p.id1 >= 0 && p.id1 < nb) partners_[next[p.id1]++] = p.id2;
+	// From the last position down: the one moved into an erased place is never to be erased.
+	for (long pos = n - 1; pos >= 0; pos--)
+		if (pairIds_[pos].erase) ic.erase(pairIds_[pos].id1, pairIds_[pos].id2, static_cast<int>(pos));
+	nErased = erased;
+}
+
+bool GridCollider::exists(Body::id_t id1, Body::id_t id2) const
+{
+	for (int k = partnerStart_[id1], e = partnerStart_[id1 + 1]; k < e; k++)
+		if (partners_[k] == id2) return true;
+	return false;
+}
+
+// A pair whose bounds overlap, that may collide and has no interaction yet, goes to out.
+bool GridCollider::candidate(Body::id_t id1, Body::id_t id2, std::vector<NewPair>& out)
+{
+	if (id1 > id2) std::swap(id1, id2);
+	// Collider::mayCollide's mask conditions first, from the array (facets of one drum all share a mask).
+	const mask_t m1 = mask_[id1], m2 = mask_[id2];
+	if ((m1 & m2) == 0 || (m1 == m2 && (m1 & avoidSelfInteractionMask) != 0)) return false;
+	Vector3i cellDist;
+	if (!overlap(id1, id2, cellDist)) return false;
+	// For two standalone bodies the masks were all of mayCollide: no need to read the bodies.
+#ifndef YADE_MPI
+	if (!(standalone_[id1] && standalone_[id2]))
+#endif
+	{
+		const auto& bodies = *scene->bodies;
+		if (!mayCollide(bodies[id1].get(), bodies[id2].get())) return false;
+	}
+	if (exists(id1, id2)) return false;
+	out.push_back({ id1, id2, cellDist });
+	return true;
+}
+
+void GridCollider::findNewPairs(int threads)
+{
+	// Per phase (binned pairs, then large bodies), per thread.
+	found_.resize(2 * static_cast<size_t>(threads));
+	for (auto& f : found_)
+		f.clear();
+	const int nCells = n_[0] * n_[1] * n_[2];
+	// Neighbour offsets per axis: -1, 0, 1, fewer where they would name a cell twice (a periodic
+	// axis of 1 or 2 cells); the shift of a periodic image is then left to the exact test.
+	struct Offsets {
+		int  d[3];
+		int  count;
+		bool filter; // the prefilter's shift is known
+	} offs[3];
+	for (int ax = 0; ax < 3; ax++) {
+		const int n = n_[ax];
+		if (periodic_ && n == 1) offs[ax] = { { 0, 0, 0 }, 1, false };
+		else if (periodic_ && n == 2)
+			offs[ax] = { { 0, 1, 0 }, 2, false };
+		else
+			offs[ax] = { { -1, 0, 1 }, 3, true };
+	}
+	// The prefilter passes every pair the exact test accepts (its margin is above the tolerance).
+	Vector3r slack = Vector3r::Zero();
+	if (periodic_)
+		for (int ax = 0; ax < 3; ax++)
+			slack[ax] = 4 * overlapTolerance * size_[ax] + 1e-12 * size_[ax];
+
+#pragma omp parallel for schedule(static) num_threads(threads)
+	for (int c = 0; c < nCells; c++) {
+		const int a0 = cellStart_[c], a1 = cellStart_[c + 1];
+		if (a0 == a1) continue;
+		auto& out = found_[omp_get_thread_num()];
+		// The neighbour cells along each axis, with the shift of their periodic image.
+		const int at[3] = { c % n_[0], (c / n_[0]) % n_[1], c / (n_[0] * n_[1]) };
+		int       nbr[3][3];
+		Real      shift[3][3];
+		int       count[3];
+		for (int ax = 0; ax < 3; ax++) {
+			count[ax] = 0;
+			for (int o = 0; o < offs[ax].count; o++) {
+				const int raw = at[ax] + offs[ax].d[o];
+				if (!periodic_ && (raw < 0 || raw >= n_[ax])) continue;
+				nbr[ax][count[ax]]   = periodic_ ? wrapCell(ax, raw) : raw;
+				shift[ax][count[ax]] = (periodic_ && offs[ax].filter) ? (raw < 0 ? -size_[ax] : raw >= n_[ax] ? size_[ax] : 0) : 0;
+				count[ax]++;
+			}
+		}
+		for (int oz = 0; oz < count[2]; oz++)
+			for (int oy = 0; oy < count[1]; oy++)
+				for (int ox = 0; ox < count[0]; ox++) {
+					// Each pair of cells once, from the lower index (the neighbour lists are
+					// symmetric and name no cell twice); within a cell each pair of boxes once.
+					const int cell = (nbr[2][oz] * n_[1] + nbr[1][oy]) * n_[0] + nbr[0][ox];
+					if (cell < c) continue;
+					const int b0 = cellStart_[cell], b1 = cellStart_[cell + 1];
+					if (b0 == b1) continue;
+					// Box j's image next to box i; axes without a known shift always pass.
+					Vector3r jLo, jHi;
+					for (int ax = 0, o[3] = { ox, oy, oz }; ax < 3; ax++) {
+						const bool f = offs[ax].filter;
+						jLo[ax]      = f ? shift[ax][o[ax]] - slack[ax] : -std::numeric_limits<Real>::infinity();
+						jHi[ax]      = f ? shift[ax][o[ax]] + slack[ax] : std::numeric_limits<Real>::infinity();
+					}
+					for (int a = a0; a < a1; a++) {
+						const Box& bi = boxes_[a];
+						for (int b = (cell == c ? a + 1 : b0); b < b1; b++) {
+							const Box& bj = boxes_[b];
+							const bool near = (bi.lo[0] <= bj.hi[0] + jHi[0]) & (bi.hi[0] >= bj.lo[0] + jLo[0]) & (bi.lo[1] <= bj.hi[1] + jHi[1])
+							        & (bi.hi[1] >= bj.lo[1] + jLo[1]) & (bi.lo[2] <= bj.hi[2] + jHi[2]) & (bi.hi[2] >= bj.lo[2] + jLo[2]);
+							if (near) candidate(bi.id, bj.id, out);
+						}
+					}
+				}
+	}
+	// Large bodies: against the binned bodies of the cells they cover, then against each other.
+	const long nl = static_cast<long>(large_.size());
+#pragma omp parallel for schedule(static) num_threads(threads)
+	for (long l = 0; l < nl; l++) {
+		auto&            out = found_[threads + omp_get_thread_num()];
+		const Body::id_t id  = large_[l];
+		int              first[3], count[3];
+		std::vector<int> cells[3];
+		for (int ax = 0; ax < 3; ax++) {
+			cellRange(ax, minima_[3 * id + ax], maxima_[3 * id + ax], first[ax], count[ax]);
+			cells[ax].resize(count[ax]);
+			for (int i = 0; i < count[ax]; i++)
+				cells[ax][i] = periodic_ ? wrapCell(ax, first[ax] + i) : first[ax] + i;
+		}
+		for (const int cz : cells[2])
+			for (const int cy : cells[1])
+				for (const int cx : cells[0]) {
+					const int cell = (cz * n_[1] + cy) * n_[0] + cx;
+					for (int b = cellStart_[cell]; b < cellStart_[cell + 1]; b++)
+						candidate(id, boxes_[b].id, out);
+				}
+		const mask_t mask = mask_[id];
+		const bool   self = (mask & avoidSelfInteractionMask) != 0;
+		for (long m = l + 1; m < nl; m++)
+			if (!(self && mask_[large_[m]] == mask)) candidate(id, large_[m], out); // facets of one mesh: skipped here
+	}
+}
+
+void GridCollider::action()
+{
+	numAction++;
+	doSort                                   = false;
+	scene->doSort                            = false;
+	scene->interactions->iterColliderLastRun = -1; // erasing is done here, not by the loop
+	scene->interactions->dirty               = false;
+	const size_t nb                          = scene->bodies->size();
+	scene->forces.addMaxId(nb);
+	if (verletDist < 0) { // as InsertionSortCollider
+		Real minR = std::numeric_limits<Real>::infinity();
+		for (const auto& b : *scene->bodies)
+			if (b && b->shape)
+				if (const Sphere* s = dynamic_cast<const Sphere*>(b->shape.get())) minR = std::min(s->radius, minR);
+		if (std::isinf(minR)) LOG_WARN("verletDist is set to 0 because no spheres were found; set a positive verletDist for strides.");
+		verletDist = std::isinf(minR) ? 0 : std::abs(verletDist) * minR;
+	}
+	boundDispatcher->scene              = scene;
+	boundDispatcher->sweepDist          = verletDist;
+	boundDispatcher->minSweepDistFactor = minSweepDistFactor;
+	boundDispatcher->targetInterv       = targetInterv;
+	boundDispatcher->updatingDispFactor = updatingDispFactor;
+	boundDispatcher->action();
+	strideActive_ = verletDist > 0;
+	if (strideActive_) {
+		if (!newton)
+			for (const auto& e : scene->engines)
+				if ((newton = YADE_PTR_DYN_CAST<NewtonIntegrator>(e))) break;
+		if (!newton) throw std::runtime_error("GridCollider: verletDist > 0, but there is no NewtonIntegrator in O.engines to report displacements");
+		newton->updatingDispFactor = updatingDispFactor;
+	}
+	gatherBounds();
+	const int threads = std::max(1, omp_get_max_threads());
+	scanInteractions(threads);
+	buildGrid();
+	findNewPairs(threads);
+	// Created in the order found: per phase, thread 0's first, each thread's cells or large
+	// bodies in order (static schedule), so the same order for any number of threads.
+	nNew = 0;
+	for (const auto& f : found_)
+		for (const NewPair& p : f) {
+			auto I      = shared_ptr<Interaction>(new Interaction(p.id1, p.id2));
+			I->cellDist = p.cellDist;
+			scene->interactions->insert(I);
+			nNew++;
+		}
+	scene->bodies->insertedBodies.clear();
+	scene->bodies->erasedBodies.clear();
+	scene->bodies->checkedByCollider = true;
+	lastBodies_                      = nb;
+}
+
+} // namespace yade
