@@ -9,6 +9,7 @@
 #include <cmath>
 #include <limits>
 #include <omp.h>
+#include <sstream>
 #include <stdexcept>
 #include <string>
 
@@ -20,11 +21,13 @@ CREATE_LOGGER(GridCollider);
 namespace k = drummix::kernels;
 
 namespace {
-	// More cells than this per binned body only cost memory and empty scans.
-	constexpr double maxCellsPerBody = 4;
-	// Bodies at most this many times the median extent are binned; larger ones (facets, walls,
-	// which may be many: 13 % of the paper drum's bodies) are tested against the cells they cover.
-	constexpr double binnedExtentFactor = 1.5;
+	// More cells than this per binned body only cost memory and empty scans (a periodic box
+	// around a drum is mostly empty: the cap must not widen the cells of a packed bed).
+	constexpr double maxCellsPerBody = 32;
+	// Bodies at most this many times the lower-quartile extent are binned (spheres up to a size
+	// ratio of 2); larger ones (facets, walls: 13 % of the paper drum's bodies, more than half of a
+	// short test drum's) are tested against the cells they cover.
+	constexpr double binnedExtentFactor = 2;
 }
 
 // As InsertionSortCollider::isActivated, with the bodies' count kept here.
@@ -95,11 +98,12 @@ void GridCollider::gatherBounds()
 		for (int ax = 0; ax < 3; ax++) {
 			minima_[3 * id + ax] = lo[ax];
 			maxima_[3 * id + ax] = hi[ax];
-			if (periodic_ && !allowBiggerThanPeriod && (hi[ax] - lo[ax]) * invSize_[ax] > Real(0.5))
-				throw std::invalid_argument(
-				        "GridCollider: body " + std::to_string(id) + " has bounds " + std::to_string(hi[ax] - lo[ax]) + " m long on axis "
-				        + std::to_string(ax) + " (allowed: at most half the periodic cell, " + std::to_string(0.5 * size_[ax])
-				        + " m; or set allowBiggerThanPeriod)");
+			if (periodic_ && !allowBiggerThanPeriod && (hi[ax] - lo[ax]) * invSize_[ax] > Real(0.5)) {
+				std::ostringstream msg;
+				msg << "GridCollider: body " << id << " has bounds " << hi[ax] - lo[ax] << " m long on axis " << ax
+				    << " (allowed: at most half the periodic cell, " << 0.5 * size_[ax] << " m; or set allowBiggerThanPeriod)";
+				throw std::invalid_argument(msg.str());
+			}
 		}
 		bounded_[id] = lo.allFinite() && hi.allFinite();
 	}
@@ -120,7 +124,7 @@ void GridCollider::buildGrid()
 		cellStart_.assign(2, 0);
 		return;
 	}
-	auto q = extents.begin() + static_cast<long>(extents.size() / 2);
+	auto q = extents.begin() + static_cast<long>(extents.size() / 4);
 	std::nth_element(extents.begin(), q, extents.end());
 	const Real limit = binnedExtentFactor * *q;
 	Real       h     = 0;

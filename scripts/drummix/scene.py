@@ -223,20 +223,24 @@ PERIODIC_AXIAL_SEGMENTS = 3
 COLLIDERS = ("grid", "insertion")
 
 
+def check_collider(kind: str) -> None:
+    if kind not in COLLIDERS:
+        raise ValueError(f"collider={kind!r} (allowed: {', '.join(COLLIDERS)})")
+
+
 def build(preset: DrumPreset, dt: float | None = None, settle: bool = True, collider_options: dict | None = None,
           axial_segments: int | None = None, progress: Callable[[str], None] | None = None, mesh_file: str | None = None,
           collider: str = "grid") -> DrumScene:
     """Build the scene in YADE's current ``O`` (reset first); settle and colour unless ``settle``
     is False. ``mesh_file`` replaces the generated drum by an STL (axis along y through x = z = 0).
     ``collider`` is one of ``COLLIDERS``. Refuses bad parameters before anything runs."""
+    check_collider(collider)
     from yade import O, utils
     from yade.wrapper import (Bo1_Facet_Aabb, Bo1_Sphere_Aabb, DrumRotationEngine, ForceResetter, GridCollider,
                               InsertionSortCollider, LeanNewtonIntegrator)
     from .materials import interaction_loop
     from yade.wrapper import Ip2_CohHertzMindlinMat_CohHertzMindlinMat_CohHertzMindlinPhys, MatchMaker
 
-    if collider not in COLLIDERS:
-        raise ValueError(f"collider={collider!r} (allowed: {', '.join(COLLIDERS)})")
     dt = validate(preset, dt)
     if axial_segments is None:
         axial_segments = PERIODIC_AXIAL_SEGMENTS if preset.periodic else 1
@@ -319,10 +323,9 @@ def swap_collider(kind: str):
     """Replace the scene's collider by a new one of ``kind`` (one of ``COLLIDERS``) with the same
     bound functors and settings (``COLLIDER_ATTRIBUTES``); return it. It finds every pair anew at
     its first run."""
+    check_collider(kind)
     from yade import O
     import yade.wrapper
-    if kind not in COLLIDERS:
-        raise ValueError(f"collider={kind!r} (allowed: {', '.join(COLLIDERS)})")
     engines = O.engines
     i = next(k for k, e in enumerate(engines) if e.__class__.__name__ in COLLIDER_CLASSES.values())
     old = engines[i]

@@ -1,0 +1,155 @@
+"""Tiny YADE scenes for the GridCollider tests; run as
+``bin/yade -n -x collider_cases.py CASE OUT.json '{"param": value}'``.
+
+The scenes are verlet_cases' (a tiny periodic or aperiodic paper drum, an open box of facets
+with polydisperse spheres); a scene is brought to a flowing state and saved, then each collider
+starts from that same file."""
+import json
+import os
+import sys
+import tempfile
+
+sys.path.insert(0, os.path.dirname(os.path.abspath(sys.argv[0])))
+from yade import Matrix3, O, utils  # noqa: E402
+from yade.wrapper import Bo1_Sphere_Aabb, ForceResetter, GridCollider, InsertionSortCollider, NewtonIntegrator, PyRunner  # noqa: E402
+
+from drummix import scene  # noqa: E402
+import verlet_cases  # noqa: E402
+
+
+def collider():
+    return O.engines[verlet_cases.collider_index()]
+
+
+def pairs():
+    """Every interaction in container order: ids, cellDist, real or not."""
+    return [[i.id1, i.id2, *i.cellDist, bool(i.isReal)] for i in O.interactions.all(False)]
+
+
+def saved(p, d):
+    path = os.path.join(d, "state.yade.gz")
+    verlet_cases.prepare(p, path)
+    return path
+
+
+def first_run(kind):
+    """The interactions right after the first run of a new collider of ``kind`` (in the first
+    step after loading: bounds are recomputed there, a loaded file has none)."""
+    c = scene.swap_collider(kind)
+    seen = []
+    builtins_ = __import__("builtins")
+    builtins_._collider_record = lambda: seen.append(pairs()) if not seen else None
+    engines = O.engines
+    engines.insert(engines.index(next(e for e in engines if e is c or type(e) is type(c))) + 1,
+                   PyRunner(iterPeriod=1, initRun=True, command="_collider_record()"))
+    O.engines = engines
+    O.step()
+    return c, seen[0]
+
+
+def case_pairs(p):
+    """From one saved flowing state, the first run of each collider (a new object: a fresh run):
+    the interactions each leaves, and the grid's statistics."""
+    out = {}
+    with tempfile.TemporaryDirectory() as d:
+        path = saved(p, d)
+        for kind in ("insertion", "grid"):
+            O.load(path)
+            c, out[kind] = first_run(kind)
+            if kind == "grid":
+                out["grid_stats"] = dict(nLarge=c.nLarge, nNew=c.nNew, nErased=c.nErased, gridSize=list(c.gridSize),
+                                         cellSize=list(c.cellSize), bodies=len(O.bodies))
+                out["shapes"] = verlet_cases.shape_pairs()
+                out["facets"] = [b.id for b in O.bodies if b and type(b.shape).__name__ == "Facet"]
+    return out
+
+
+def case_one_run(p):
+    """One GridCollider run from a saved state (p["path"], made by case_save): the container's order."""
+    O.load(p["path"])
+    return dict(pairs=first_run("grid")[1])
+
+
+def case_save(p):
+    verlet_cases.prepare(p, p["path"])
+    return {}
+
+
+def case_trajectory(p):
+    """From one saved flowing state, p["steps"] steps with each collider (the scene's own loop and
+    integrator): bodies, real contacts and collider runs."""
+    out = {}
+    with tempfile.TemporaryDirectory() as d:
+        path = saved(p, d)
+        for kind in ("insertion", "grid"):
+            O.load(path)
+            c = scene.swap_collider(kind)
+            runs0 = c.numAction
+            O.run(p["steps"], True)
+            out[kind] = dict(bodies=verlet_cases.body_state(), real=O.interactions.countReal(), runs=c.numAction - runs0,
+                             pairs=sorted((i.id1, i.id2) for i in O.interactions if i.isReal))
+    return out
+
+
+def case_strides(p):
+    """The drum with GridCollider: runs in p["steps"] steps; then the runs triggered by clearing the
+    interactions and by adding a body, each followed by one step."""
+    with tempfile.TemporaryDirectory() as d:
+        O.load(saved(p, d))
+    c = collider()
+    assert type(c).__name__ == "GridCollider"
+    runs0 = c.numAction
+    O.run(p["steps"], True)
+    out = dict(runs=c.numAction - runs0, strideActive=c.strideActive, verletDist=c.verletDist,
+               newton=type(c.newton).__name__, real=O.interactions.countReal())
+    quiet = c.numAction
+    O.step()
+    O.step()
+    out["quiet_two_steps"] = c.numAction - quiet  # most pairs of steps: no run
+    n = c.numAction
+    O.interactions.clear()
+    O.step()
+    out.update(after_clear=c.numAction - n, real_after_clear=O.interactions.countReal())
+    n = c.numAction
+    O.bodies.append(utils.sphere(O.bodies[len(O.bodies) - 1].state.pos + (0.0, 0.0, 0.02), 1e-3))
+    O.step()
+    out["after_append"] = c.numAction - n
+    return out
+
+
+def case_sheared(p):
+    """A tiny periodic drum whose cell is then sheared: the first run's error."""
+    verlet_cases.build_drum(dict(p, periodic=True))
+    h = O.cell.hSize
+    O.cell.hSize = Matrix3(h[0, 0], 0.1 * h[1, 1], 0, 0, h[1, 1], 0, 0, 0, h[2, 2])
+    try:
+        O.step()
+    except (RuntimeError, ValueError) as e:  # std::invalid_argument arrives as ValueError
+        return dict(error=str(e))
+    return dict(error=None)
+
+
+def case_big_body(p):
+    """A periodic unit cell with a small sphere (id 0) and one of radius p["radius"] (id 1; bounds
+    over half the cell when > 0.25) that the small one touches across the cell's boundary; p["allow"] sets
+    allowBiggerThanPeriod on both colliders. Each collider's pairs after one step, or its error."""
+    out = {}
+    for cls in (InsertionSortCollider, GridCollider):
+        O.reset()
+        O.periodic = True
+        O.cell.setBox(1, 1, 1)
+        O.bodies.append(utils.sphere((0.5, 0.5, 0.5 + p["radius"] + 0.01 - 1.0), 0.02))  # an image away, along z
+        O.bodies.append(utils.sphere((0.5, 0.5, 0.5), p["radius"]))
+        O.engines = [ForceResetter(), cls([Bo1_Sphere_Aabb()], allowBiggerThanPeriod=p["allow"]), NewtonIntegrator()]
+        O.dt = 1e-6
+        try:
+            O.step()
+            out[cls.__name__] = dict(pairs=pairs(), error=None)
+        except (RuntimeError, ValueError) as e:
+            out[cls.__name__] = dict(pairs=None, error=str(e))
+    return out
+
+
+if __name__ == "__main__":
+    from drummix.recorder import atomic_write_json
+    atomic_write_json(sys.argv[2], globals()["case_" + sys.argv[1]](json.loads(sys.argv[3] if len(sys.argv) > 3 else "{}")))

@@ -1,0 +1,134 @@
+"""GridCollider against YADE's InsertionSortCollider on tiny scenes (cases/collider_cases.py).
+
+The scenes are the Verlet tests': a 300-particle paper drum (periodic and aperiodic) warmed for
+1500 steps while the cloud lands in the turning drum, and an open box of facets with
+polydisperse spheres and no masks (so facet-facet pairs are listed too)."""
+from __future__ import annotations
+
+import json
+
+import numpy as np
+import pytest
+
+from conftest import CASES, run_yade_script
+
+WARM = 1500
+
+
+def as_set(rows):
+    return {tuple(r[:5]) for r in rows}
+
+
+@pytest.mark.parametrize("scene,length", [("drum_periodic", 0.035), ("drum_periodic", 0.06), ("drum", 0.035), ("box", None)])
+def test_pairs_are_those_of_insertion_sort_collider(yade_case, scene, length):
+    """From one flowing state, one run of each collider leaves exactly the same interactions:
+    the same pairs with the same cellDist (periodic image), real ones included. (But for exact
+    ties: the box's facets are flat along an axis, and InsertionSortCollider, sorting equal
+    coordinates in some order, misses some of the pairs of coplanar facets whose bounds touch;
+    the grid, testing min <= max as InsertionSortCollider's own overlap test does, lists them.
+    Facet-facet pairs have no functor and never become contacts.) The scene has
+    hundreds of potential pairs besides the real ones, and sphere-facet pairs (the facets are the
+    grid's large bodies, tested against the cells they cover); the box has facet-facet pairs
+    (large against large). A collider that missed a neighbouring cell, an image across the
+    period or a large body's cell would fail here. The 35 mm drum has 2 cells along its axis
+    (images left to the exact test), the 60 mm one 6 (the cells across the period searched with
+    their shift)."""
+    r = yade_case("collider_cases", "pairs", scene=scene, warm=WARM, **({} if length is None else dict(length=length)))
+    isc, grid = as_set(r["insertion"]), as_set(r["grid"])
+    assert isc <= grid, sorted(isc - grid)[:5]
+    facets = set(r["facets"])
+    extra = grid - isc
+    assert all(a in facets and b in facets for a, b, *_ in extra), sorted(extra)[:5]
+    if scene != "box":
+        assert not extra, sorted(extra)[:5]
+    real = sum(1 for x in r["grid"] if x[5])
+    assert real > 100 and len(grid) > real + 100, (real, len(grid))
+    assert r["shapes"].get("Facet-Sphere", 0) > 20, r["shapes"]
+    assert r["grid_stats"]["nLarge"] > 0, r["grid_stats"]
+    if scene == "box":
+        assert r["shapes"].get("Facet-Facet", 0) > 0, r["shapes"]
+    if scene == "drum_periodic":
+        assert any(x[2:5] != [0, 0, 0] and not x[5] for x in r["grid"]), "no potential pair across the period"
+        assert r["grid_stats"]["gridSize"][1] == (2 if length < 0.05 else 6), r["grid_stats"]
+
+
+def test_same_container_order_for_one_and_two_threads(tmp_path):
+    """The grid is searched in parallel, but interactions are created in one order (per phase,
+    the threads' contiguous chunks of cells in turn): from the same saved state one run with one
+    thread and one with two leave the container in the same order, so a drum run's results do
+    not depend on the thread count through the collider."""
+    state = tmp_path / "state.yade.gz"
+    out = tmp_path / "save.json"
+    p = run_yade_script(CASES / "collider_cases.py", "save", str(out), json.dumps(dict(scene="drum_periodic", warm=WARM, path=str(state))))
+    assert p.returncode == 0, p.stderr[-3000:]
+    orders = []
+    for threads in (1, 2):
+        o = tmp_path / f"one-{threads}.json"
+        p = run_yade_script(CASES / "collider_cases.py", "one_run", str(o), json.dumps(dict(path=str(state))), threads=threads)
+        assert p.returncode == 0, p.stderr[-3000:]
+        orders.append(json.loads(o.read_text())["pairs"])
+    assert len(orders[0]) > 500
+    assert orders[0] == orders[1]
+
+
+def test_trajectory_is_insertion_sort_colliders_to_rounding(yade_case):
+    """300 steps of the flowing periodic drum from one state with each collider (the drum's own
+    Verlet loop and lean integrator). The same pairs are created in another order, so each
+    body's forces are summed in another order: the runs differ by rounding, which the contacts
+    amplify over the steps. Bound: 1e-6 (m, m/s, rad/s), as for the loop's own change of
+    summation order in test_verlet_loop (measured here: about 1e-12); a missed or extra contact
+    moves a 7 mm particle by far more. The same contacts are real at the end, and the colliders
+    ran equally often (both re-run when a body may have left its bounds)."""
+    r = yade_case("collider_cases", "trajectory", scene="drum_periodic", warm=WARM, steps=300)
+    a, b = np.array(r["insertion"]["bodies"]), np.array(r["grid"]["bodies"])
+    assert a.shape == b.shape and a.shape[0] > 300
+    d = float(np.abs(a - b).max())
+    assert d < 1e-6, d
+    assert r["grid"]["pairs"] == r["insertion"]["pairs"]
+    assert r["grid"]["runs"] == r["insertion"]["runs"] > 3, (r["grid"]["runs"], r["insertion"]["runs"])
+
+
+def test_strides_run_the_collider_only_when_needed(yade_case):
+    """With verletDist set (a quarter of the particle radius in drum scenes) the collider found
+    the lean integrator and runs only when a body may have left its bounds: a few times in 300
+    steps, not every step. Clearing O.interactions and adding a body each make it run at the
+    next step, and the contacts are found again after clearing."""
+    r = yade_case("collider_cases", "strides", scene="drum_periodic", warm=WARM, steps=300)
+    assert r["strideActive"] and r["verletDist"] > 0 and r["newton"] == "LeanNewtonIntegrator", r
+    assert 3 <= r["runs"] <= 100, r
+    assert r["after_clear"] == 1 and r["real_after_clear"] > 0.9 * r["real"], r
+    assert r["after_append"] == 1, r
+
+
+def test_sheared_cell_is_refused(yade_case):
+    """A sheared periodic cell is refused at the first run with a message naming what is allowed."""
+    r = yade_case("collider_cases", "sheared", n=50)
+    assert r["error"] and "GridCollider" in r["error"] and "sheared" in r["error"] and "allowed" in r["error"], r
+
+
+def test_bounds_over_half_the_period(yade_case):
+    """A sphere whose bounds span over half the periodic cell: refused (body id, its length, the
+    allowed length, the flag that lifts it), as InsertionSortCollider refuses it when it checks
+    a pair whose second body is that large (GridCollider refuses any such body, whatever its id,
+    before it looks for pairs); with
+    allowBiggerThanPeriod both colliders accept it and list the same pair with the small sphere
+    that touches it across the cell's boundary."""
+    r = yade_case("collider_cases", "big_body", radius=0.3, allow=False)
+    err = r["GridCollider"]["error"]
+    assert err and "body 1" in err and "0.6" in err and "0.5 m" in err and "allowBiggerThanPeriod" in err, err
+    assert r["InsertionSortCollider"]["error"], r
+    r = yade_case("collider_cases", "big_body", radius=0.3, allow=True)
+    assert r["GridCollider"]["error"] is None, r
+    assert as_set(r["GridCollider"]["pairs"]) == as_set(r["InsertionSortCollider"]["pairs"]) and len(r["GridCollider"]["pairs"]) == 1, r
+    r = yade_case("collider_cases", "big_body", radius=0.2, allow=False)  # within half the cell: the pair across the boundary
+    assert as_set(r["GridCollider"]["pairs"]) == as_set(r["InsertionSortCollider"]["pairs"]) and len(r["GridCollider"]["pairs"]) == 1, r
+
+
+def test_scene_collider_choice_is_checked():
+    """scene.build and scene.swap_collider refuse an unknown collider before anything runs."""
+    from drummix import scene
+    from drummix.presets import paper_preset
+    with pytest.raises(ValueError, match=r"collider='sort' \(allowed: grid, insertion\)"):
+        scene.build(paper_preset(4500.0), collider="sort")
+    with pytest.raises(ValueError, match=r"collider='sort' \(allowed: grid, insertion\)"):
+        scene.swap_collider("sort")
