@@ -14,9 +14,10 @@ and so is the median over rounds of each variant's throughput over YADE's in the
 With --check, ours and ours-verlet (with InsertionSortCollider) are also run side by side from one
 state and the largest difference of positions and angular velocities after --check steps is
 reported (0 expected: both visit the real contacts in the same order with the same functors), and
-so is ours-verlet's with GridCollider against it (the same pairs, created in another order, so
-forces summed in another order: rounding-level differences, amplified by the contacts over the
-steps).
+so are ours-verlet's positions and angular velocities with GridCollider against it (the same
+pairs, created in another order, so forces summed in another order: rounding differences, which
+the contacts amplify step by step: from 1e-13 after 5 steps to 1e-8 m in positions after 200, and
+faster in the spins of a few loose particles).
 
 --length-factor m builds a drum m times longer with m times the particles, placed by tiling the
 settled 1x bed along the (periodic) axis, for the scaling series.
@@ -138,16 +139,18 @@ def timed(state: str, variant: str) -> dict:
                 interactions=len(O.interactions), us_per_contact_step=wall / args.steps / max(contacts, 1) * 1e6)
 
 
-def trajectory_difference(state: str, steps: int) -> tuple[float, float]:
-    """(ours-verlet against ours, both with InsertionSortCollider; ours-verlet with GridCollider against that)."""
+def trajectory_difference(state: str, steps: int) -> tuple[float, float, float]:
+    """(ours-verlet against ours, both with InsertionSortCollider; ours-verlet with GridCollider
+    against that: positions, angular velocities)."""
     def run(variant, collider):
         configure(state, variant, collider)
         O.run(steps, True)
-        return [tuple(b.state.pos) + tuple(b.state.angVel) for b in O.bodies]
-    def diff(a, b):
-        return max(abs(x - y) for p, q in zip(a, b) for x, y in zip(p, q))
+        return [(tuple(b.state.pos), tuple(b.state.angVel)) for b in O.bodies]
+    def diff(a, b, k=None):
+        return max(abs(x - y) for p, q in zip(a, b) for j in ((0, 1) if k is None else (k,)) for x, y in zip(p[j], q[j]))
     ref, verlet = run("ours", "insertion"), run("ours-verlet", "insertion")
-    return diff(ref, verlet), diff(verlet, run("ours-verlet", "grid"))
+    grid = run("ours-verlet", "grid")
+    return diff(ref, verlet), diff(verlet, grid, 0), diff(verlet, grid, 1)
 
 
 state = settled_state(args.length_factor)
@@ -175,13 +178,15 @@ if "yade" in best:
     paired = {v: statistics.median(x["particle_steps_per_second"] / y["particle_steps_per_second"]
                                    for x, y in zip(rounds[v], rounds["yade"])) for v in variants}
     print("  median over rounds of throughput / yade in the same round: " + ", ".join(f"{v} {x:.2f}" for v, x in paired.items()))
-diff = grid_diff = None
+diff = grid_pos = grid_spin = None
 if args.check:
-    diff, grid_diff = trajectory_difference(state, args.check)
+    diff, grid_pos, grid_spin = trajectory_difference(state, args.check)
     print(f"  ours vs ours-verlet after {args.check} steps: max |difference| of positions [m] and angular velocities [rad/s] = {diff:.3g}"
-          f" (both with InsertionSortCollider; ours-verlet with GridCollider against it: {grid_diff:.3g})")
+          f" (both with InsertionSortCollider); ours-verlet with GridCollider against it: positions {grid_pos:.3g} m, "
+          f"angular velocities {grid_spin:.3g} rad/s")
 if args.out:
     atomic_write_json(args.out, dict(provenance(sys.argv), threads=O.numThreads, length_factor=args.length_factor,
                                      steps=args.steps, warmup=args.warmup, repeats=args.repeats, best=best, median=median,
                                      rounds=rounds, ratios=ratios, paired_ratios=paired, trajectory_check_steps=args.check,
-                                     trajectory_max_difference=diff, grid_collider_max_difference=grid_diff))
+                                     trajectory_max_difference=diff, grid_collider_position_difference=grid_pos,
+                                     grid_collider_spin_difference=grid_spin))

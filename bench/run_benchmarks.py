@@ -78,9 +78,10 @@ def render() -> str:
             checks.append(f"- {d['length_factor']}x drum, {d['threads']} thread: ours vs ours-verlet after "
                           f"{d['trajectory_check_steps']} steps, max |difference| of positions and angular velocities "
                           f"= {d['trajectory_max_difference']:.3g} (both with InsertionSortCollider)"
-                          + ("" if d.get("grid_collider_max_difference") is None else
-                             f"; ours-verlet with GridCollider against it: {d['grid_collider_max_difference']:.3g} "
-                             "(the same pairs created in another order: forces summed in another order)"))
+                          + ("" if d.get("grid_collider_position_difference") is None else
+                             f"; ours-verlet with GridCollider against it: positions {d['grid_collider_position_difference']:.3g} m, "
+                             f"angular velocities {d['grid_collider_spin_difference']:.3g} rad/s (the same pairs created in "
+                             "another order: forces summed in another order, the rounding amplified over the steps)"))
     lines += ["", "Trajectory checks (identical physics of the optimised path; 0 expected on one thread with the same "
               "collider, rounding-level with GridCollider):", *checks, ""]
     return "\n".join(lines)
