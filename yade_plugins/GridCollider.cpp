@@ -33,7 +33,8 @@ namespace {
 // As InsertionSortCollider::isActivated, with the bodies' count kept here.
 bool GridCollider::isActivated()
 {
-	if (!strideActive_ || !newton) return true;
+	// verletDist set to 0 after a strided run: no strides from now on.
+	if (!strideActive_ || !(verletDist > 0) || !newton) return true;
 	fastestBodyMaxDist = newton->maxVelocitySq;
 	if (fastestBodyMaxDist >= 1 || fastestBodyMaxDist == 0) return true;
 	if (scene->bodies->size() != lastBodies_) return true;

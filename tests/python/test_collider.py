@@ -91,13 +91,16 @@ def test_trajectory_is_insertion_sort_colliders_to_rounding(yade_case):
 def test_strides_run_the_collider_only_when_needed(yade_case):
     """With verletDist set (a quarter of the particle radius in drum scenes) the collider found
     the lean integrator and runs only when a body may have left its bounds: a few times in 300
-    steps, not every step. Clearing O.interactions and adding a body each make it run at the
-    next step, and the contacts are found again after clearing."""
+    steps, not every step. Clearing O.interactions, adding a body and setting doSort each make it
+    run at the next step, and the contacts are found again after clearing. With verletDist = 0
+    there are no strides: it runs every step."""
     r = yade_case("collider_cases", "strides", scene="drum_periodic", warm=WARM, steps=300)
     assert r["strideActive"] and r["verletDist"] > 0 and r["newton"] == "LeanNewtonIntegrator", r
     assert 3 <= r["runs"] <= 100, r
     assert r["after_clear"] == 1 and r["real_after_clear"] > 0.9 * r["real"], r
     assert r["after_append"] == 1, r
+    assert r["after_doSort"] >= 1, r
+    assert r["no_stride_runs"] == 20 and not r["no_stride_active"], r
 
 
 def test_sheared_cell_is_refused(yade_case):

@@ -114,6 +114,15 @@ def case_strides(p):
     O.bodies.append(utils.sphere(O.bodies[len(O.bodies) - 1].state.pos + (0.0, 0.0, 0.02), 1e-3))
     O.step()
     out["after_append"] = c.numAction - n
+    n = c.numAction
+    O.step()
+    c.doSort = True
+    O.step()
+    out["after_doSort"] = c.numAction - n  # the step before may have run too (the new body)
+    c.verletDist = 0  # no strides: every step
+    n = c.numAction
+    O.run(20, True)
+    out.update(no_stride_runs=c.numAction - n, no_stride_active=c.strideActive)
     return out
 
 
