@@ -110,7 +110,7 @@ def settled_state(factor: int) -> str:
 
 def configure(state: str, variant: str, collider: str | None = None) -> None:
     O.load(state)
-    scene.swap_collider(collider or ("grid" if variant == "ours-verlet" else "insertion"))
+    col = scene.swap_collider(collider or ("grid" if variant == "ours-verlet" else "insertion"))
     engines = O.engines
     i = next(k for k, e in enumerate(engines) if isinstance(e, InteractionLoop))
     old = engines[i]
@@ -124,7 +124,7 @@ def configure(state: str, variant: str, collider: str | None = None) -> None:
     # Contacts cache their functors: drop them (for every variant alike) and let a full re-sort
     # find them again; the warm-up rebuilds the contact network.
     O.interactions.clear()
-    next(e for e in O.engines if e.__class__.__name__ in scene.COLLIDER_CLASSES.values()).doSort = True
+    col.doSort = True
 
 
 def timed(state: str, variant: str) -> dict:

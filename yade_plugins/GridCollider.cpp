@@ -30,14 +30,32 @@ namespace {
 	constexpr double binnedExtentFactor = 2;
 }
 
-// As InsertionSortCollider::isActivated, with the bodies' count kept here.
+namespace {
+	// Counting sort: the items with a key in [0, nKeys) grouped by key, stably; out's items of key
+	// k are [start[k], start[k+1]).
+	template <class T>
+	void bucket(const std::vector<int>& key, const std::vector<T>& items, int nKeys, std::vector<int>& start, std::vector<T>& out)
+	{
+		start.assign(static_cast<size_t>(nKeys) + 1, 0);
+		for (const int k : key)
+			if (k >= 0 && k < nKeys) start[k + 1]++;
+		for (int k = 0; k < nKeys; k++)
+			start[k + 1] += start[k];
+		out.resize(start[nKeys]);
+		std::vector<int> next(start.begin(), start.end() - 1);
+		for (size_t i = 0; i < items.size(); i++)
+			if (key[i] >= 0 && key[i] < nKeys) out[next[key[i]]++] = items[i];
+	}
+}
+
+// As InsertionSortCollider::isActivated; the bodies' count at the last run is bounded_'s size.
 bool GridCollider::isActivated()
 {
 	// verletDist set to 0 after a strided run: no strides from now on.
 	if (!strideActive_ || !(verletDist > 0) || !newton) return true;
 	fastestBodyMaxDist = newton->maxVelocitySq;
 	if (fastestBodyMaxDist >= 1 || fastestBodyMaxDist == 0) return true;
-	if (scene->bodies->size() != lastBodies_) return true;
+	if (scene->bodies->size() != bounded_.size()) return true;
 	if (scene->interactions->dirty || scene->doSort || doSort) return true;
 	return false;
 }
@@ -114,22 +132,22 @@ void GridCollider::buildGrid()
 {
 	const size_t nb = bounded_.size();
 	// Cell width: the extents of the binned bodies (all but the few much larger ones).
-	std::vector<Real> extents;
-	extents.reserve(nb);
+	std::vector<Real> extent(nb, 0), sorted;
+	sorted.reserve(nb);
 	for (size_t id = 0; id < nb; id++)
-		if (bounded_[id]) extents.push_back((Vector3r::Map(&maxima_[3 * id]) - Vector3r::Map(&minima_[3 * id])).maxCoeff());
+		if (bounded_[id]) sorted.push_back(extent[id] = (Vector3r::Map(&maxima_[3 * id]) - Vector3r::Map(&minima_[3 * id])).maxCoeff());
 	large_.clear();
 	boxes_.clear();
-	if (extents.empty()) {
-		n_ = Vector3i::Ones();
+	if (sorted.empty()) {
+		gridSize = Vector3i::Ones();
 		cellStart_.assign(2, 0);
 		return;
 	}
-	auto q = extents.begin() + static_cast<long>(extents.size() / 4);
-	std::nth_element(extents.begin(), q, extents.end());
+	auto q = sorted.begin() + static_cast<long>(sorted.size() / 4);
+	std::nth_element(sorted.begin(), q, sorted.end());
 	const Real limit = binnedExtentFactor * *q;
 	Real       h     = 0;
-	for (const Real e : extents)
+	for (const Real e : sorted)
 		if (e <= limit) h = std::max(h, e);
 	// Box lows in range for the aperiodic axes.
 	Vector3r lo = Vector3r::Constant(std::numeric_limits<Real>::infinity()), hi = -lo;
@@ -137,7 +155,7 @@ void GridCollider::buildGrid()
 	for (size_t id = 0; id < nb; id++) {
 		if (!bounded_[id]) continue;
 		const Vector3r mn = Vector3r::Map(&minima_[3 * id]);
-		if ((Vector3r::Map(&maxima_[3 * id]) - mn).maxCoeff() > h) {
+		if (extent[id] > h) {
 			large_.push_back(static_cast<Body::id_t>(id));
 			continue;
 		}
@@ -164,30 +182,23 @@ void GridCollider::buildGrid()
 		return total;
 	};
 	const double maxCells = maxCellsPerBody * static_cast<double>(binned) + 64;
-	double       total    = cells(w, n_);
+	double       total    = cells(w, gridSize);
 	while (total > maxCells) { // sparse bodies: wider cells
 		w *= std::max(1.01, std::cbrt(total / maxCells));
-		total = cells(w, n_);
+		total = cells(w, gridSize);
 	}
 	for (int ax = 0; ax < 3; ax++) {
-		width_[ax]    = periodic_ ? size_[ax] / n_[ax] : w;
-		invWidth_[ax] = 1 / width_[ax];
+		cellSize[ax]    = periodic_ ? size_[ax] / gridSize[ax] : w;
+		invWidth_[ax] = 1 / cellSize[ax];
 	}
 	lo_ = lo;
 	// Bin by the low corner (wrapped into the cell on periodic axes), stably by id.
-	const int nCells = n_[0] * n_[1] * n_[2];
-	cellStart_.assign(nCells + 1, 0);
 	std::vector<int> cellOf;
-	cellOf.reserve(binned);
-	boxes_.resize(binned);
 	std::vector<Box> unsorted;
+	cellOf.reserve(binned);
 	unsorted.reserve(binned);
-	for (size_t id = 0, li = 0; id < nb; id++) {
-		if (!bounded_[id]) continue;
-		if (li < large_.size() && large_[li] == static_cast<Body::id_t>(id)) {
-			li++;
-			continue;
-		}
+	for (size_t id = 0; id < nb; id++) {
+		if (!bounded_[id] || extent[id] > h) continue;
 		Box b { Vector3r::Map(&minima_[3 * id]), Vector3r::Map(&maxima_[3 * id]), static_cast<Body::id_t>(id) };
 		int c[3];
 		for (int ax = 0; ax < 3; ax++) {
@@ -197,26 +208,18 @@ void GridCollider::buildGrid()
 				b.hi[ax] -= p * size_[ax];
 				b.lo[ax] = wl;
 			}
-			c[ax] = k::gridCell(b.lo[ax], lo_[ax], invWidth_[ax], n_[ax]);
+			c[ax] = k::gridCell(b.lo[ax], lo_[ax], invWidth_[ax], gridSize[ax]);
 		}
-		const int cell = (c[2] * n_[1] + c[1]) * n_[0] + c[0];
-		cellOf.push_back(cell);
-		cellStart_[cell + 1]++;
+		cellOf.push_back((c[2] * gridSize[1] + c[1]) * gridSize[0] + c[0]);
 		unsorted.push_back(b);
 	}
-	for (int c = 0; c < nCells; c++)
-		cellStart_[c + 1] += cellStart_[c];
-	std::vector<int> next(cellStart_.begin(), cellStart_.end() - 1);
-	for (size_t i = 0; i < unsorted.size(); i++)
-		boxes_[next[cellOf[i]]++] = unsorted[i];
-	nLarge   = static_cast<long>(large_.size());
-	gridSize = n_;
-	cellSize = width_;
+	bucket(cellOf, unsorted, gridSize[0] * gridSize[1] * gridSize[2], cellStart_, boxes_);
+	nLarge = static_cast<long>(large_.size());
 }
 
 int GridCollider::wrapCell(int axis, int c) const
 {
-	const int n = n_[axis];
+	const int n = gridSize[axis];
 	return ((c % n) + n) % n;
 }
 
@@ -226,15 +229,15 @@ void GridCollider::cellRange(int axis, Real lo, Real hi, int& first, int& count)
 	const Real f = std::floor((lo - lo_[axis]) * invWidth_[axis]) - 1;
 	const Real l = std::floor((hi - lo_[axis]) * invWidth_[axis]) + 1;
 	if (periodic_) {
-		if (!(l - f + 1 < n_[axis])) {
-			first = 0, count = n_[axis];
+		if (!(l - f + 1 < gridSize[axis])) {
+			first = 0, count = gridSize[axis];
 			return;
 		}
 		first = static_cast<int>(f);
 		count = static_cast<int>(l - f + 1);
 		return;
 	}
-	const Real f0 = std::max(f, Real(0)), l0 = std::min(l, Real(n_[axis] - 1));
+	const Real f0 = std::max(f, Real(0)), l0 = std::min(l, Real(gridSize[axis] - 1));
 	first         = static_cast<int>(f0);
 	count         = l0 >= f0 ? static_cast<int>(l0 - f0 + 1) : 0;
 }
@@ -257,19 +260,17 @@ void GridCollider::scanInteractions(int threads)
 		const bool erase = !I.isReal() && shouldBeErased(a, b, scene);
 		pairIds_[pos]    = { a, b, erase };
 	}
-	partnerStart_.assign(static_cast<size_t>(nb) + 1, 0);
-	long erased = 0;
-	for (const auto& p : pairIds_) {
-		if (p.erase) erased++;
-		else if (p.id1 >= 0 && p.id1 < nb)
-			partnerStart_[p.id1 + 1]++;
+	// Key: the smaller id, or -1 for a pair to erase (out-of-range ids fall out of the buckets too).
+	std::vector<int>        key(n);
+	std::vector<Body::id_t> larger(n);
+	long                    erased = 0;
+	for (long pos = 0; pos < n; pos++) {
+		const PairIds& p = pairIds_[pos];
+		erased += p.erase;
+		key[pos]    = p.erase ? -1 : p.id1;
+		larger[pos] = p.id2;
 	}
-	for (Body::id_t id = 0; id < nb; id++)
-		partnerStart_[id + 1] += partnerStart_[id];
-	partners_.resize(partnerStart_[nb]);
-	std::vector<int> next(partnerStart_.begin(), partnerStart_.end() - 1);
-	for (const auto& p : pairIds_)
-		if (!p.erase && p.id1 >= 0 && p.id1 < nb) partners_[next[p.id1]++] = p.id2;
+	bucket(key, larger, nb, partnerStart_, partners_);
 	// From the last position down: the one moved into an erased place is never to be erased.
 	for (long pos = n - 1; pos >= 0; pos--)
 		if (pairIds_[pos].erase) ic.erase(pairIds_[pos].id1, pairIds_[pos].id2, static_cast<int>(pos));
@@ -284,25 +285,24 @@ bool GridCollider::exists(Body::id_t id1, Body::id_t id2) const
 }
 
 // A pair whose bounds overlap, that may collide and has no interaction yet, goes to out.
-bool GridCollider::candidate(Body::id_t id1, Body::id_t id2, std::vector<NewPair>& out)
+void GridCollider::candidate(Body::id_t id1, Body::id_t id2, std::vector<NewPair>& out)
 {
 	if (id1 > id2) std::swap(id1, id2);
 	// Collider::mayCollide's mask conditions first, from the array (facets of one drum all share a mask).
 	const mask_t m1 = mask_[id1], m2 = mask_[id2];
-	if ((m1 & m2) == 0 || (m1 == m2 && (m1 & avoidSelfInteractionMask) != 0)) return false;
+	if ((m1 & m2) == 0 || (m1 == m2 && (m1 & avoidSelfInteractionMask) != 0)) return;
 	Vector3i cellDist;
-	if (!overlap(id1, id2, cellDist)) return false;
+	if (!overlap(id1, id2, cellDist)) return;
 	// For two standalone bodies the masks were all of mayCollide: no need to read the bodies.
 #ifndef YADE_MPI
 	if (!(standalone_[id1] && standalone_[id2]))
 #endif
 	{
 		const auto& bodies = *scene->bodies;
-		if (!mayCollide(bodies[id1].get(), bodies[id2].get())) return false;
+		if (!mayCollide(bodies[id1].get(), bodies[id2].get())) return;
 	}
-	if (exists(id1, id2)) return false;
+	if (exists(id1, id2)) return;
 	out.push_back({ id1, id2, cellDist });
-	return true;
 }
 
 void GridCollider::findNewPairs(int threads)
@@ -311,7 +311,7 @@ void GridCollider::findNewPairs(int threads)
 	found_.resize(2 * static_cast<size_t>(threads));
 	for (auto& f : found_)
 		f.clear();
-	const int nCells = n_[0] * n_[1] * n_[2];
+	const int nCells = gridSize[0] * gridSize[1] * gridSize[2];
 	// Neighbour offsets per axis: -1, 0, 1, fewer where they would name a cell twice (a periodic
 	// axis of 1 or 2 cells); the shift of a periodic image is then left to the exact test.
 	struct Offsets {
@@ -320,7 +320,7 @@ void GridCollider::findNewPairs(int threads)
 		bool filter; // the prefilter's shift is known
 	} offs[3];
 	for (int ax = 0; ax < 3; ax++) {
-		const int n = n_[ax];
+		const int n = gridSize[ax];
 		if (periodic_ && n == 1) offs[ax] = { { 0, 0, 0 }, 1, false };
 		else if (periodic_ && n == 2)
 			offs[ax] = { { 0, 1, 0 }, 2, false };
@@ -339,7 +339,7 @@ void GridCollider::findNewPairs(int threads)
 		if (a0 == a1) continue;
 		auto& out = found_[omp_get_thread_num()];
 		// The neighbour cells along each axis, with the shift of their periodic image.
-		const int at[3] = { c % n_[0], (c / n_[0]) % n_[1], c / (n_[0] * n_[1]) };
+		const int at[3] = { c % gridSize[0], (c / gridSize[0]) % gridSize[1], c / (gridSize[0] * gridSize[1]) };
 		int       nbr[3][3];
 		Real      shift[3][3];
 		int       count[3];
@@ -347,9 +347,9 @@ void GridCollider::findNewPairs(int threads)
 			count[ax] = 0;
 			for (int o = 0; o < offs[ax].count; o++) {
 				const int raw = at[ax] + offs[ax].d[o];
-				if (!periodic_ && (raw < 0 || raw >= n_[ax])) continue;
+				if (!periodic_ && (raw < 0 || raw >= gridSize[ax])) continue;
 				nbr[ax][count[ax]]   = periodic_ ? wrapCell(ax, raw) : raw;
-				shift[ax][count[ax]] = (periodic_ && offs[ax].filter) ? (raw < 0 ? -size_[ax] : raw >= n_[ax] ? size_[ax] : 0) : 0;
+				shift[ax][count[ax]] = (periodic_ && offs[ax].filter) ? (raw < 0 ? -size_[ax] : raw >= gridSize[ax] ? size_[ax] : 0) : 0;
 				count[ax]++;
 			}
 		}
@@ -358,7 +358,7 @@ void GridCollider::findNewPairs(int threads)
 				for (int ox = 0; ox < count[0]; ox++) {
 					// Each pair of cells once, from the lower index (the neighbour lists are
 					// symmetric and name no cell twice); within a cell each pair of boxes once.
-					const int cell = (nbr[2][oz] * n_[1] + nbr[1][oy]) * n_[0] + nbr[0][ox];
+					const int cell = (nbr[2][oz] * gridSize[1] + nbr[1][oy]) * gridSize[0] + nbr[0][ox];
 					if (cell < c) continue;
 					const int b0 = cellStart_[cell], b1 = cellStart_[cell + 1];
 					if (b0 == b1) continue;
@@ -397,7 +397,7 @@ void GridCollider::findNewPairs(int threads)
 		for (const int cz : cells[2])
 			for (const int cy : cells[1])
 				for (const int cx : cells[0]) {
-					const int cell = (cz * n_[1] + cy) * n_[0] + cx;
+					const int cell = (cz * gridSize[1] + cy) * gridSize[0] + cx;
 					for (int b = cellStart_[cell]; b < cellStart_[cell + 1]; b++)
 						candidate(id, boxes_[b].id, out);
 				}
@@ -457,7 +457,6 @@ void GridCollider::action()
 	scene->bodies->insertedBodies.clear();
 	scene->bodies->erasedBodies.clear();
 	scene->bodies->checkedByCollider = true;
-	lastBodies_                      = nb;
 }
 
 } // namespace yade

@@ -41,10 +41,8 @@ private:
 	std::vector<int>        partnerStart_; // partners_ of id: [partnerStart_[id], partnerStart_[id+1])
 	std::vector<Body::id_t> partners_;     // the larger ids of the container's pairs, by the smaller
 	bool                    periodic_ = false;
-	Vector3r                lo_ = Vector3r::Zero(), width_ = Vector3r::Ones(), invWidth_ = Vector3r::Ones(), size_ = Vector3r::Ones(),
-	         invSize_ = Vector3r::Ones();
-	Vector3i n_ = Vector3i::Ones();
-	size_t   lastBodies_ = 0;
+	// The grid is gridSize cells of cellSize (attributes) from lo_.
+	Vector3r lo_ = Vector3r::Zero(), invWidth_ = Vector3r::Ones(), size_ = Vector3r::Ones(), invSize_ = Vector3r::Ones();
 	bool     strideActive_ = false;
 
 	bool overlap(Body::id_t id1, Body::id_t id2, Vector3i& cellDist) const;
@@ -54,7 +52,7 @@ private:
 	// The cells a box [lo, hi] may share with the boxes of the grid, per axis: first and count.
 	void cellRange(int axis, Real lo, Real hi, int& first, int& count) const;
 	int  wrapCell(int axis, int c) const;
-	bool candidate(Body::id_t id1, Body::id_t id2, std::vector<NewPair>& out);
+	void candidate(Body::id_t id1, Body::id_t id2, std::vector<NewPair>& out);
 	void scanInteractions(int threads);
 	bool exists(Body::id_t id1, Body::id_t id2) const; // id1 < id2
 

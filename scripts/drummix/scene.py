@@ -219,8 +219,9 @@ PERIODIC_AXIAL_SEGMENTS = 3
 
 # Drum scenes use drummix's GridCollider: the same potential contacts as YADE's
 # InsertionSortCollider at a fraction of the cost in a flowing periodic bed (the sort pays for
-# every bound passing another, serially); "insertion" gives YADE's own.
-COLLIDERS = ("grid", "insertion")
+# every bound passing another, serially); "insertion" gives YADE's own. Name -> YADE class.
+COLLIDER_CLASSES = {"grid": "GridCollider", "insertion": "InsertionSortCollider"}
+COLLIDERS = tuple(COLLIDER_CLASSES)
 
 
 def check_collider(kind: str) -> None:
@@ -236,8 +237,8 @@ def build(preset: DrumPreset, dt: float | None = None, settle: bool = True, coll
     ``collider`` is one of ``COLLIDERS``. Refuses bad parameters before anything runs."""
     check_collider(collider)
     from yade import O, utils
-    from yade.wrapper import (Bo1_Facet_Aabb, Bo1_Sphere_Aabb, DrumRotationEngine, ForceResetter, GridCollider,
-                              InsertionSortCollider, LeanNewtonIntegrator)
+    import yade.wrapper
+    from yade.wrapper import Bo1_Facet_Aabb, Bo1_Sphere_Aabb, DrumRotationEngine, ForceResetter, LeanNewtonIntegrator
     from .materials import interaction_loop
     from yade.wrapper import Ip2_CohHertzMindlinMat_CohHertzMindlinMat_CohHertzMindlinPhys, MatchMaker
 
@@ -278,7 +279,7 @@ def build(preset: DrumPreset, dt: float | None = None, settle: bool = True, coll
         opts["allowBiggerThanPeriod"] = True  # only on explicit request: see PERIODIC_AXIAL_SEGMENTS
     opts.update(collider_options or {})
     O.engines = [ForceResetter(), drum,
-                 {"grid": GridCollider, "insertion": InsertionSortCollider}[collider]([Bo1_Sphere_Aabb(), Bo1_Facet_Aabb()], **opts),
+                 getattr(yade.wrapper, COLLIDER_CLASSES[collider])([Bo1_Sphere_Aabb(), Bo1_Facet_Aabb()], **opts),
                  loop, LeanNewtonIntegrator(gravity=(0, 0, -9.81), damping=0.0, label="newton")]
     O.dt = dt
     ds = DrumScene(preset, geometry, center, particle_ids, facet_ids, baffle_ids, drum, dt)
@@ -313,7 +314,6 @@ def swap_integrator(cls, **attrs):
     return new
 
 
-COLLIDER_CLASSES = {"grid": "GridCollider", "insertion": "InsertionSortCollider"}
 # What both colliders take alike (GridCollider's strides and tolerances are InsertionSortCollider's).
 COLLIDER_ATTRIBUTES = ("verletDist", "avoidSelfInteractionMask", "allowBiggerThanPeriod", "targetInterv",
                        "updatingDispFactor", "minSweepDistFactor", "overlapTolerance", "newton", "label")

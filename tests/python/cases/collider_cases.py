@@ -4,6 +4,7 @@
 The scenes are verlet_cases' (a tiny periodic or aperiodic paper drum, an open box of facets
 with polydisperse spheres); a scene is brought to a flowing state and saved, then each collider
 starts from that same file."""
+import builtins
 import json
 import os
 import sys
@@ -37,11 +38,9 @@ def first_run(kind):
     step after loading: bounds are recomputed there, a loaded file has none)."""
     c = scene.swap_collider(kind)
     seen = []
-    builtins_ = __import__("builtins")
-    builtins_._collider_record = lambda: seen.append(pairs()) if not seen else None
+    builtins._collider_record = lambda: seen.append(pairs()) if not seen else None
     engines = O.engines
-    engines.insert(engines.index(next(e for e in engines if e is c or type(e) is type(c))) + 1,
-                   PyRunner(iterPeriod=1, initRun=True, command="_collider_record()"))
+    engines.insert(verlet_cases.collider_index() + 1, PyRunner(iterPeriod=1, initRun=True, command="_collider_record()"))
     O.engines = engines
     O.step()
     return c, seen[0]
