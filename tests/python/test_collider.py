@@ -76,9 +76,10 @@ def test_trajectory_is_insertion_sort_colliders_to_rounding(yade_case):
     Verlet loop and lean integrator). The same pairs are created in another order, so each
     body's forces are summed in another order: the runs differ by rounding, which the contacts
     amplify over the steps. Bound: 1e-6 (m, m/s, rad/s), as for the loop's own change of
-    summation order in test_verlet_loop (measured here: about 1e-12); a missed or extra contact
-    moves a 7 mm particle by far more. The same contacts are real at the end, and the colliders
-    ran equally often (both re-run when a body may have left its bounds)."""
+    summation order in test_verlet_loop (measured here: 7e-11, in the spins; positions 6e-17);
+    a missed or extra contact moves a 7 mm particle by far more. The same contacts are real at
+    the end, and the colliders ran equally often (both re-run when a body may have left its
+    bounds)."""
     r = yade_case("collider_cases", "trajectory", scene="drum_periodic", warm=WARM, steps=300)
     a, b = np.array(r["insertion"]["bodies"]), np.array(r["grid"]["bodies"])
     assert a.shape == b.shape and a.shape[0] > 300
