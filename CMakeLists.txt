@@ -99,6 +99,7 @@ if(YADE_BUILD_DIR)
 
   add_library(drummix SHARED
     yade_plugins/CohHertzMindlin.cpp
+    yade_plugins/FacetPatches.cpp
     yade_plugins/DrumRotationEngine.cpp
     yade_plugins/VerletInteractionLoop.cpp
     yade_plugins/LeanNewtonIntegrator.cpp

@@ -3,6 +3,8 @@
 #include "kernels/hertz_normal.hpp"
 #include "kernels/mindlin_tangential.hpp"
 #include "kernels/rolling_friction.hpp"
+#include "ForceArrays.hpp"
+#include <core/InteractionLoop.hpp>
 #include <core/Omega.hpp>
 #include <core/Scene.hpp>
 #include <pkg/common/Sphere.hpp>
@@ -11,11 +13,14 @@
 #include <iostream>
 #include <sstream>
 #include <stdexcept>
+#ifdef YADE_OPENMP
+#include <omp.h>
+#endif
 
 namespace yade {
 
 YADE_PLUGIN((CohHertzMindlinMat)(CohHertzMindlinPhys)(Ip2_CohHertzMindlinMat_CohHertzMindlinMat_CohHertzMindlinPhys)(
-        Law2_ScGeom_CohHertzMindlinPhys_CohHertzMindlin));
+        Law2_ScGeom_CohHertzMindlinPhys_CohHertzMindlin)(BoundedRollingFriction));
 
 namespace k = drummix::kernels;
 
@@ -147,10 +152,8 @@ void Law2_ScGeom_CohHertzMindlinPhys_CohHertzMindlin::postLoad(Law2_ScGeom_CohHe
 
 bool Law2_ScGeom_CohHertzMindlinPhys_CohHertzMindlin::go(shared_ptr<IGeom>& ig, shared_ptr<IPhys>& ip, Interaction* I)
 {
-	const Body* b1 = Body::byId(I->getId1(), scene).get();
-	const Body* b2 = Body::byId(I->getId2(), scene).get();
-	// A body's interaction count (potential ones included) bounds its contacts, for the shared
-	// rolling cap; the collider does not change it during the interaction loop.
+	const Body*  b1 = Body::byId(I->getId1(), scene).get();
+	const Body*  b2 = Body::byId(I->getId2(), scene).get();
 	const Motion m1 = motion(*b1->state), m2 = motion(*b2->state);
 	const Pair   pair { I->getId1(),
                           I->getId2(),
@@ -158,13 +161,22 @@ bool Law2_ScGeom_CohHertzMindlinPhys_CohHertzMindlin::go(shared_ptr<IGeom>& ig, 
                           &m2,
                           b1->isDynamic(),
                           b2->isDynamic(),
-                          static_cast<int>(b1->intrs.size()),
-                          static_cast<int>(b2->intrs.size()),
                           scene->isPeriodic ? scene->cell->intrShiftPos(I->cellDist) : Vector3r::Zero(),
                           scene->isPeriodic ? scene->cell->intrShiftVel(I->cellDist) : Vector3r::Zero(),
                           sinkForces,
                           sinkTorques };
 	return contact(static_cast<ScGeom*>(ig.get()), static_cast<CohHertzMindlinPhys*>(ip.get()), pair);
+}
+
+namespace {
+	int threadIndex()
+	{
+#ifdef YADE_OPENMP
+		return omp_get_thread_num();
+#else
+		return 0;
+#endif
+	}
 }
 
 bool Law2_ScGeom_CohHertzMindlinPhys_CohHertzMindlin::contact(ScGeom* g, CohHertzMindlinPhys* p, const Pair& b)
@@ -186,6 +198,7 @@ bool Law2_ScGeom_CohHertzMindlinPhys_CohHertzMindlin::contact(ScGeom* g, CohHert
 	const Vector3r   n  = g->normal;
 	const Real       K = p->K, Estar = p->Estar, Gstar = p->Gstar, Rstar = p->Rstar, mstar = p->mstar, beta = p->beta;
 	const Real       muS = p->tangensOfFrictionAngle, muR = p->rollingFriction, kCoh = p->cohesionEnergyDensity;
+	const Real       ksOld = p->ks;
 	const k::CohesionPair<Real> pair { p->particleRadius, p->partnerRadius, Rstar };
 
 	const Vector3r relVel   = k::incidentVelocity(g->contactPoint, s1, s2, b.shift2, b.shiftVel);
@@ -204,6 +217,7 @@ bool Law2_ScGeom_CohHertzMindlinPhys_CohHertzMindlin::contact(ScGeom* g, CohHert
 	if (b.frame) k::rotateWithFrame(xi, *b.frame);
 	else
 		g->rotate(xi);
+	const Real     xiOld2  = xi.squaredNorm();
 	const Vector3r dxi     = g->shearIncrement();
 	const Vector3r vt      = dxi / dt;
 	const Real     ct      = k::dampingCoefficient(beta, ks, mstar);
@@ -214,56 +228,74 @@ bool Law2_ScGeom_CohHertzMindlinPhys_CohHertzMindlin::contact(ScGeom* g, CohHert
 	const Vector3r f1   = -(normalForce + ft.force);
 	const Real     arm1 = g->radius1 - delta / 2, arm2 = g->radius2 - delta / 2;
 	const Vector3r nf1  = n.cross(f1);
+	// A sphere on a facet mesh: one contact per flat patch (the facet is body 1, as
+	// Ig2_Facet_Sphere_ScGeom orders the pair).
+	const bool owner = !facetPatches || p->partnerRadius != 0 || patches_.owns(scene, id1, s2.pos + b.shift2, p->particleRadius);
 
-	// Rolling friction; only dynamic bodies get a rolling torque (facets and walls are kinematic).
-	Vector3r rolling1 = Vector3r::Zero(), rolling2 = Vector3r::Zero();
-	bool     rolls1 = false, rolls2 = false;
-	Real     rollingPower = 0;
-	if (muR > 0) {
-		const Real fr = rollingForce_ == RollingForce::Elastic ? fn.elastic : (rollingForce_ == RollingForce::Net ? fnet : fn.total());
-		const bool dyn1 = b.dyn1, dyn2 = b.dyn2;
-		if (rolling_ == Rolling::Standard) {
-			if ((rolls1 = dyn1)) {
-				rolling1 = k::rollingTorqueStandard(muR, fr, arm1, s1.angVel, s1.inertia, dt, b.n1);
-				rollingPower += rolling1.dot(s1.angVel);
-			}
-			if ((rolls2 = dyn2)) {
-				rolling2 = k::rollingTorqueStandard(muR, fr, arm2, s2.angVel, s2.inertia, dt, b.n2);
-				rollingPower += rolling2.dot(s2.angVel);
-			}
-		} else {
-			const Real i1 = dyn1 ? s1.inertia : Real(0), i2 = dyn2 ? s2.inertia : Real(0);
-			rolling1 = k::rollingTorqueRelative(muR, fr, Rstar, s1.angVel, s2.angVel, n, k::effectivePair(i1, i2), dt, std::max(b.n1, b.n2));
-			rolling2 = -rolling1;
-			rolls1 = dyn1, rolls2 = dyn2;
-			rollingPower += rolling1.dot(s1.angVel - s2.angVel);
-		}
+	p->patchOwner = owner;
+	p->shearDisp  = xi;
+	p->isSliding  = ft.sliding;
+	if (!owner) {
+		p->elasticForce = p->dampingForce = p->cohesionForce = 0;
+		p->kn = p->ks = 0;
+		p->normalForce = p->shearForce = Vector3r::Zero();
+		return true;
 	}
-
 	p->elasticForce  = fn.elastic;
 	p->dampingForce  = fn.damping;
 	p->cohesionForce = fcoh;
 	p->kn            = kn;
 	p->ks            = ks;
 	p->normalForce   = normalForce;
-	p->shearDisp     = xi;
 	p->shearForce    = ft.force;
-	p->isSliding     = ft.sliding;
 	if (b.forces) {
 		b.forces[id1] += f1;
 		b.forces[id2] += -f1;
 		b.torques[id1] += arm1 * nf1;
 		b.torques[id2] += arm2 * nf1;
-		if (rolls1) b.torques[id1] += rolling1;
-		if (rolls2) b.torques[id2] += rolling2;
 	} else {
 		ForceContainer& fc = scene->forces;
 		fc.addForce(id1, f1);
 		fc.addForce(id2, -f1);
 		fc.addTorque(id1, arm1 * nf1);
 		fc.addTorque(id2, arm2 * nf1);
-		if (rolls1) fc.addTorque(id1, rolling1);
-		if (rolls2) fc.addTorque(id2, rolling2);
+	}
+
+	// Rolling friction: this contact's share of each dynamic body's rolling limit; the torques
+	// follow per body in finishStep(), once all contacts are known.
+	if (muR > 0 && (b.dyn1 || b.dyn2)) {
+		const Real    fr = rollingForce_ == RollingForce::Elastic ? fn.elastic : (rollingForce_ == RollingForce::Net ? fnet : fn.total());
+		ThreadShares& t  = shares_[threadIndex()];
+		if (t.iter != scene->iter || t.scene != scene) {
+			if (t.pending && t.scene == scene) {
+				std::cerr << "FATAL Law2_ScGeom_CohHertzMindlinPhys_CohHertzMindlin: the rolling friction (mu_r > 0) of iteration " << t.iter
+				          << " was never applied: use VerletInteractionLoop, or put BoundedRollingFriction() right after InteractionLoop in O.engines"
+				          << std::endl;
+				std::exit(1);
+			}
+			t.scene   = scene;
+			t.iter    = scene->iter;
+			t.pending = true;
+			t.body.resize(std::max(t.body.size(), scene->bodies->size()));
+		}
+		if (rolling_ == Rolling::Standard) {
+			if (b.dyn1) t.body[id1].limit += k::rollingLimit(muR, fr, arm1);
+			if (b.dyn2) t.body[id2].limit += k::rollingLimit(muR, fr, arm2);
+		} else {
+			// The spin each body is brought to: its partner's, plus its own twist about the normal
+			// relative to it (as cdt, twisting is not resisted).
+			const Real     m    = k::rollingLimit(muR, fr, Rstar);
+			const Vector3r wRel = s1.angVel - s2.angVel;
+			const Vector3r twist = n.dot(wRel) * n;
+			if (b.dyn1) {
+				t.body[id1].limit += m;
+				t.body[id1].partnerSpin += m * (s2.angVel + twist);
+			}
+			if (b.dyn2) {
+				t.body[id2].limit += m;
+				t.body[id2].partnerSpin += m * (s1.angVel - twist);
+			}
+		}
 	}
 
 	if (scene->trackEnergy) {
@@ -272,9 +304,75 @@ bool Law2_ScGeom_CohHertzMindlinPhys_CohHertzMindlin::contact(ScGeom* g, CohHert
 		scene->energy->add(fn.damping * deltaDot * dt, "normDampDissip", normDampIx, false);
 		scene->energy->add(ft.dampingPower * dt, "tangDampDissip", tangDampIx, false);
 		scene->energy->add(ft.slipWork, "frictionDissip", frictionIx, false);
-		scene->energy->add(-rollingPower * dt, "rollingDissip", rollingIx, false);
+		// The spring's energy changes with S_t at fixed xi too: no force does that work.
+		scene->energy->add(-Real(0.5) * (ks - ksOld) * xiOld2, "shearStiffnessWork", shearStiffIx, false);
 	}
 	return true;
+}
+
+void Law2_ScGeom_CohHertzMindlinPhys_CohHertzMindlin::finishStep(Scene* s)
+{
+	int threads = 0; // the shares written in this step
+	for (int t = 0; t < maxThreads; t++)
+		if (shares_[t].pending && shares_[t].scene == s && shares_[t].iter == s->iter) threads = t + 1;
+	if (threads == 0) return;
+	const long        nb      = static_cast<long>(s->bodies->size());
+	ForceContainer&   fc      = s->forces;
+	const ForceArrays summed  = summedForceArrays(fc, static_cast<size_t>(nb));
+	fc.sync();
+	const Real dt       = s->dt;
+	const bool relative = rolling_ == Rolling::Relative;
+	Real       work     = 0;
+#ifdef YADE_OPENMP
+#pragma omp parallel for schedule(static) reduction(+ : work)
+#endif
+	for (long id = 0; id < nb; id++) {
+		RollingShare sum;
+		for (int t = 0; t < threads; t++) {
+			ThreadShares& sh = shares_[t];
+			if (!sh.pending || sh.scene != s || sh.iter != s->iter || id >= static_cast<long>(sh.body.size())) continue;
+			sum.limit += sh.body[id].limit;
+			sum.partnerSpin += sh.body[id].partnerSpin;
+			sh.body[id] = RollingShare();
+		}
+		if (!(sum.limit > 0)) continue;
+		const shared_ptr<Body>& body = (*s->bodies)[id];
+		if (!body || !body->isDynamic()) continue;
+		const State&   st     = *body->state;
+		const auto     i      = static_cast<Body::id_t>(id);
+		const Vector3r other  = summed.torques ? summed.torques[id] : fc.getTorque(i);
+		const Vector3r target = relative ? Vector3r(sum.partnerSpin / sum.limit) : Vector3r::Zero();
+		Vector3r       trial  = k::rollingTrialTorque(st.inertia, st.angVel, target, other, dt);
+		// Blocked rotations take no torque: they do not count against the limit either.
+		for (int a = 0; a < 3; a++)
+			if (st.blockedDOFs & (State::DOF_RX << a)) trial[a] = 0;
+		const Vector3r torque = k::boundedRollingTorque(trial, sum.limit);
+		work += k::rollingStepWork(torque, st.angVel, Vector3r(other + torque), st.inertia, dt);
+		if (summed.torques) summed.torques[id] += torque;
+		else
+			fc.addTorqueUnsynced(i, torque);
+	}
+	for (int t = 0; t < threads; t++)
+		shares_[t].pending = false;
+	if (s->trackEnergy) s->energy->add(-work, "rollingDissip", rollingIx, false);
+}
+
+namespace {
+	// The cohesive laws of every interaction loop of the scene.
+	template <class F> void forEachLaw(Scene* scene, F f)
+	{
+		for (const auto& e : scene->engines) {
+			const auto* loop = dynamic_cast<const InteractionLoop*>(e.get());
+			if (!loop || e->dead) continue;
+			for (const auto& functor : loop->lawDispatcher->functors)
+				if (auto* law = dynamic_cast<Law2_ScGeom_CohHertzMindlinPhys_CohHertzMindlin*>(functor.get())) f(*law);
+		}
+	}
+}
+
+void BoundedRollingFriction::action()
+{
+	forEachLaw(scene, [this](Law2_ScGeom_CohHertzMindlinPhys_CohHertzMindlin& law) { law.finishStep(scene); });
 }
 
 } // namespace yade

@@ -2,9 +2,11 @@
 // Linear Cohesion (F = k A) + rolling friction. The classes are thin YADE adapters; every
 // force term lives in kernels/ (one term, one header), which the C++ unit tests exercise.
 #pragma once
+#include "FacetPatches.hpp"
 #include "kernels/cohesion.hpp"
 #include "kernels/contact_kinematics.hpp"
 #include <core/Dispatching.hpp>
+#include <core/GlobalEngine.hpp>
 #include <core/State.hpp>
 #include <pkg/common/ElastMat.hpp>
 #include <pkg/common/MatchMaker.hpp>
@@ -70,6 +72,7 @@ public:
 		((Real, dampingForce, 0, Attr::readonly, "Normal viscous force of the last step [N] (> 0 while approaching)."))
 		((Real, cohesionForce, 0, Attr::readonly, "Cohesive force magnitude k A of the last step [N] (attractive)."))
 		((bool, isSliding, false, Attr::readonly, "Whether the Coulomb limit was reached in the last step [bool]."))
+		((bool, patchOwner, true, Attr::readonly, "Whether this contact carried force in the last step [bool]: false for a facet contact whose closest point lies on an edge or vertex shared with a neighbouring facet that is closer to the sphere (or as close and of smaller id), which then carries the contact (one contact per flat patch, see :yref:`facetPatches<Law2_ScGeom_CohHertzMindlinPhys_CohHertzMindlin.facetPatches>`). Its tangential spring goes on accumulating, so that it takes over smoothly; its forces are zero."))
 		,
 		createIndex();
 	);
@@ -108,7 +111,6 @@ public:
 		Body::id_t    id1, id2;
 		const Motion *m1, *m2;
 		bool          dyn1, dyn2;
-		int           n1, n2; // interaction counts (potential ones included)
 		Vector3r      shift2, shiftVel;
 		// Where forces and torques go: scene->forces, or (both set) per-thread arrays indexed by
 		// body id that the caller adds to scene->forces itself. ForceContainer::addForce writes
@@ -128,36 +130,74 @@ public:
 	bool go(shared_ptr<IGeom>& ig, shared_ptr<IPhys>& ip, Interaction* I) override;
 	// The law itself, on an up-to-date ScGeom; false: the contact is over (erase it).
 	bool contact(ScGeom* g, CohHertzMindlinPhys* p, const Pair& b);
+	// The step's rolling torques, per body, once every contact of the step has been computed (see
+	// kernels/rolling_friction.hpp): called by VerletInteractionLoop at the end of its step and by
+	// BoundedRollingFriction; a second call in the same step does nothing.
+	void finishStep(Scene* scene);
 	void postLoad(Law2_ScGeom_CohHertzMindlinPhys_CohHertzMindlin&);
 	FUNCTOR2D(ScGeom, CohHertzMindlinPhys);
 	drummix::kernels::AreaLaw area_ = drummix::kernels::AreaLaw::EdemV1;
 	Rolling                   rolling_ = Rolling::Standard;
 	RollingForce              rollingForce_ = RollingForce::ElasticDamping;
+	// What the contacts of one thread add to each body's rolling resistance in a step.
+	struct RollingShare {
+		Real     limit = 0;                     // sum of mu_r |F_n| arm [N m]
+		Vector3r partnerSpin = Vector3r::Zero(); // relative model: sum of limit x the partner's spin [N m rad/s]
+	};
+	struct alignas(64) ThreadShares {
+		const Scene*              scene   = nullptr;
+		long                      iter    = -1;
+		bool                      pending = false; // written in this step, not yet applied
+		std::vector<RollingShare> body;            // by id
+	};
+	static constexpr int      maxThreads = 256;
+	std::vector<ThreadShares> shares_ = std::vector<ThreadShares>(maxThreads);
+	FacetPatches              patches_;
 	// clang-format off
 	YADE_CLASS_BASE_DOC_ATTRS_CTOR(Law2_ScGeom_CohHertzMindlinPhys_CohHertzMindlin, LawFunctor,
 		"EDEM-equivalent cohesive Hertz-Mindlin law on :yref:`ScGeom`: Hertz normal force with EDEM damping "
 		"(-2 sqrt(5/6) beta sqrt(S_n m*) v_n), incremental Mindlin tangential force with damping and a Coulomb limit "
 		"(no damping while sliding), rolling friction, and linear cohesion F = k A(delta) active only in contact "
-		"(no hysteresis). With :yref:`Scene.trackEnergy` on, adds 'elastPotential' and 'cohesionPotential' (state, "
-		"reset every step) and 'normDampDissip', 'tangDampDissip', 'frictionDissip', 'rollingDissip' (accumulated) "
-		"to :yref:`Scene.energy` [J].",
+		"(no hysteresis). Rolling friction is applied per body once all contacts of the step are known: "
+		":yref:`VerletInteractionLoop` does it at the end of its step; with YADE's :yref:`InteractionLoop`, put "
+		":yref:`BoundedRollingFriction` right after it (a law with mu_r > 0 stops the run with a message otherwise). "
+		"With :yref:`Scene.trackEnergy` on, adds 'elastPotential' and 'cohesionPotential' (state, "
+		"reset every step) and 'normDampDissip', 'tangDampDissip', 'frictionDissip', 'rollingDissip' (the energy the rolling "
+		"torques take out of the bodies' spins), 'shearStiffnessWork' (minus the change of the tangential springs' energy "
+		"1/2 S_t |xi|^2 as S_t follows the overlap; accumulated) to :yref:`Scene.energy` [J].",
 		((std::string, areaLaw, "EdemV1", Attr::triggerPostLoad, "Cohesion contact-area law: 'EdemV1' (default; A = 4 pi R* delta between particles, 2 pi R delta against geometry; the one for which the paper's k values mean low/high cohesion), 'EdemV2' (pi R* delta), 'ExactDisc' (exact intersection disc)."))
-		((std::string, rollingModel, "standard", Attr::triggerPostLoad, "'standard' (default, EDEM): on each body -mu_r |F_n| r_i w_i/|w_i| with its own angular velocity; 'relative' (LIGGGHTS cdt, EDEM RVD): -mu_r |F_n| R* on the relative rolling velocity, equal and opposite."))
+		((std::string, rollingModel, "standard", Attr::triggerPostLoad, "'standard' (default, EDEM): each body's own spin is resisted by a torque of at most M = sum over its contacts of mu_r |F_n| r_i (r_i its centre's distance to the contact point); 'relative' (as LIGGGHTS cdt, EDEM RVD): its spin relative to the M-weighted mean of its partners' spins (each plus the body's own twist about that contact's normal, which is not resisted), with M = sum of mu_r |F_n| R*. Applied per body after all contacts of the step: the torque that stops that spin in this step if it is at most M, else M along it (no chatter at rest; while rolling, EDEM's constant torque)."))
 		((std::string, rollingNormalForce, "elastic+damping", Attr::triggerPostLoad, "Which |F_n| feeds rolling friction: 'elastic+damping' (default, the Hertz model's force as in LIGGGHTS), 'elastic' (F_e only) or 'net' (with cohesion)."))
 		((bool, clipRepulsive, false, , "Clip elastic + damping normal force at zero so damping never pulls (YADE's choice). Default false, as LIGGGHTS."))
 		((bool, cohesionReducesFriction, false, , "If true the Coulomb limit uses the net normal force including the cohesive pull (LIGGGHTS tangential_reduce); default false: mu_s |F_e + F_d|."))
 		((bool, neverErase, false, , "Keep interactions whose overlap became negative (forces zero); only for use together with another law that needs them."))
+		((bool, facetPatches, true, , "One contact per flat patch of a facet mesh: a sphere touching the edge or vertex shared by neighbouring facets (the diagonal of a quad, a vertex of six triangles, a convex edge) gets the force of the one facet that owns that point of the surface, not of each facet (see :yref:`patchOwner<CohHertzMindlinPhys.patchOwner>`); facets are neighbours when they share a vertex (to 1e-6 of the shortest facet edge; in an orthogonal periodic cell also across the period). False: YADE's behaviour, one full contact per facet [bool]."))
 		((int, elastPotIx, -1, (Attr::hidden | Attr::noSave), "Energy index (elastPotential)."))
 		((int, cohPotIx, -1, (Attr::hidden | Attr::noSave), "Energy index (cohesionPotential)."))
 		((int, normDampIx, -1, (Attr::hidden | Attr::noSave), "Energy index (normDampDissip)."))
 		((int, tangDampIx, -1, (Attr::hidden | Attr::noSave), "Energy index (tangDampDissip)."))
 		((int, frictionIx, -1, (Attr::hidden | Attr::noSave), "Energy index (frictionDissip)."))
 		((int, rollingIx, -1, (Attr::hidden | Attr::noSave), "Energy index (rollingDissip)."))
+		((int, shearStiffIx, -1, (Attr::hidden | Attr::noSave), "Energy index (shearStiffnessWork)."))
 		,
 		/* ctor */
 	);
 	// clang-format on
 };
 REGISTER_SERIALIZABLE(Law2_ScGeom_CohHertzMindlinPhys_CohHertzMindlin);
+
+class BoundedRollingFriction : public GlobalEngine {
+public:
+	void action() override;
+	// clang-format off
+	YADE_CLASS_BASE_DOC(BoundedRollingFriction, GlobalEngine,
+		"Applies the rolling friction of :yref:`Law2_ScGeom_CohHertzMindlinPhys_CohHertzMindlin` for YADE's own "
+		":yref:`InteractionLoop`: put it right after the loop (before the integrator) in :yref:`O.engines<Omega.engines>`. "
+		"Per body, with every contact of the step known: the torque that would stop its spin in this step (given all torques "
+		"added so far) if within its rolling limit, else the limit along it. :yref:`VerletInteractionLoop` does the same by "
+		"itself; this engine then finds nothing left to do.");
+	// clang-format on
+};
+REGISTER_SERIALIZABLE(BoundedRollingFriction);
 
 } // namespace yade

@@ -1,4 +1,5 @@
 #include "StepWatch.hpp"
+#include "CohHertzMindlin.hpp"
 #include "DrumRotationEngine.hpp"
 #include "LeanNewtonIntegrator.hpp"
 #include "VerletInteractionLoop.hpp"
@@ -19,7 +20,7 @@ namespace {
 	bool known(const Engine& e)
 	{
 		const std::type_info& t = typeid(e);
-		if (t == typeid(ForceResetter) || colliderRuns(e) >= 0 || t == typeid(DrumRotationEngine) || t == typeid(NewtonIntegrator)
+		if (t == typeid(ForceResetter) || colliderRuns(e) >= 0 || t == typeid(DrumRotationEngine) || t == typeid(BoundedRollingFriction) || t == typeid(NewtonIntegrator)
 		    || t == typeid(LeanNewtonIntegrator))
 			return true;
 		// Interaction callbacks are arbitrary code.

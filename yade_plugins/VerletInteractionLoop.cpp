@@ -314,7 +314,6 @@ VerletInteractionLoop::Gathered VerletInteractionLoop::gatherBodies(bool rebuild
 		facet_.assign(nb, nullptr);
 		facetIds_.clear();
 		facetAxisT_.resize(nb);
-		nIntrs_.assign(nb, 0);
 		radius_.assign(nb, nan);
 		for (size_t id = 0; id < nb; id++) {
 			const shared_ptr<Body>& b = (*scene->bodies)[id];
@@ -324,8 +323,6 @@ VerletInteractionLoop::Gathered VerletInteractionLoop::gatherBodies(bool rebuild
 			sphere_[id] = dynamic_cast<const Sphere*>(b->shape.get());
 			facet_[id]  = dynamic_cast<const Facet*>(b->shape.get());
 			if (facet_[id]) facetIds_.push_back(static_cast<Body::id_t>(id));
-			// Interaction counts change only with the container, which rebuilds the list.
-			nIntrs_[id] = static_cast<int>(b->intrs.size());
 		}
 	}
 	motion_.resize(nb);
@@ -419,7 +416,7 @@ DRUMMIX_HOT_INLINE void VerletInteractionLoop::frameAndLaw(Entry& e, ScGeom* g, 
 	g->normal       = normal;
 	g->shearInc     = u.shearIncrement;
 	const Law2_ScGeom_CohHertzMindlinPhys_CohHertzMindlin::Pair pair {
-		e.id1, e.id2, &m1, &m2, dynamic_[e.id1] != 0, dynamic_[e.id2] != 0, nIntrs_[e.id1], nIntrs_[e.id2], sh.shift2, sh.shiftVel, forces, torques, &u
+		e.id1, e.id2, &m1, &m2, dynamic_[e.id1] != 0, dynamic_[e.id2] != 0, sh.shift2, sh.shiftVel, forces, torques, &u
 	};
 	if (!fusedFunctors_[e.fusedFunctors].law->contact(g, static_cast<CohHertzMindlinPhys*>(e.phys), pair)) {
 		scene->interactions->requestErase(e.I);
@@ -482,6 +479,13 @@ void VerletInteractionLoop::addThreadForces(int threads, int first)
 	}
 }
 
+// The laws' per-body terms that need every contact of the step (rolling friction).
+void VerletInteractionLoop::finishLaws()
+{
+	for (const auto& f : lawDispatcher->functors)
+		if (auto* law = dynamic_cast<Law2_ScGeom_CohHertzMindlinPhys_CohHertzMindlin*>(f.get())) law->finishStep(scene);
+}
+
 // One interaction, exactly as InteractionLoop::action treats it.
 void VerletInteractionLoop::visit(const shared_ptr<Interaction>& I, const Matrix3r& cellHsize)
 {
@@ -538,6 +542,7 @@ void VerletInteractionLoop::action()
 		keyScene_ = nullptr; // lists are rebuilt when the Verlet path resumes
 		watch_.forget();
 		InteractionLoop::action();
+		finishLaws();
 		nVisited = scene->interactions->size();
 		nChecked = 0;
 		return;
@@ -665,6 +670,7 @@ void VerletInteractionLoop::action()
 		Law::sinkTorques = nullptr;
 	}
 	if (threads > firstArray) addThreadForces(threads, firstArray);
+	finishLaws();
 	nFused       = nfused;
 	nFusedFacets = nfacets;
 	nVisited = visited;

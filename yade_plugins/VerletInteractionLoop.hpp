@@ -74,7 +74,6 @@ private:
 	std::vector<shared_ptr<Interaction>> snapshot_; // the container as listed
 	std::vector<Real>     radius_;
 	std::vector<char>     dynamic_;
-	std::vector<int>      nIntrs_;
 	// What the lists were built from; any change rebuilds them.
 	const Scene*          keyScene_ = nullptr;
 	long                  keyIter_ = -1, keyColliderRuns_ = -1;
@@ -97,6 +96,7 @@ private:
 	};
 	Gathered gatherBodies(bool rebuilding, int threads);
 	void visit(const shared_ptr<Interaction>& I, const Matrix3r& cellHsize);
+	void finishLaws();
 	void fused(Entry& e, Vector3r* forces, Vector3r* torques);
 	bool fusedFacet(Entry& e, Vector3r* forces, Vector3r* torques);
 	void frameAndLaw(Entry& e, ScGeom* g, const Vector3r& normal, const Vector3r& relVel, Vector3r* forces, Vector3r* torques);

@@ -7,6 +7,7 @@
 #include "kernels/leapfrog.hpp"
 #include "kernels/mindlin_tangential.hpp"
 #include "kernels/rigid_rotation.hpp"
+#include "kernels/facet_patch.hpp"
 #include "kernels/rolling_friction.hpp"
 #include <Eigen/Core>
 #include <Eigen/Geometry>
@@ -164,45 +165,102 @@ TEST(Tangential, CoulombLimitRescalesSpring)
 	EXPECT_EQ(r.dampingPower, 0.0);
 }
 
-TEST(Rolling, StandardTorqueOpposesOwnSpin)
+TEST(Rolling, LimitIsMuRTimesNormalForceTimesArm)
 {
-	const Vec  w(0, 0, -3.0);
-	const auto t = k::rollingTorqueStandard(0.01, 2.0, 1e-3, w, 1.0, 1e-4);
-	EXPECT_TRUE(t.isApprox(Vec(0, 0, 0.01 * 2.0 * 1e-3), kRound));
-	EXPECT_TRUE(k::rollingTorqueStandard(0.01, 2.0, 1e-3, Vec(0, 0, 0), 1.0, 1e-4).isZero());
+	EXPECT_REL(k::rollingLimit(0.01, -2.0, 1e-3), 0.01 * 2.0 * 1e-3, kRound); // |F_n|: a pulling net force counts too
+	EXPECT_EQ(k::rollingLimit(0.0, 2.0, 1e-3), 0.0);
 }
 
-TEST(Rolling, CapStopsRotationInOneStepWithoutReversing)
+TEST(Rolling, TrialStopsTheSpinInOneStepGivenOtherTorques)
 {
-	// I w / dt = 1e-9 * 1e-3 / 1e-4 = 1e-8 < mu_r F r = 2e-5: the cap applies.
-	const double I = 1e-9, dt = 1e-4;
-	const Vec    w(1e-3, 0, 0);
-	const auto   t = k::rollingTorqueStandard(0.01, 2.0, 1e-3, w, I, dt);
-	EXPECT_REL(t.norm(), I * w.norm() / dt, kRound);
-	const Vec wNext = w + t / I * dt; // one explicit step ends exactly at rest
+	const Vec    I(2e-9, 2e-9, 2e-9), w(1e-3, -2e-3, 0.5e-3), other(3e-9, 0, -1e-9);
+	const double dt    = 1e-4;
+	const Vec    trial = k::rollingTrialTorque(I, w, Vec::Zero().eval(), other, dt);
+	const Vec    wNext = w + (other + trial).cwiseQuotient(I) * dt; // the leapfrog update
 	EXPECT_LT(wNext.norm(), 1e-15);
+	// Relative model: the spin is brought to the target, not to zero.
+	const Vec target(0, 0, 4e-3);
+	const Vec wRel = w + (other + k::rollingTrialTorque(I, w, target, other, dt)).cwiseQuotient(I) * dt;
+	EXPECT_LT((wRel - target).norm(), 1e-15);
 }
 
-TEST(Rolling, SharedCapNeverReversesSpinWhateverTheContactCount)
+TEST(Rolling, BoundedTorqueIsTrialWithinLimitElseLimitAlongIt)
 {
-	// n contacts, each capped at I w / (dt n): together they stop the spin in one step at most,
-	// never reverse it (each alone capped at I w / dt would turn w into (1 - n) w).
-	const double I = 1e-9, dt = 1e-4;
-	const Vec    w(0, 2e-3, 0);
-	for (int n : { 1, 2, 3, 6, 12 }) {
-		Vec total = Vec::Zero();
-		for (int c = 0; c < n; ++c) total += k::rollingTorqueStandard(0.01, 2.0, 1e-3, w, I, dt, n);
-		const Vec wNext = w + total / I * dt;
-		EXPECT_GE(wNext.dot(w), -1e-18) << n;
-		EXPECT_LT(wNext.norm(), 1e-15) << n; // here every contact is capped, so it stops exactly
+	const Vec trial(3e-6, -4e-6, 0); // |trial| = 5e-6
+	EXPECT_TRUE(k::boundedRollingTorque(trial, 6e-6) == trial);
+	EXPECT_TRUE(k::boundedRollingTorque(trial, 5e-6) == trial); // at the limit: still the trial
+	const Vec t = k::boundedRollingTorque(trial, 1e-6);
+	EXPECT_REL(t.norm(), 1e-6, kRound);
+	EXPECT_TRUE(t.normalized().isApprox(trial.normalized(), kRound));
+	EXPECT_TRUE(k::boundedRollingTorque(trial, 0.0).isZero());
+}
+
+TEST(Rolling, NeverReversesASpinAtRestWhateverTheContacts)
+{
+	// A resting sphere (no other torque) with any limit: the bounded torque stops it or slows it,
+	// never reverses it, so a constant torque cannot pump energy into a packing.
+	const Vec    I(1e-9, 1e-9, 1e-9), w(0, 2e-3, 1e-3);
+	const double dt = 1e-4;
+	for (double limit : { 1e-12, 1e-9, 1e-6, 1.0 }) {
+		const Vec t     = k::boundedRollingTorque(k::rollingTrialTorque(I, w, Vec::Zero().eval(), Vec::Zero().eval(), dt), limit);
+		const Vec wNext = w + t.cwiseQuotient(I) * dt;
+		// A stopped spin is zero to rounding (|w_next| ~ 1e-16 |w|): never against w beyond that.
+		EXPECT_GE(wNext.dot(w), -1e-15 * w.squaredNorm()) << limit;
+		EXPECT_LE(wNext.norm(), w.norm() * (1 + 1e-15)) << limit;
 	}
 }
 
-TEST(Rolling, RelativeIsEqualOppositeAndIgnoresTwist)
+TEST(Rolling, StepWorkIsTheTorquesShareOfTheKineticEnergyChange)
 {
-	const Vec  n(1, 0, 0), w1(5, 2, 0), w2(-5, 0, 0); // the relative x (twist) part is removed
-	const auto t = k::rollingTorqueRelative(0.02, 1.0, 1e-3, w1, w2, n, 1.0, 1e-4);
-	EXPECT_TRUE(t.isApprox(Vec(0, -0.02 * 1.0 * 1e-3, 0), kRound));
+	const Vec    I(2e-9, 3e-9, 4e-9), w(1.0, -2.0, 0.5), other(1e-8, 2e-8, -1e-8), roll(-3e-8, 1e-8, 2e-8);
+	const double dt    = 1e-4;
+	const Vec    total = other + roll;
+	const Vec    wNext = w + total.cwiseQuotient(I) * dt;
+	auto         ke    = [&](const Vec& s) { return 0.5 * s.dot(I.cwiseProduct(s)); };
+	// The two torques' shares add up to the change, exactly (linear in the torque).
+	const double sum = k::rollingStepWork(roll, w, total, I, dt) + k::rollingStepWork(other, w, total, I, dt);
+	EXPECT_NEAR(sum, ke(wNext) - ke(w), 1e-12 * ke(w));
+	// Stopping a free spin in one step takes all of its energy, not twice it (tau . w_old dt).
+	const Vec stop = k::rollingTrialTorque(I, w, Vec::Zero().eval(), Vec::Zero().eval(), dt);
+	EXPECT_REL(-k::rollingStepWork(stop, w, stop, I, dt), ke(w), 1e-12);
+}
+
+TEST(FacetPatch, ClosestPointOnTriangleRegions)
+{
+	const Vec a(0, 0, 0), b(1, 0, 0), c(0, 1, 0);
+	auto      cp = k::closestPointOnTriangle(Vec(0.2, 0.3, 0.5), a, b, c);
+	EXPECT_TRUE(cp.interior);
+	EXPECT_TRUE(cp.point.isApprox(Vec(0.2, 0.3, 0), kRound));
+	cp = k::closestPointOnTriangle(Vec(0.5, -0.2, 0.1), a, b, c); // edge a-b
+	EXPECT_FALSE(cp.interior);
+	EXPECT_TRUE(cp.point.isApprox(Vec(0.5, 0, 0), kRound));
+	cp = k::closestPointOnTriangle(Vec(1, 1, 0.3), a, b, c); // edge b-c
+	EXPECT_TRUE(cp.point.isApprox(Vec(0.5, 0.5, 0), kRound));
+	cp = k::closestPointOnTriangle(Vec(-1, -1, 2), a, b, c); // vertex a
+	EXPECT_TRUE(cp.point.isApprox(a, kRound) || cp.point.isZero());
+	cp = k::closestPointOnTriangle(Vec(2, -0.5, 0), a, b, c); // vertex b
+	EXPECT_TRUE(cp.point.isApprox(b, kRound));
+	// Against brute force over a fine barycentric grid.
+	const Vec a3(0.1, -0.2, 0.3), b3(1.2, 0.4, -0.1), c3(-0.3, 0.9, 0.6);
+	for (const Vec& p : { Vec(0.5, 0.5, 1.0), Vec(2, 2, 2), Vec(-1, 0.2, 0.4), Vec(0.4, -1, -1) }) {
+		double best = 1e9;
+		for (int i = 0; i <= 400; i++)
+			for (int j = 0; i + j <= 400; j++)
+				best = std::min(best, (p - (a3 + (b3 - a3) * (i / 400.0) + (c3 - a3) * (j / 400.0))).norm());
+		const double d = (p - k::closestPointOnTriangle(p, a3, b3, c3).point).norm();
+		EXPECT_LE(d, best + 1e-12);
+		EXPECT_GT(d, best - 5e-3); // the grid's spacing bounds how much closer the true point is
+	}
+}
+
+TEST(FacetPatch, YieldsToCloserNeighbourOrSmallerIdAtATie)
+{
+	EXPECT_TRUE(k::yieldsTo(1.0, 5, 0.9, 7));
+	EXPECT_FALSE(k::yieldsTo(0.9, 7, 1.0, 5));
+	EXPECT_TRUE(k::yieldsTo(1.0, 7, 1.0, 5)); // a tie: exactly one of the two yields
+	EXPECT_FALSE(k::yieldsTo(1.0, 5, 1.0, 7));
+	EXPECT_TRUE(k::nearBoundary(Vec(0.5, 1e-10, 0), Vec(0, 0, 0), Vec(1, 0, 0), Vec(0, 1, 0), 1e-9));
+	EXPECT_FALSE(k::nearBoundary(Vec(0.3, 0.3, 0), Vec(0, 0, 0), Vec(1, 0, 0), Vec(0, 1, 0), 1e-9));
 }
 
 TEST(Rotation, AngleIsIntegralOfSpeed)

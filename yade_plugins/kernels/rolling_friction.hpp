@@ -1,44 +1,48 @@
-// Rolling friction torques.
-// Standard (EDEM, Ai et al. 2011 type A): on each body separately tau_i = -mu_r |F_n| r_i w_i/|w_i|,
-// with w_i that body's own angular velocity; not equal and opposite.
-// Relative (LIGGGHTS cdt, EDEM RVD): tau_1 = -mu_r |F_n| R* w_rel/|w_rel|, w_rel = w1 - w2 without
-// torsion, and tau_2 = -tau_1.
-// A constant torque chatters when w -> 0, so the torques are capped at what stops the
-// rotation in one step, I |w| / dt, shared among the body's contacts: each contact may
-// apply at most I |w| / (dt n) with n >= the body's number of contacts. Without the sharing
-// n contacts would each stop the spin and together reverse it (1 - n times): for n >= 3 the
-// spin grows every step, which pumps energy into a resting packing.
+// Bounded rolling friction, applied per body after all contacts of a step are known.
+//
+// Each contact only adds to its bodies' rolling limit M = sum mu_r |F_n| r (and, for the relative
+// model, the weights of the partners' spins). Then, per body, the trial torque is the one that
+// stops its spin (relative to its partners, for the relative model) in this step given every
+// other torque on it; it is applied when |trial| <= M (the body stops: static rolling
+// resistance), else M along it. While a sphere rolls on a plane the trial is antiparallel to its
+// spin and the torque is EDEM's constant -mu_r |F_n| r w/|w|; at rest nothing chatters, because
+// no torque larger than what stops the spin is ever applied (Kratos DEM's bounded rolling
+// friction has this form). Nothing depends on how many interactions a body has.
+// Vec is any Eigen-like 3-vector.
 #pragma once
-#include <algorithm>
 #include <cmath>
 
 namespace drummix::kernels {
 
-// Torque on one body (standard model).
-// muR [-], Fn [N], arm r_i [m], angVel [rad/s], inertia I_i [kg m^2], dt [s],
-// contacts: an upper bound of the body's number of contacts (>= 1).
-template <typename Vec, typename Real>
-Vec rollingTorqueStandard(Real muR, Real Fn, Real arm, const Vec& angVel, Real inertia, Real dt, int contacts = 1)
+// One contact's share of a body's rolling limit mu_r |F_n| arm   [N m]
+// arm: the standard model's distance from the body's centre to the contact point, the
+// relative model's R*   [m]
+template <typename Real> Real rollingLimit(Real muR, Real Fn, Real arm) { return muR * std::abs(Fn) * arm; }
+
+// The torque that makes the body's spin equal targetSpin after this step, given the other
+// torques on it: -(I (w - w_target) / dt + otherTorque), I the principal inertia (per axis)
+// [N m]. Standard model: targetSpin = 0; relative model: the limit-weighted mean of the partners'
+// spins.
+template <typename Vec, typename Real> Vec rollingTrialTorque(const Vec& inertia, const Vec& angVel, const Vec& targetSpin, const Vec& otherTorque, Real dt)
 {
-	const Real w = angVel.norm();
-	if (!(w > 0) || !(muR > 0)) return Vec::Zero();
-	const Real magnitude = std::min(muR * std::abs(Fn) * arm, inertia * w / (dt * std::max(contacts, 1)));
-	return -magnitude / w * angVel;
+	return -(inertia.cwiseProduct(angVel - targetSpin) / dt + otherTorque);
 }
 
-// Torque on body 1 (relative model); body 2 gets the opposite.
-// normal: unit contact normal; inertiaStar: I1 I2 / (I1 + I2) of the dynamic bodies, for the
-// cap; contacts: an upper bound of either body's number of contacts.
-template <typename Vec, typename Real>
-Vec rollingTorqueRelative(
-        Real muR, Real Fn, Real Rstar, const Vec& angVel1, const Vec& angVel2, const Vec& normal, Real inertiaStar, Real dt, int contacts = 1)
+// The trial torque if within the limit, else the limit along it   [N m]
+template <typename Vec, typename Real> Vec boundedRollingTorque(const Vec& trial, Real limit)
 {
-	Vec        rel = angVel1 - angVel2;
-	rel -= normal.dot(rel) * normal;
-	const Real w = rel.norm();
-	if (!(w > 0) || !(muR > 0)) return Vec::Zero();
-	const Real magnitude = std::min(muR * std::abs(Fn) * Rstar, inertiaStar * w / (dt * std::max(contacts, 1)));
-	return -magnitude / w * rel;
+	const Real t = trial.norm();
+	if (!(t > limit)) return trial;
+	return (limit / t) * trial;
+}
+
+// Work done on the body by the rolling torque in one leapfrog step [J] (<= 0 when it brakes):
+// tau . (w_old + w_new) / 2 dt with w_new = w_old + dt totalTorque / I, which is the rolling
+// torque's exact share of the rotational kinetic energy change 1/2 I (w_new^2 - w_old^2).
+template <typename Vec, typename Real> Real rollingStepWork(const Vec& torque, const Vec& angVel, const Vec& totalTorque, const Vec& inertia, Real dt)
+{
+	const Vec mid = angVel + (Real(0.5) * dt) * totalTorque.cwiseQuotient(inertia);
+	return torque.dot(mid) * dt;
 }
 
 } // namespace drummix::kernels

@@ -1,0 +1,139 @@
+#include "FacetPatches.hpp"
+#include "kernels/facet_patch.hpp"
+#include <core/Scene.hpp>
+#include <pkg/common/Facet.hpp>
+#include <algorithm>
+#include <array>
+#include <cmath>
+#include <unordered_map>
+
+namespace yade {
+
+namespace k = drummix::kernels;
+
+namespace {
+	std::array<Vector3r, 3> globalVertices(const Body& b, const Facet& f)
+	{
+		const Se3r& se3 = b.state->se3;
+		return { se3.position + se3.orientation * f.vertices[0], se3.position + se3.orientation * f.vertices[1],
+			 se3.position + se3.orientation * f.vertices[2] };
+	}
+	const Facet* facetOf(const shared_ptr<Body>& b) { return b && b->shape && b->state ? dynamic_cast<const Facet*>(b->shape.get()) : nullptr; }
+
+	struct KeyHash {
+		size_t operator()(const std::array<long long, 3>& k) const
+		{
+			return static_cast<size_t>(k[0] * 73856093LL ^ k[1] * 19349663LL ^ k[2] * 83492791LL);
+		}
+	};
+}
+
+// Vertices are matched on a grid of cells of 10x the matching tolerance (each vertex looked up in
+// the 27 cells around its own), in an orthogonal periodic cell after wrapping into the period,
+// so that a ring's vertices at y = L meet the next ring's at y = 0.
+std::shared_ptr<const FacetPatches::Adjacency> FacetPatches::build(const Scene* scene)
+{
+	auto         adj = std::make_shared<Adjacency>();
+	const auto&  bodies = *scene->bodies;
+	adj->scene          = scene;
+	adj->bodies         = bodies.size();
+	adj->neighbours.resize(bodies.size());
+	struct Vertex {
+		Body::id_t    id;
+		unsigned char index;
+		Vector3r      p;
+	};
+	std::vector<Vertex> vertices;
+	Real                minEdge = std::numeric_limits<Real>::infinity();
+	for (const auto& b : bodies) {
+		const Facet* f = facetOf(b);
+		if (!f) continue;
+		const auto v = globalVertices(*b, *f);
+		for (unsigned char i = 0; i < 3; i++) {
+			vertices.push_back({ b->id, i, v[i] });
+			minEdge = std::min(minEdge, (v[(i + 1) % 3] - v[i]).norm());
+		}
+	}
+	if (vertices.empty() || !(minEdge > 0)) return adj;
+	const Real tol       = 1e-6 * minEdge;
+	const Real cell      = 10 * tol;
+	const bool orthogonal = scene->isPeriodic && scene->cell->hSize.isDiagonal();
+	auto       canonical = [&](Vector3r p) {
+                if (!orthogonal) return p;
+                p                   = scene->cell->wrapPt(p);
+                const Vector3r size = scene->cell->getSize();
+                for (int a = 0; a < 3; a++)
+                        if (size[a] - p[a] < tol) p[a] -= size[a];
+                return p;
+	};
+	std::unordered_map<std::array<long long, 3>, std::vector<size_t>, KeyHash> grid;
+	std::vector<std::array<long long, 3>>                                       keys(vertices.size());
+	for (size_t i = 0; i < vertices.size(); i++) {
+		vertices[i].p = canonical(vertices[i].p);
+		for (int a = 0; a < 3; a++)
+			keys[i][a] = std::llround(vertices[i].p[a] / cell);
+		grid[keys[i]].push_back(i);
+	}
+	for (size_t i = 0; i < vertices.size(); i++) {
+		const Vertex& v    = vertices[i];
+		auto&         list = adj->neighbours[v.id];
+		for (int dx = -1; dx <= 1; dx++)
+			for (int dy = -1; dy <= 1; dy++)
+				for (int dz = -1; dz <= 1; dz++) {
+					const auto it = grid.find({ keys[i][0] + dx, keys[i][1] + dy, keys[i][2] + dz });
+					if (it == grid.end()) continue;
+					for (const size_t j : it->second) {
+						const Vertex& w = vertices[j];
+						if (w.id == v.id || (w.p - v.p).norm() > tol) continue;
+						if (std::none_of(list.begin(), list.end(), [&](const Neighbour& n) { return n.id == w.id; }))
+							list.push_back({ w.id, v.index, w.index });
+					}
+				}
+	}
+	// A fixed order (by id) for any hash layout.
+	for (auto& list : adj->neighbours)
+		std::sort(list.begin(), list.end(), [](const Neighbour& a, const Neighbour& b) { return a.id < b.id; });
+	return adj;
+}
+
+std::shared_ptr<const FacetPatches::Adjacency> FacetPatches::current(const Scene* scene)
+{
+	auto adj = std::atomic_load(&adjacency_);
+	if (adj && adj->scene == scene && adj->bodies == scene->bodies->size()) return adj;
+	const std::lock_guard<std::mutex> lock(buildMutex_);
+	adj = std::atomic_load(&adjacency_);
+	if (adj && adj->scene == scene && adj->bodies == scene->bodies->size()) return adj;
+	adj = build(scene);
+	std::atomic_store(&adjacency_, adj);
+	return adj;
+}
+
+bool FacetPatches::owns(const Scene* scene, Body::id_t facet, const Vector3r& centre, Real radius)
+{
+	const shared_ptr<Body>& b = Body::byId(facet, const_cast<Scene*>(scene));
+	const Facet*            f = facetOf(b);
+	if (!f) return true;
+	const auto v   = globalVertices(*b, *f);
+	const auto cp  = k::closestPointOnTriangle(centre, v[0], v[1], v[2]);
+	const Real tol = 1e-6 * radius;
+	if (cp.interior && !k::nearBoundary(cp.point, v[0], v[1], v[2], tol)) return true;
+	const auto adj = current(scene);
+	if (static_cast<size_t>(facet) >= adj->neighbours.size()) return true;
+	const Real distance = (centre - cp.point).norm();
+	for (const Neighbour& n : adj->neighbours[facet]) {
+		const shared_ptr<Body>& nb = Body::byId(n.id, const_cast<Scene*>(scene));
+		const Facet*            nf = facetOf(nb);
+		if (!nf) continue;
+		auto w = globalVertices(*nb, *nf);
+		// The neighbour's image that touches this facet (a periodic cell: across the period).
+		const Vector3r shift = v[n.mine] - w[n.theirs];
+		for (auto& p : w)
+			p += shift;
+		if ((cp.point - k::closestPointOnTriangle(cp.point, w[0], w[1], w[2]).point).norm() > tol) continue;
+		const Real other = (centre - k::closestPointOnTriangle(centre, w[0], w[1], w[2]).point).norm();
+		if (k::yieldsTo(distance, facet, other, n.id)) return false;
+	}
+	return true;
+}
+
+} // namespace yade
