@@ -18,7 +18,7 @@ import numpy as np
 
 from .geometry import DrumGeometry
 from .mixing import Grid, IndexSettings, bed_metrics
-from .presets import DrumPreset, ParameterError, ParticleMaterial, check_range
+from .presets import ROLLING_MODELS, DrumPreset, ParameterError, ParticleMaterial, check_range
 from .recorder import CsvSeries, atomic_write_json, provenance, read_rows
 
 COLUMNS = ["record", "time", "revolutions", "kinetic_energy", "particles", "escaped", "lacey", "entropy", "cells_used",
@@ -47,6 +47,10 @@ def parser() -> argparse.ArgumentParser:
     a("--wall-rolling-friction", type=float, default=None, help="particle-wall rolling friction [-] (default: particle value)")
     a("--wall-cohesion", type=float, default=None, help="particle-wall cohesion energy density [J/m^3] (default: particle value)")
     a("--dt-fraction", type=float, default=0.2, help="time step as a fraction of the Rayleigh time [-], in (0, 0.3]")
+    a("--dt-unchecked", action="store_true",
+      help="allow dt fractions beyond the stable limit measured for the cohesion (up to 0.3): for time-step studies")
+    a("--rolling-model", choices=ROLLING_MODELS, default="standard",
+      help="rolling friction model: 'standard' (EDEM's, the paper's) or 'relative' (as LIGGGHTS cdt)")
     a("--record-interval", type=float, default=0.1, help="simulated time between CSV rows [s]")
     a("--snapshot-interval", type=float, default=2.0, help="simulated time between PNG snapshots [s]")
     a("--vtk-interval", type=float, default=0.5, help="simulated time between VTK files [s] (0: none)")
@@ -75,7 +79,7 @@ def preset_from(args: argparse.Namespace) -> DrumPreset:
     return DrumPreset(drum_radius=args.radius, drum_length=args.length, particle_diameter=args.diameter,
                       n_particles=args.particles, rpm=args.rpm, ramp_time=args.ramp, baffle_count=args.baffles if args.baffle_ratio > 0 else 0,
                       baffle_ratio=args.baffle_ratio, particle=particle, wall=wall, periodic=not args.end_walls,
-                      dt_fraction=args.dt_fraction, seed=args.seed)
+                      dt_fraction=args.dt_fraction, seed=args.seed, rolling_model=args.rolling_model)
 
 
 def check_args(args: argparse.Namespace) -> None:
@@ -166,7 +170,7 @@ def run(args: argparse.Namespace) -> dict:
     from . import plots, scene
     check_args(args)
     preset = preset_from(args)
-    scene.validate(preset)  # before anything is built or written
+    scene.validate(preset, measured_dt_limit=not args.dt_unchecked)  # before anything is built or written
     if args.mesh:
         scene.load_mesh(args.mesh, scene.geometry_of(preset), preset.periodic)
     out = Path(args.out)
@@ -189,11 +193,12 @@ def run(args: argparse.Namespace) -> dict:
         for stale in out.glob("checkpoint*"):
             stale.unlink()
         (out / "snapshots").mkdir(parents=True, exist_ok=True)
-        ds = scene.build(preset, progress=log, mesh_file=args.mesh)
+        ds = scene.build(preset, progress=log, mesh_file=args.mesh, measured_dt_limit=not args.dt_unchecked)
         meta = dict(provenance(sys.argv), parameters=vars(args), preset=preset.to_dict(), dt=ds.dt,
                     particles=len(ds.particle_ids), facets=len(ds.facet_ids), fill_fraction=ds.fill_fraction,
                     settle_time=ds.settle_time, settle_ke_per_particle=ds.settle_ke, settled=ds.settled,
-                    index_settings=settings.as_dict(), area_law="EdemV1", rolling_model=scene.ROLLING_MODEL,
+                    settle_ke_total_per_particle=ds.settle_ke_total,
+                    index_settings=settings.as_dict(), area_law="EdemV1", rolling_model=preset.rolling_model,
                     threads=O.numThreads, columns=COLUMNS)
         atomic_write_json(out / "params.json", meta)
         if (out / "timeseries.csv").exists():

@@ -16,6 +16,9 @@ def check_range(name: str, value: float, ok: bool, allowed: str) -> None:
         raise ParameterError(f"{name}={value!r} is out of range (allowed: {allowed})")
 
 
+ROLLING_MODELS = ("standard", "relative")
+
+
 @dataclass(frozen=True)
 class ParticleMaterial:
     """One material of the cohesive Hertz-Mindlin law, in SI units."""
@@ -64,6 +67,7 @@ class DrumPreset:
     periodic: bool = True
     dt_fraction: float = 0.2  # time step as a fraction of the Rayleigh time [-]
     seed: int = 1
+    rolling_model: str = "standard"  # "standard" (EDEM's, the paper's) or "relative" (as LIGGGHTS cdt)
 
     def with_overrides(self, **kw: Any) -> "DrumPreset":
         return replace(self, **kw)
@@ -84,6 +88,8 @@ class DrumPreset:
         check_range("baffle_ratio", self.baffle_ratio, 0 <= self.baffle_ratio < 1, "0 <= L_b/R < 1")
         check_range("dt_fraction", self.dt_fraction, 0 < self.dt_fraction <= 0.3,
                     "0 < dt_fraction <= 0.3 of the Rayleigh time (EDEM practice: 0.1-0.3)")
+        check_range("rolling_model", self.rolling_model, self.rolling_model in ROLLING_MODELS,
+                    " or ".join(repr(m) for m in ROLLING_MODELS))
         self.particle.validate("particle.")
         self.wall_material.validate("wall.")
 

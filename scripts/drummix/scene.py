@@ -35,6 +35,7 @@ class DrumScene:
     colors: np.ndarray = field(default_factory=lambda: np.zeros(0, dtype=int))
     settle_time: float = 0.0  # simulated settling time [s]
     settle_ke: float = float("nan")  # mean translational kinetic energy per particle when rotation started [J]
+    settle_ke_total: float = float("nan")  # the same with the rotational kinetic energy [J]
     settled: bool = False  # whether settle_ke reached the settling criterion
     fill_fraction: float = float("nan")  # bed cross-section area / drum area [-]
 
@@ -82,9 +83,31 @@ def time_step(preset: DrumPreset) -> float:
     return preset.dt_fraction * min(preset.particle.rayleigh_time(r), preset.wall_material.rayleigh_time(r))
 
 
-def check_time_step(preset: DrumPreset, dt: float) -> None:
-    limit = 0.3 * preset.particle.rayleigh_time(0.5 * preset.particle_diameter)
-    check_range("dt", dt, 0 < dt <= limit, f"0 < dt <= {limit:.4g} s (0.3 Rayleigh times, the stable limit used in EDEM practice)")
+# The largest dt / T_R at which the paper drum ran stably, by cohesion k [J/m^3] (the value for
+# the smallest listed k >= the scene's; above the largest listed k, its value): measured with
+# `python3 -m drummix.timestep` (results/timestep.md).
+MEASURED_DT_LIMITS = ((1500.0, 0.3), (4500.0, 0.2))
+HARD_DT_LIMIT = 0.3  # EDEM practice: 0.1-0.3 T_R
+
+
+def dt_limit_fraction(cohesion: float) -> float:
+    """The measured stable limit of dt / T_R for a cohesion k [J/m^3]."""
+    for k, f in MEASURED_DT_LIMITS:
+        if cohesion <= k:
+            return f
+    return MEASURED_DT_LIMITS[-1][1]
+
+
+def check_time_step(preset: DrumPreset, dt: float, measured_limit: bool = True) -> None:
+    """Refuse a dt beyond the hard limit (0.3 T_R) or, unless ``measured_limit`` is False (a
+    time-step study), beyond the limit measured for the preset's cohesion."""
+    t_r = preset.particle.rayleigh_time(0.5 * preset.particle_diameter)
+    k = max(preset.particle.cohesion, preset.wall_material.cohesion)
+    fraction = dt_limit_fraction(k) if measured_limit else HARD_DT_LIMIT
+    why = (f"the stable limit measured for cohesion k = {k:g} J/m^3 (results/timestep.md)" if measured_limit
+           else "the hard limit")
+    check_range("dt", dt, 0 < dt <= fraction * t_r * (1 + 1e-12),
+                f"0 < dt <= {fraction * t_r:.4g} s = {fraction:g} Rayleigh times, {why}")
 
 
 def geometry_of(preset: DrumPreset, **kw) -> DrumGeometry:
@@ -95,13 +118,13 @@ def geometry_of(preset: DrumPreset, **kw) -> DrumGeometry:
     return g
 
 
-def validate(preset: DrumPreset, dt: float | None = None) -> float:
+def validate(preset: DrumPreset, dt: float | None = None, measured_dt_limit: bool = True) -> float:
     """Check everything before any simulation starts; returns the time step."""
     preset.validate()
     if preset.baffle_ratio > 0 and preset.baffle_count == 0:
         raise ParameterError(f"baffle_count=0 with baffle_ratio={preset.baffle_ratio} (baffles need baffle_count >= 1)")
     dt = time_step(preset) if dt is None else dt
-    check_time_step(preset, dt)
+    check_time_step(preset, dt, measured_dt_limit)
     # The particles must fit as a loose cloud in the lower 3/4 of the drum (solid fraction 0.3).
     r = 0.5 * preset.particle_diameter
     v_particles = preset.n_particles * 4 / 3 * math.pi * r**3
@@ -202,13 +225,6 @@ def load_mesh(path: str, geometry: DrumGeometry, periodic: bool = False) -> Mesh
     return m
 
 
-# Rolling model of drum scenes. EDEM's standard model (each body's own spin) pumps energy into
-# a resting cohesive bed at dt = 0.2 T_R: measured on a 100-particle bed (k = 4500 J/m^3,
-# mu_r = 0.01), the mean kinetic energy stays at 1.6e-8 J per particle after 1.5 s, against
-# 5e-11 J with the relative model (LIGGGHTS cdt, EDEM RVD) and 3e-12 J without rolling friction.
-# For a sphere on a wall both give the same torque.
-ROLLING_MODEL = "relative"
-
 # In an axially periodic cell no body's bounds may span half the period (both colliders).
 # Facets spanning the whole period with allowBiggerThanPeriod lost contacts once particles
 # crossed the period boundary (seen here: 3 of 120 particles fell out of a 50 mm drum within
@@ -231,7 +247,7 @@ def check_collider(kind: str) -> None:
 
 def build(preset: DrumPreset, dt: float | None = None, settle: bool = True, collider_options: dict | None = None,
           axial_segments: int | None = None, progress: Callable[[str], None] | None = None, mesh_file: str | None = None,
-          collider: str = "grid") -> DrumScene:
+          collider: str = "grid", measured_dt_limit: bool = True) -> DrumScene:
     """Build the scene in YADE's current ``O`` (reset first); settle and colour unless ``settle``
     is False. ``mesh_file`` replaces the generated drum by an STL (axis along y through x = z = 0).
     ``collider`` is one of ``COLLIDERS``. Refuses bad parameters before anything runs."""
@@ -242,7 +258,7 @@ def build(preset: DrumPreset, dt: float | None = None, settle: bool = True, coll
     from .materials import interaction_loop
     from yade.wrapper import Ip2_CohHertzMindlinMat_CohHertzMindlinMat_CohHertzMindlinPhys, MatchMaker
 
-    dt = validate(preset, dt)
+    dt = validate(preset, dt, measured_dt_limit)
     if axial_segments is None:
         axial_segments = PERIODIC_AXIAL_SEGMENTS if preset.periodic else 1
     geometry = geometry_of(preset, axial_segments=axial_segments)
@@ -264,7 +280,7 @@ def build(preset: DrumPreset, dt: float | None = None, settle: bool = True, coll
                     for c in _cloud(preset, geometry, center)]
     drum = DrumRotationEngine(ids=facet_ids, rpm=preset.rpm, rampTime=preset.ramp_time, axis=(0, 1, 0), center=center,
                               startTime=1e30, label="drum")
-    loop = interaction_loop("EdemV1", rollingModel=ROLLING_MODEL)
+    loop = interaction_loop("EdemV1", rollingModel=preset.rolling_model)
     # Particle-wall pairs take the wall material's values exactly (EDEM sets them per pair).
     w = preset.wall_material
     pair = lambda a, b: MatchMaker(matches=[(pmat.id, wmat.id, b), (wmat.id, wmat.id, b)], algo="min")  # noqa: E731
@@ -353,7 +369,8 @@ def settle_bed(ds: DrumScene, ke_per_particle: float | None = None, max_time: fl
     """Run until the mean translational kinetic energy per particle is below ``ke_per_particle``
     (default 1e-4 m g d_p, a speed of ~1 % of sqrt(g d_p)); returns the settling time [s].
     Spin is left out: a particle resting alone on a baffle can keep spinning about its contact
-    normal, which the relative rolling model does not resist, without moving."""
+    normal, which the relative rolling model does not resist, without moving
+    (``settle_ke_total`` records it)."""
     from yade import O
     m = O.bodies[ds.particle_ids[0]].state.mass
     limit = 1e-4 * m * 9.81 * ds.preset.particle_diameter if ke_per_particle is None else ke_per_particle
@@ -376,6 +393,7 @@ def settle_bed(ds: DrumScene, ke_per_particle: float | None = None, max_time: fl
             break
     ds.settle_time = O.time - t_start
     ds.settle_ke = ke
+    ds.settle_ke_total = kinetic_energy(ds) / len(ds.particle_ids)
     ds.settled = ke < limit
     return ds.settle_time
 

@@ -218,7 +218,7 @@ def test_cohesive_ceiling(yade_case, ratio, stays):
 
 # --- energy ------------------------------------------------------------------------------------
 def _dissipated(e):
-    return sum(e.get(k, 0.0) for k in ("normDampDissip", "tangDampDissip", "frictionDissip", "rollingDissip"))
+    return sum(e.get(k, 0.0) for k in ("normDampDissip", "tangDampDissip", "frictionDissip", "rollingDissip", "shearStiffnessWork"))
 
 
 def _mechanical(e):

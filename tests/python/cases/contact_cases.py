@@ -217,14 +217,16 @@ def case_energy(p):
     mode 'normal': head-on pair, e < 1, no friction, no gravity (damping only);
     'cohesion': a weightless touching pair, e = 1 (undamped oscillation in the cohesive well);
     'friction': a sphere launched sliding on a facet (friction, until it rolls);
-    'rolling': a sphere rolling on a facet with rolling friction, until it stops."""
+    'rolling': a sphere rolling on a facet with rolling friction, until it stops;
+    'cohesive_rolling': a spinning sphere thrown at a cohesive facet (k = 4500 J/m^3, e = 0.5,
+    mu_s = 0.3, mu_r = 0.05): impact, sticking, sliding and rolling to rest."""
     mode = p["mode"]
     g = 0.0 if mode in ("normal", "cohesion") else 9.81
     scene(gravity=(0, 0, -g))
     e = {"normal": 0.5, "cohesion": 1.0}.get(mode, 0.5)
     mu_s = 0.0 if mode in ("normal", "cohesion") else 0.3
-    mu_r = 0.05 if mode == "rolling" else 0.0
-    k = 4500.0 if mode == "cohesion" else 0.0
+    mu_r = 0.05 if mode in ("rolling", "cohesive_rolling") else 0.0
+    k = 4500.0 if mode in ("cohesion", "cohesive_rolling") else 0.0
     mat = material(restitution=e, static_friction=mu_s, rolling_friction=mu_r, cohesion=k)
     O.materials.append(mat)
     if mode in ("normal", "cohesion"):
@@ -233,6 +235,13 @@ def case_energy(p):
         if mode == "normal":
             O.bodies[a].state.vel, O.bodies[b].state.vel = (0.25, 0, 0), (-0.25, 0, 0)
         moving = [a, b]
+    elif mode == "cohesive_rolling":
+        big_facet(mat)
+        b = O.bodies.append(utils.sphere((0, 0, R + 1e-4), R, material=mat))
+        s = O.bodies[b].state
+        s.vel = (0.1, 0, -0.2)
+        s.angVel = (0, 10.0, 3.0)
+        moving = [b]
     else:
         big_facet(mat)
         b = O.bodies.append(utils.sphere((0, 0, R), R, material=mat))
@@ -309,6 +318,183 @@ def case_docs(p):
         base = set(getattr(w, p["bases"][cls])().dict().keys())
         out[cls] = {k: getattr(c, k).__doc__ for k in own if k not in base}
     return out
+
+
+def case_spin_down(p):
+    """A sphere held at a fixed overlap (translation blocked, no gravity, mu_s = 0 so no
+    tangential force) against a big facet or a fixed sphere, spinning about an axis in the
+    tangent plane: rolling friction alone slows the spin. Reports the spin's time series."""
+    scene(rollingModel=p["model"])
+    mat = material(static_friction=0.0, rolling_friction=p["mu_r"], cohesion=0.0, restitution=0.5)
+    O.materials.append(mat)
+    d = p["delta"]
+    if p["partner"] == "facet":
+        big_facet(mat)
+    else:
+        O.bodies.append(utils.sphere((0, 0, -R), R, material=mat, fixed=True))
+    b = O.bodies.append(utils.sphere((0, 0, R - d), R, material=mat))
+    s = O.bodies[b].state
+    s.blockedDOFs = "xyz"
+    s.angVel = (0, p["w0"], 0)
+    if p.get("partner_spin"):  # the partner sphere turns too (kinematic), about the same axis
+        O.bodies[0].state.angVel = (0, p["partner_spin"], 0)
+    O.dt = 0.1 * mat.rayleighTime(R)
+    series = _track(1, lambda: (O.time, s.angVel[1], s.angVel[0], s.angVel[2]))
+    O.run(int(p["duration"] / O.dt), True)
+    i = only_interaction()
+    return dict(t=[r[0] for r in series], w=[r[1] for r in series], wx=[r[2] for r in series],
+                wz=[r[3] for r in series], inertia=s.inertia[1], fn=i.phys.elasticForce,
+                penetration=i.geom.penetrationDepth, dt=O.dt)
+
+
+def case_roll_with_spectators(p):
+    """A sphere rolling on a big facet between two rows of fixed spheres that it never touches
+    (a gap of 0.3 d): with a large verletDist they are its potential interactions, with a small
+    one they are not. Reports the rolling sphere's trajectory."""
+    g = 9.81
+    scene(gravity=(0, 0, -g), rollingModel=p["model"])
+    O.engines[1].verletDist = p["verlet_dist"]
+    mat = material(static_friction=0.5, rolling_friction=0.05, cohesion=0.0, restitution=0.5)
+    O.materials.append(mat)
+    big_facet(mat)
+    b = O.bodies.append(utils.sphere((0, 0, R), R, material=mat))
+    for j in range(12):
+        for side in (-1, 1):
+            O.bodies.append(utils.sphere((j * 2.2 * R, side * (2.3 * R + 0.3 * 2 * R), 3 * R), R, material=mat, fixed=True))
+    s = O.bodies[b].state
+    K = 4 / 3 * mat.young / (1 - mat.poisson ** 2) / 2 * math.sqrt(R)
+    s.pos = (0, 0, R - (s.mass * g / K) ** (2 / 3))
+    s.vel = (0.05, 0, 0)
+    s.angVel = (0, 0.05 / R, 0)
+    O.dt = 0.1 * mat.rayleighTime(R)
+    series = _track(10, lambda: (O.time, s.pos[0], s.vel[0], s.angVel[1]))
+    potential = []
+    O.engines = O.engines + [PyRunner(iterPeriod=50, command="_count()")]
+    import builtins
+    builtins._count = lambda: potential.append(len(O.bodies[b].intrs()) - sum(1 for i in O.bodies[b].intrs() if i.isReal))
+    O.run(int(p["duration"] / O.dt), True)
+    return dict(t=[r[0] for r in series], x=[r[1] for r in series], v=[r[2] for r in series],
+                w=[r[3] for r in series], potential=max(potential))
+
+
+def _floor(mat, layout, z=0.0):
+    """A flat floor of facets whose seams meet under the origin: 'big' (one triangle, no seam
+    near the origin), 'quad' (a square split by its diagonal, which passes through the origin)
+    or 'fan' (six triangles around a vertex at the origin)."""
+    L = 0.05
+    if layout == "big":
+        tris = [[(-1, -1, z), (2, -1, z), (-1, 2, z)]]
+    elif layout == "quad":
+        a, b, c, d = (-L, -L, z), (L, -L, z), (L, L, z), (-L, L, z)
+        tris = [[a, b, c], [a, c, d]]
+    elif layout == "fan":
+        ring = [(L * math.cos(k * math.pi / 3), L * math.sin(k * math.pi / 3), z) for k in range(6)]
+        tris = [[(0, 0, z), ring[k], ring[(k + 1) % 6]] for k in range(6)]
+    else:
+        raise ValueError(layout)
+    return [O.bodies.append(utils.facet(t, material=mat, fixed=True)) for t in tris]
+
+
+def case_seam_force(p):
+    """A sphere held at overlap delta above a point of a floor (translation blocked, no gravity):
+    one step; the total force on it and the contacts that carry it. ``where``: 'interior' (of a
+    triangle), 'seam' (the origin: the quad's diagonal or the fan's centre vertex), or 'edge'
+    (a convex edge: a second facet folded down at x = 0.02, the sphere beyond it)."""
+    scene(facetPatches=p.get("patches", True))
+    mat = material(cohesion=p["k"], restitution=0.5, static_friction=0.5, rolling_friction=0.0)
+    O.materials.append(mat)
+    d = p["delta"]
+    if p["where"] == "edge":
+        x0 = 0.02
+        O.bodies.append(utils.facet([(-0.05, -0.05, 0), (x0, -0.05, 0), (x0, 0.05, 0)], material=mat, fixed=True))
+        O.bodies.append(utils.facet([(-0.05, -0.05, 0), (x0, 0.05, 0), (-0.05, 0.05, 0)], material=mat, fixed=True))
+        O.bodies.append(utils.facet([(x0, -0.05, 0), (x0, -0.05, -0.05), (x0, 0.05, 0)], material=mat, fixed=True))
+        O.bodies.append(utils.facet([(x0, 0.05, 0), (x0, -0.05, -0.05), (x0, 0.05, -0.05)], material=mat, fixed=True))
+        # Beyond the edge at 45 degrees: the closest point of the solid is the edge itself.
+        h = (R - d) / math.sqrt(2)
+        centre = (x0 + h, 0.0, h)
+    else:
+        _floor(mat, p["layout"])
+        centre = (0.011, 0.004, R - d) if p["where"] == "interior" else (0.0, 0.0, R - d)
+    b = O.bodies.append(utils.sphere(centre, R, material=mat))
+    O.bodies[b].state.blockedDOFs = "xyz"
+    O.dt = 1e-9
+    O.step()
+    real = [i for i in O.interactions if i.isReal]
+    return dict(force=list(O.forces.f(b)), contacts=len(real), owners=sum(1 for i in real if i.phys.patchOwner),
+                depths=[i.geom.penetrationDepth for i in real if i.phys.patchOwner])
+
+
+def case_seam_pull_off(p):
+    """Quasi-static pull-off of a sphere from the seam of a floor (see case_pull_off)."""
+    scene(area_law="EdemV1", facetPatches=p.get("patches", True))
+    mat = material(cohesion=p["k"], restitution=0.5, static_friction=0.5, rolling_friction=0.0)
+    O.materials.append(mat)
+    _floor(mat, p["layout"])
+    b = O.bodies.append(utils.sphere((0, 0, R - p["delta0"]), R, material=mat))
+    O.bodies[b].state.blockedDOFs = "xyz"
+    O.bodies[b].state.vel = (0, 0, p["v"])
+    O.dt = 0.1 * mat.rayleighTime(R)
+    fz = []
+    O.engines = O.engines + [PyRunner(iterPeriod=1, command="_fz()")]
+    import builtins
+    builtins._fz = lambda: fz.append(O.forces.f(b)[2])
+    O.run(int(1.2 * p["delta0"] / p["v"] / O.dt), True)
+    return dict(fmin=min(fz))
+
+
+def case_resting_bed(p):
+    """A few hundred cohesive spheres settled on a seamed facet floor (quads split by their
+    diagonals) inside four walls, at dt = dt_fraction T_R, energy tracing on. Reports the
+    kinetic energy per particle after settling and the rolling torques' work while at rest."""
+    from yade import pack
+    g = 9.81
+    scene(gravity=(0, 0, -g), rollingModel=p["model"])
+    O.engines[1].verletDist = p.get("verlet_dist", 0.2 * R)
+    mat = material(cohesion=p["k"], restitution=0.5, static_friction=0.5, rolling_friction=p.get("mu_r", 0.01))
+    O.materials.append(mat)
+    side, n_q = 24 * R, 4
+    h = side / n_q
+    for i in range(n_q):
+        for j in range(n_q):
+            a, b, c, d = (i * h, j * h, 0), ((i + 1) * h, j * h, 0), ((i + 1) * h, (j + 1) * h, 0), (i * h, (j + 1) * h, 0)
+            O.bodies.append(utils.facet([a, b, c], material=mat, fixed=True))
+            O.bodies.append(utils.facet([a, c, d], material=mat, fixed=True))
+    for axis, pos in ((0, 0.0), (0, side), (1, 0.0), (1, side)):
+        O.bodies.append(utils.wall(pos, axis=axis, material=mat))
+    sp = pack.SpherePack()
+    sp.makeCloud((R, R, R), (side - R, side - R, 30 * R), rMean=R, rRelFuzz=0, num=p["n"], seed=p.get("seed", 1))
+    ids = [O.bodies.append(utils.sphere(c, R, material=mat)) for c, _ in sp]
+    O.dt = p["dt_fraction"] * mat.rayleighTime(R)
+    O.run(int(p["settle"] / O.dt), True)
+    O.trackEnergy = True
+    O.run(int(p["rest"] / O.dt), True)
+    rolling0 = O.energy["rollingDissip"] if "rollingDissip" in O.energy.keys() else 0.0
+    ke = []
+    O.engines = O.engines + [PyRunner(iterPeriod=max(1, int(0.01 / O.dt)), command="_ke()")]
+    import builtins
+    builtins._ke = lambda: ke.append(sum(scene_kinetic(O.bodies[i].state) for i in ids) / len(ids))
+    O.run(int(p["window"] / O.dt), True)
+    rolling1 = O.energy["rollingDissip"] if "rollingDissip" in O.energy.keys() else 0.0
+    return dict(n=len(ids), ke_mean=sum(ke) / len(ke), ke_max=max(ke), ke_last=ke[-1],
+                rolling_work=-(rolling1 - rolling0), mass=O.bodies[ids[0]].state.mass, dt=O.dt)
+
+
+def case_unequal_pair(p):
+    """Two spheres of radii R1 != R2 at a prescribed overlap, one 1 ns step; the law's forces."""
+    scene(area_law=p["area_law"])
+    mat = material(cohesion=p["k"], restitution=p["e"])
+    O.materials.append(mat)
+    r1, r2, d = p["r1"], p["r2"], p["delta"]
+    a = O.bodies.append(utils.sphere((0, 0, 0), r1, material=mat))
+    b = O.bodies.append(utils.sphere((r1 + r2 - d, 0, 0), r2, material=mat))
+    O.dt = 1e-9
+    O.step()
+    i = only_interaction()
+    ph = i.phys
+    return dict(elastic=ph.elasticForce, cohesion=ph.cohesionForce, Rstar=ph.Rstar, mstar=ph.mstar,
+                penetration=i.geom.penetrationDepth, m1=O.bodies[a].state.mass, m2=O.bodies[b].state.mass,
+                fn=i.phys.normalForce.dot(i.geom.normal))
 
 
 if __name__ == "__main__":

@@ -12,7 +12,7 @@ import sys
 import tempfile
 
 from yade import Vector3, O, geom, pack, utils
-from yade.wrapper import (Bo1_Facet_Aabb, Bo1_Sphere_Aabb, ForceResetter, GridCollider, InsertionSortCollider, InteractionLoop,
+from yade.wrapper import (Bo1_Facet_Aabb, Bo1_Sphere_Aabb, BoundedRollingFriction, ForceResetter, GridCollider, InsertionSortCollider, InteractionLoop,
                           NewtonIntegrator, PyRunner, State, SumIntrForcesCb, TranslationEngine)
 
 from drummix import materials, scene
@@ -83,7 +83,7 @@ def collider_index():
 
 def set_up(spec, count_every=1):
     """spec = kind[+mod...]: kind 'plain' (YADE's InteractionLoop with the saved loop's functor
-    objects), 'verlet' (the saved VerletInteractionLoop) or 'verlet_off' (it, with verlet=False);
+    objects, and BoundedRollingFriction after it), 'verlet' (the saved VerletInteractionLoop) or 'verlet_off' (it, with verlet=False);
     mods: 'collider_after', 'sorted' (loopOnSortedInteractions), 'callback' (SumIntrForcesCb),
     'nofuse' (fuse=False), 'nocompact' (compact=False), 'again' (none: the same spec run twice).
     The per-step counters are a PyRunner firing every count_every steps (0: none); a firing
@@ -101,6 +101,8 @@ def set_up(spec, count_every=1):
         loop = saved
         loop.verlet = kind != "verlet_off"
     engines[k] = loop
+    if kind == "plain":  # YADE's loop leaves the law's per-body rolling friction to this engine
+        engines.insert(k + 1, BoundedRollingFriction())
     for m in mods:
         if m == "collider_after":
             c = engines.pop([j for j, e in enumerate(engines) if isinstance(e, COLLIDERS)][0])
