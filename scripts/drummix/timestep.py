@@ -144,7 +144,7 @@ def report(args: argparse.Namespace) -> int:
 
 
 def main(argv: list[str] | None = None) -> int:
-    p = argparse.ArgumentParser(prog="python3 -m drummix.timestep", description=__doc__.split("\n\n")[0])
+    p = argparse.ArgumentParser(prog="drummix timestep", description=__doc__.split("\n\n")[0])
     sub = p.add_subparsers(dest="cmd", required=True)
     r = sub.add_parser("run", help="run the study's cases (skips finished ones)")
     r.add_argument("--dir", required=True, help="study folder (one sub-folder per case)")
