@@ -5,6 +5,9 @@
 set -euo pipefail
 repo=$(cd "$(dirname "${BASH_SOURCE[0]}")/.." && pwd)
 cd "$repo"
+for a in "$@"; do
+  [[ $a == -h || $a == --help ]] && exec bin/drummix run --help # no set-up needed to read the options
+done
 bash scripts/setup.sh
 # OpenMP threads: all cores unless DRUMMIX_THREADS says otherwise.
 exec bin/yade -n -j "${DRUMMIX_THREADS:-$(nproc)}" -x scripts/run_drum.py "$@"

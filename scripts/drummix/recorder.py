@@ -97,5 +97,12 @@ def provenance(argv: Sequence[str]) -> dict[str, Any]:
         except (OSError, subprocess.SubprocessError):
             return ""
 
-    return dict(command=" ".join(argv), commit=git("rev-parse", "HEAD") or "unknown",
+    # Paths inside the clone are written relative to it, so a result reads the same on any machine.
+    def rel(a: str) -> str:
+        try:
+            return str(Path(a).resolve().relative_to(repo)) if a.startswith("/") else a
+        except ValueError:
+            return a
+
+    return dict(command=" ".join(rel(a) for a in argv), commit=git("rev-parse", "HEAD") or "unknown",
                 dirty=bool(git("status", "--porcelain", "--untracked-files=no")))

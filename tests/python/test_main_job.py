@@ -29,6 +29,26 @@ def test_launcher_without_a_build_says_what_to_run(tmp_path):
         assert f"{tool}: drummix is not built yet; run: bash {fake}/scripts/setup.sh" in p.stderr
 
 
+def test_drummix_commands_need_no_build_except_run(tmp_path):
+    """bin/drummix runs the package on Debian's python3; help and the commands that need no YADE
+    work in a clone that was never set up (and set nothing up)."""
+    fake = tmp_path / "clone"
+    (fake / "bin").mkdir(parents=True)
+    (fake / "bin" / "drummix").write_bytes((REPO / "bin" / "drummix").read_bytes())
+    (fake / "bin" / "drummix").chmod(0o755)
+    (fake / "scripts").symlink_to(REPO / "scripts")
+    env = {k: v for k, v in os.environ.items() if k != "PYTHONPATH"}
+    env["PATH"] = "/usr/local/bin:/usr/bin:/bin"  # whatever python3 comes first, the launcher takes Debian's
+    for args, expect in ((["--help"], "usage: bin/drummix COMMAND"), (["run", "--help"], "--rolling-model"),
+                         (["campaign", "--help"], "status"), (["timestep", "--help"], "report"),
+                         (["postprocess", "--help"], "usage")):
+        p = subprocess.run([str(fake / "bin" / "drummix"), *args], capture_output=True, text=True, cwd=tmp_path, env=env)
+        assert p.returncode == 0 and expect in p.stdout, (args, p.stdout[-500:], p.stderr[-500:])
+    assert not (fake / "build").exists()
+    p = subprocess.run([str(fake / "bin" / "drummix"), "nope"], capture_output=True, text=True, cwd=tmp_path, env=env)
+    assert p.returncode == 2 and "unknown command 'nope'" in p.stderr
+
+
 def test_launcher_passes_arguments_and_exit_code(tmp_path):
     script = tmp_path / "s.py"
     script.write_text("import sys\nprint('ARGS', sys.argv[1:])\nsys.exit(7)\n")
