@@ -164,34 +164,75 @@ def drum_mesh(g: DrumGeometry) -> Mesh:
 
 
 # --- STL ---------------------------------------------------------------------------------------
-def write_stl(mesh: Mesh, path: str | os.PathLike, name: str = "drum") -> None:
-    """ASCII STL, one solid per part (so parts survive a round trip); written atomically."""
+# Our own reader and writer rather than Debian's python3-stl (numpy-stl 2.9): we need the part
+# names (ASCII: one solid per part; binary: a part code in each triangle's attribute word) and
+# refusals that name the line or triangle of a broken file.
+BINARY_PART_CODES = {"shell": 0}  # baffle<i> -> 100 + i, cap<i> -> 200 + i, anything else: 1
+
+
+def _part_code(part: str) -> int:
+    for prefix, base in (("baffle", 100), ("cap", 200)):
+        if part.startswith(prefix) and part[len(prefix):].isdigit():
+            return base + int(part[len(prefix):])
+    return BINARY_PART_CODES.get(part, 1)
+
+
+def _part_name(code: int) -> str:
+    if code == 0:
+        return "shell"
+    if 100 <= code < 200:
+        return f"baffle{code - 100}"
+    if 200 <= code < 300:
+        return f"cap{code - 200}"
+    return "wall"
+
+
+def write_stl(mesh: Mesh, path: str | os.PathLike, name: str = "drum", binary: bool = False) -> None:
+    """STL, written atomically: ASCII with one solid per part (so parts survive a round trip), or
+    binary (a fifth of the size) with each triangle's part as a code in its attribute word."""
     path = Path(path)
-    lines = []
     normals = mesh.normals()
-    for part in dict.fromkeys(mesh.parts.tolist()):
-        lines.append(f"solid {name}:{part}")
-        for t, nrm in zip(mesh.triangles[mesh.parts == part], normals[mesh.parts == part]):
-            lines.append(f"  facet normal {nrm[0]:.9e} {nrm[1]:.9e} {nrm[2]:.9e}")
-            lines.append("    outer loop")
-            for v in t:
-                lines.append(f"      vertex {v[0]:.12e} {v[1]:.12e} {v[2]:.12e}")
-            lines.append("    endloop")
-            lines.append("  endfacet")
-        lines.append(f"endsolid {name}:{part}")
+    if binary:
+        rec = np.zeros(len(mesh), dtype=_BINARY_DTYPE)
+        rec["normal"] = normals
+        rec["vertices"] = mesh.triangles
+        rec["attr"] = [_part_code(p) for p in mesh.parts.tolist()]
+        header = f"drummix binary STL {name}: attribute = part code".encode().ljust(80, b" ")[:80]
+        data = header + np.uint32(len(mesh)).tobytes() + rec.tobytes()
+    else:
+        lines = []
+        for part in dict.fromkeys(mesh.parts.tolist()):
+            lines.append(f"solid {name}:{part}")
+            for t, nrm in zip(mesh.triangles[mesh.parts == part], normals[mesh.parts == part]):
+                lines.append(f"  facet normal {nrm[0]:.9e} {nrm[1]:.9e} {nrm[2]:.9e}")
+                lines.append("    outer loop")
+                for v in t:
+                    lines.append(f"      vertex {v[0]:.12e} {v[1]:.12e} {v[2]:.12e}")
+                lines.append("    endloop")
+                lines.append("  endfacet")
+            lines.append(f"endsolid {name}:{part}")
+        data = ("\n".join(lines) + "\n").encode()
     fd, tmp = tempfile.mkstemp(dir=path.parent, prefix=path.name + ".", suffix=".tmp")
-    with os.fdopen(fd, "w") as f:
-        f.write("\n".join(lines) + "\n")
+    with os.fdopen(fd, "wb") as f:
+        f.write(data)
     os.replace(tmp, path)
 
 
-def read_stl(path: str | os.PathLike) -> Mesh:
-    """Read an ASCII STL (as written by :func:`write_stl`, or any ASCII STL: one part per solid)."""
+_BINARY_DTYPE = np.dtype([("normal", "<f4", (3,)), ("vertices", "<f4", (3, 3)), ("attr", "<u2")])
+
+
+def _read_binary(path, raw: bytes) -> tuple[np.ndarray, list[str]]:
+    n = int(np.frombuffer(raw, dtype="<u4", count=1, offset=80)[0])
+    if len(raw) != 84 + 50 * n:
+        raise ParameterError(f"mesh file {path}: binary STL of {n} triangles should be {84 + 50 * n} bytes, "
+                             f"is {len(raw)} (truncated or not an STL)")
+    rec = np.frombuffer(raw, dtype=_BINARY_DTYPE, count=n, offset=84)
+    # float32 in the file: the vertices of a binary STL are only good to ~1e-7 relative.
+    return rec["vertices"].astype(float), [_part_name(int(c)) for c in rec["attr"]]
+
+
+def _read_ascii(path, text: str) -> tuple[list, list[str]]:
     tris, parts, cur, part = [], [], [], "mesh"
-    try:
-        text = Path(path).read_text()
-    except (OSError, UnicodeDecodeError) as exc:
-        raise ParameterError(f"mesh file {path}: cannot read ({exc})") from exc
     for lineno, raw in enumerate(text.splitlines(), 1):
         w = raw.split()
         if not w:
@@ -200,18 +241,51 @@ def read_stl(path: str | os.PathLike) -> Mesh:
             part = w[1].split(":", 1)[-1] if len(w) > 1 else "mesh"
         elif w[0] == "vertex":
             try:
-                cur.append([float(x) for x in w[1:4]])
-            except ValueError as exc:
-                raise ParameterError(f"mesh file {path}, line {lineno}: bad vertex {raw.strip()!r}") from exc
+                v = [float(x) for x in w[1:4]]
+            except ValueError:
+                v = []
+            if len(v) != 3 or len(w) != 4 or not all(math.isfinite(x) for x in v):
+                raise ParameterError(f"mesh file {path}, line {lineno}: bad vertex {raw.strip()!r}")
+            cur.append(v)
         elif w[0] == "endloop":
             if len(cur) != 3:
                 raise ParameterError(f"mesh file {path}, line {lineno}: a facet has {len(cur)} vertices, not 3")
             tris.append(cur)
             parts.append(part)
             cur = []
-    if not tris:
-        raise ParameterError(f"mesh file {path}: no facets found (not an ASCII STL?)")
-    return Mesh(np.array(tris, dtype=float), np.array(parts))
+    return tris, parts
+
+
+def read_stl(path: str | os.PathLike, scale: float = 1.0) -> Mesh:
+    """Read an STL, binary or ASCII (as written by :func:`write_stl`, or any STL: an ASCII file's
+    parts are its solids), with coordinates multiplied by ``scale`` (0.001 for a mesh in mm).
+    Refuses files that do not parse, with the line, and triangles that are degenerate or not
+    finite, with their number."""
+    check_range("mesh scale", scale, math.isfinite(scale) and scale > 0, "> 0 (0.001 for a mesh in millimetres)")
+    try:
+        raw = Path(path).read_bytes()
+    except OSError as exc:
+        raise ParameterError(f"mesh file {path}: cannot read ({exc})") from exc
+    is_ascii = raw.lstrip()[:5].lower() == b"solid" and b"facet" in raw[:4096]
+    if not is_ascii and len(raw) >= 84:
+        tris, parts = _read_binary(path, raw)
+    else:
+        try:
+            tris, parts = _read_ascii(path, raw.decode())
+        except UnicodeDecodeError as exc:
+            raise ParameterError(f"mesh file {path}: neither a binary STL nor ASCII text ({exc})") from exc
+    t = np.array(tris, dtype=float).reshape(-1, 3, 3) * scale
+    if len(t) == 0:
+        raise ParameterError(f"mesh file {path}: no facets found (not an STL?)")
+    bad = ~np.isfinite(t).all(axis=(1, 2))
+    area2 = np.linalg.norm(np.cross(t[:, 1] - t[:, 0], t[:, 2] - t[:, 0]), axis=1)
+    edge = np.max(np.linalg.norm(t - np.roll(t, 1, axis=1), axis=2), axis=1)
+    degenerate = ~bad & (area2 <= 1e-9 * edge**2)
+    for mask, what in ((bad, "has a coordinate that is not a finite number"), (degenerate, "is degenerate (zero area)")):
+        if mask.any():
+            i = int(np.argmax(mask))
+            raise ParameterError(f"mesh file {path}: triangle {i + 1} of {len(t)} {what}: {t[i].tolist()}")
+    return Mesh(t, np.array(parts))
 
 
 PAPER_VARIANTS = {
@@ -220,38 +294,48 @@ PAPER_VARIANTS = {
 }
 
 
+# periodic/: three axial rings, open ends (no facet spans half the period), for the default
+# axially periodic run; capped/: one ring and both end caps, for --end-walls.
+MESH_MODES = {"periodic": dict(axial_segments=3, end_caps=False), "capped": dict(axial_segments=1, end_caps=True)}
+
+
 def paper_variant_name(count: int, ratio: float) -> str:
     return "drum_R200_L60_nb0.stl" if ratio == 0 else f"drum_R200_L60_nb{count}_lb{ratio:.3f}.stl"
 
 
 def write_paper_meshes(out_dir: str | os.PathLike) -> list[Path]:
-    """The paper's drum variants (R = 200 mm, L = 60 mm) for every baffle count and length."""
-    out = Path(out_dir)
-    out.mkdir(parents=True, exist_ok=True)
+    """The paper's drum variants (R = 200 mm, L = 60 mm) for every baffle count and length, as
+    binary STL, in out_dir/periodic/ and out_dir/capped/ (see MESH_MODES)."""
     written = []
-    for count in PAPER_VARIANTS["baffle_counts"]:
-        for ratio in PAPER_VARIANTS["baffle_ratios"]:
-            p = out / paper_variant_name(count, ratio)
-            if p in written:
-                continue
-            write_stl(drum_mesh(DrumGeometry(baffle_count=count if ratio else 0, baffle_ratio=ratio)), p)
-            written.append(p)
+    for mode, kw in MESH_MODES.items():
+        out = Path(out_dir) / mode
+        out.mkdir(parents=True, exist_ok=True)
+        for count in PAPER_VARIANTS["baffle_counts"]:
+            for ratio in PAPER_VARIANTS["baffle_ratios"]:
+                p = out / paper_variant_name(count, ratio)
+                if p in written:
+                    continue
+                write_stl(drum_mesh(DrumGeometry(baffle_count=count if ratio else 0, baffle_ratio=ratio, **kw)), p,
+                          binary=True)
+                written.append(p)
     return written
 
 
 def main(argv: list[str] | None = None) -> int:
-    ap = argparse.ArgumentParser(prog="python3 -m drummix.geometry", description="Write drum meshes as ASCII STL.")
-    ap.add_argument("--paper-variants", metavar="DIR", help="write every paper variant (N_b = 1, 2, 4, 6; L_b/R = 0..0.75) into DIR")
+    ap = argparse.ArgumentParser(prog="drummix geometry", description="Write drum meshes as STL.")
+    ap.add_argument("--paper-variants", metavar="DIR",
+                    help="write every paper variant (N_b = 1, 2, 4, 6; L_b/R = 0..0.75) into DIR/periodic and DIR/capped")
+    ap.add_argument("--binary", action="store_true", help="with --out: binary STL instead of ASCII")
     ap.add_argument("--out", help="one mesh: output STL path")
-    ap.add_argument("--radius", type=float, default=0.2, help="drum radius R [m]")
-    ap.add_argument("--length", type=float, default=0.06, help="drum length L [m]")
-    ap.add_argument("--baffles", type=int, default=4, help="baffle count N_b [-]")
-    ap.add_argument("--baffle-ratio", type=float, default=0.5, help="baffle length L_b/R [-], in [0, 1)")
-    ap.add_argument("--thickness", type=float, default=0.0, help="baffle thickness [m] (0: a plate)")
-    ap.add_argument("--segments", type=int, default=0, help="circumferential segments (0: automatic)")
+    ap.add_argument("--radius", type=float, default=0.2, help="drum radius R [m] (default 0.2)")
+    ap.add_argument("--length", type=float, default=0.06, help="drum length L [m] (default 0.06)")
+    ap.add_argument("--baffles", type=int, default=4, help="baffle count N_b (default 4)")
+    ap.add_argument("--baffle-ratio", type=float, default=0.5, help="baffle length L_b/R [-], in [0, 1) (default 0.5)")
+    ap.add_argument("--thickness", type=float, default=0.0, help="baffle thickness [m]; 0: a plate (default 0)")
+    ap.add_argument("--segments", type=int, default=0, help="circumferential segments; 0: automatic (default 0)")
     ap.add_argument("--end-caps", action="store_true", help="close both ends")
     ap.add_argument("--axial-segments", type=int, default=1,
-                    help="rings along the axis (>= 3 for an axially periodic YADE cell: no facet may span half of it)")
+                    help="rings along the axis, >= 3 for an axially periodic YADE cell: no facet may span half of it (default 1)")
     a = ap.parse_args(argv)
     try:
         if a.paper_variants:
@@ -259,7 +343,7 @@ def main(argv: list[str] | None = None) -> int:
                 print(p)
         elif a.out:
             write_stl(drum_mesh(DrumGeometry(a.radius, a.length, a.baffles, a.baffle_ratio, a.thickness, a.segments,
-                                             axial_segments=a.axial_segments, end_caps=a.end_caps)), a.out)
+                                             axial_segments=a.axial_segments, end_caps=a.end_caps)), a.out, binary=a.binary)
         else:
             ap.error("give --paper-variants DIR or --out FILE")
     except ParameterError as exc:

@@ -25,47 +25,61 @@ COLUMNS = ["record", "time", "revolutions", "kinetic_energy", "particles", "esca
            "mean_per_cell", "angle_of_repose", "active_thickness", "active_speed"]
 
 
+def finite(text: str) -> float:
+    """argparse type: a finite float (inf and nan are refused with the value named)."""
+    try:
+        v = float(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"{text!r} is not a number") from None
+    if not math.isfinite(v):
+        raise argparse.ArgumentTypeError(f"{text!r} is not a finite number")
+    return v
+
+
 def parser() -> argparse.ArgumentParser:
-    p = argparse.ArgumentParser(prog="run_drum.py", description=__doc__.split("\n\n")[0],
-                                formatter_class=argparse.ArgumentDefaultsHelpFormatter)
+    p = argparse.ArgumentParser(prog="run_drum.py", description=__doc__.split("\n\n")[0])
     a = p.add_argument
-    a("--out", default="out/main", help="output folder")
-    a("--cohesion", type=float, default=4500.0, help="cohesion energy density k [J/m^3] (paper: 1500 low, 4500 high)")
-    a("--baffles", type=int, default=4, help="number of baffles N_b [-]")
-    a("--baffle-ratio", type=float, default=0.5, help="baffle length L_b/R [-], in [0, 1)")
-    a("--rpm", type=float, default=10.0, help="drum speed [rev/min]")
-    a("--ramp", type=float, default=0.0, help="linear ramp-up of the drum speed at the start [s]")
-    a("--mesh", default=None, help="drum mesh as ASCII STL (axis along y through x = z = 0) instead of the generated one")
-    a("--duration", type=float, default=12.0, help="simulated rotation time [s] (the paper's Fig. 2: 12 s)")
-    a("--particles", type=int, default=5500, help="number of particles [-]")
-    a("--diameter", type=float, default=0.007, help="particle diameter d_p [m]")
-    a("--radius", type=float, default=0.2, help="drum radius R [m]")
-    a("--length", type=float, default=0.06, help="drum length L [m] (axial period)")
+    f = finite
+    a("--out", default="out/main", help="output folder (default out/main)")
+    a("--cohesion", type=f, default=4500.0, help="cohesion energy density k [J/m^3] (default 4500; the paper: 1500 low, 4500 high)")
+    a("--baffles", type=int, default=4, help="number of baffles N_b (default 4)")
+    a("--baffle-ratio", type=f, default=0.5, help="baffle length L_b/R [-], in [0, 1) (default 0.5)")
+    a("--rpm", type=f, default=10.0, help="drum speed [rev/min] (default 10)")
+    a("--ramp", type=f, default=0.0, help="linear ramp-up of the drum speed at the start [s] (default 0)")
+    a("--mesh", default=None, help="drum mesh as STL, binary or ASCII (axis along y through x = z = 0, ends at y = 0 and L) "
+                                   "instead of the generated one: meshes/periodic/ for the default run, meshes/capped/ with --end-walls")
+    a("--mesh-scale", type=f, default=1.0, help="factor from the mesh file's unit to metres (0.001 for millimetres; default 1)")
+    a("--duration", type=f, default=12.0, help="simulated rotation time [s] (default 12, the paper's Fig. 2)")
+    a("--particles", type=int, default=5500, help="number of particles (default 5500)")
+    a("--diameter", type=f, default=0.007, help="particle diameter d_p [m] (default 0.007)")
+    a("--radius", type=f, default=0.2, help="drum radius R [m] (default 0.2)")
+    a("--length", type=f, default=0.06, help="drum length L [m], the axial period (default 0.06)")
     a("--end-walls", action="store_true", help="close the drum with end caps instead of an axially periodic cell")
-    a("--wall-restitution", type=float, default=None, help="particle-wall restitution [-] (default: particle value)")
-    a("--wall-friction", type=float, default=None, help="particle-wall static friction [-] (default: particle value)")
-    a("--wall-rolling-friction", type=float, default=None, help="particle-wall rolling friction [-] (default: particle value)")
-    a("--wall-cohesion", type=float, default=None, help="particle-wall cohesion energy density [J/m^3] (default: particle value)")
-    a("--dt-fraction", type=float, default=0.2, help="time step as a fraction of the Rayleigh time [-], in (0, 0.3]")
+    a("--wall-restitution", type=f, default=None, help="particle-wall restitution [-] (default: the particles')")
+    a("--wall-friction", type=f, default=None, help="particle-wall static friction [-] (default: the particles')")
+    a("--wall-rolling-friction", type=f, default=None, help="particle-wall rolling friction [-] (default: the particles')")
+    a("--wall-cohesion", type=f, default=None, help="particle-wall cohesion energy density [J/m^3] (default: the particles')")
+    a("--dt-fraction", type=f, default=0.2,
+      help="time step as a fraction of the Rayleigh time [-], up to the limit measured for the cohesion (default 0.2)")
     a("--dt-unchecked", action="store_true",
       help="allow dt fractions beyond the stable limit measured for the cohesion (up to 0.3): for time-step studies")
     a("--rolling-model", choices=ROLLING_MODELS, default="standard",
-      help="rolling friction model: 'standard' (EDEM's, the paper's) or 'relative' (as LIGGGHTS cdt)")
-    a("--record-interval", type=float, default=0.1, help="simulated time between CSV rows [s]")
-    a("--snapshot-interval", type=float, default=2.0, help="simulated time between PNG snapshots [s]")
-    a("--vtk-interval", type=float, default=0.5, help="simulated time between VTK files [s] (0: none)")
-    a("--cell-size", type=float, default=None, help="mixing grid cell size [m] (default: 3 d_p)")
-    a("--n-min", type=int, default=10, help="minimum particles per cell for the indices [-]")
-    a("--threshold", type=float, default=0.9, help="mixing index threshold for t_R [-]")
-    a("--seed", type=int, default=1, help="random seed of the initial packing")
+      help="rolling friction: 'standard' (EDEM's, the paper's; default) or 'relative' (as LIGGGHTS cdt)")
+    a("--record-interval", type=f, default=0.1, help="simulated time between CSV rows [s] (default 0.1)")
+    a("--snapshot-interval", type=f, default=2.0, help="simulated time between PNG snapshots [s] (default 2)")
+    a("--vtk-interval", type=f, default=0.5, help="simulated time between VTK files [s]; 0: none (default 0.5)")
+    a("--cell-size", type=f, default=None, help="mixing grid cell size [m] (default 3 d_p)")
+    a("--n-min", type=int, default=10, help="minimum particles per cell for the indices (default 10)")
+    a("--threshold", type=f, default=0.9, help="mixing index threshold for t_R [-] (default 0.9)")
+    a("--seed", type=int, default=1, help="random seed of the initial packing (default 1)")
     a("--no-states", action="store_true", help="do not save particle states (npz) at each record")
-    a("--stop-when-mixed", type=float, default=0.0,
-      help="stop once the Lacey index has stayed at or above --threshold for this long [s] (0: run the full duration)")
-    a("--checkpoint-interval", type=float, default=0.0,
-      help="simulated time between checkpoints (O.save) [s]; 0: none. A killed run restarted with the same --out "
+    a("--stop-when-mixed", type=f, default=0.0,
+      help="stop once the Lacey index has stayed at or above --threshold for this long [s]; 0: run the full duration (default 0)")
+    a("--checkpoint-interval", type=f, default=0.0,
+      help="simulated time between checkpoints (O.save) [s]; 0: none (default 0). A killed run restarted with the same --out "
            "continues from its last checkpoint")
     a("--no-resume", dest="resume", action="store_false",
-      help="start afresh even if --out holds a checkpoint or a finished run")
+      help="start afresh even if --out holds a checkpoint or a finished run (by default a run resumes)")
     a("--quiet", action="store_true", help="no progress lines")
     return p
 
@@ -83,26 +97,41 @@ def preset_from(args: argparse.Namespace) -> DrumPreset:
 
 
 def check_args(args: argparse.Namespace) -> None:
+    # yade-batch table values bypass argparse's types
+    for name, value in vars(args).items():
+        if isinstance(value, float):
+            check_range(name, value, math.isfinite(value), "a finite number")
     check_range("duration", args.duration, args.duration > 0, "> 0 s")
     check_range("record_interval", args.record_interval, 0 < args.record_interval <= args.duration, "0 < interval <= duration s")
     check_range("snapshot_interval", args.snapshot_interval, args.snapshot_interval > 0, "> 0 s")
     check_range("vtk_interval", args.vtk_interval, args.vtk_interval >= 0, ">= 0 s")
     check_range("threshold", args.threshold, 0 < args.threshold < 1.2, "0 < threshold < 1.2")
     check_range("n_min", args.n_min, args.n_min >= 1, ">= 1")
+    if args.cell_size is not None:
+        check_range("cell_size", args.cell_size, args.cell_size > 0, "> 0 m")
+    check_range("stop_when_mixed", args.stop_when_mixed, args.stop_when_mixed >= 0, ">= 0 s")
+    check_range("checkpoint_interval", args.checkpoint_interval, args.checkpoint_interval >= 0, ">= 0 s")
 
 
 def batch_args(args: argparse.Namespace) -> argparse.Namespace:
     """Under yade-batch (YADE_BATCH names the table line) take parameters from the table:
     columns are named like the long options with '_' for '-', values are Python literals
-    (quote strings); columns left out keep the defaults."""
+    (quote strings); columns left out keep the defaults. Without an ``out`` column a line
+    writes to out/<its description>."""
     if not os.environ.get("YADE_BATCH"):
         return args
     from yade import utils
     defaults = dict(vars(args))
     utils.readParamsFromTable(noTableOk=True, unknownOk=False, **defaults)
+    from yade import O
     from yade.params import table
     for k in defaults:
         setattr(args, k, getattr(table, k))
+    if "out=" not in O.tags.get("params", ""):
+        # No out column: each line its own folder, named by its description (given or made up by
+        # yade-batch from the line's values), so lines never share or skip each other's results.
+        safe = "".join(c if c.isalnum() or c in "._-" else "_" for c in O.tags["description"])
+        args.out = str(Path(defaults["out"]).parent / safe)
     return args
 
 
@@ -172,11 +201,11 @@ def run(args: argparse.Namespace) -> dict:
     preset = preset_from(args)
     scene.validate(preset, measured_dt_limit=not args.dt_unchecked)  # before anything is built or written
     if args.mesh:
-        scene.load_mesh(args.mesh, scene.geometry_of(preset), preset.periodic)
+        scene.load_mesh(args.mesh, scene.geometry_of(preset), preset.periodic, args.mesh_scale)
     out = Path(args.out)
     if (out / "summary.json").exists() and args.resume:
         return json.loads((out / "summary.json").read_text())  # finished before: nothing to do
-    cell = args.cell_size or 3 * args.diameter
+    cell = args.cell_size if args.cell_size is not None else 3 * args.diameter
     settings = IndexSettings(cell_size=cell, n_min=args.n_min)
     settings.validate()
     log = (lambda s: None) if args.quiet else (lambda s: print(s, flush=True))
@@ -193,7 +222,8 @@ def run(args: argparse.Namespace) -> dict:
         for stale in out.glob("checkpoint*"):
             stale.unlink()
         (out / "snapshots").mkdir(parents=True, exist_ok=True)
-        ds = scene.build(preset, progress=log, mesh_file=args.mesh, measured_dt_limit=not args.dt_unchecked)
+        ds = scene.build(preset, progress=log, mesh_file=args.mesh, mesh_scale=args.mesh_scale,
+                         measured_dt_limit=not args.dt_unchecked)
         meta = dict(provenance(sys.argv), parameters=vars(args), preset=preset.to_dict(), dt=ds.dt,
                     particles=len(ds.particle_ids), facets=len(ds.facet_ids), fill_fraction=ds.fill_fraction,
                     settle_time=ds.settle_time, settle_ke_per_particle=ds.settle_ke, settled=ds.settled,

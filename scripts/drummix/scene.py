@@ -185,8 +185,10 @@ def _cloud(preset: DrumPreset, geometry: DrumGeometry, center) -> list[tuple[flo
     for top, wrap in ((0.6, False), (0.95, preset.periodic)):
         lo, hi = (0.0, geometry.length) if wrap else (y0, y1)
         sp = pack.SpherePack()
+        # num=-1: as many as fit (1000 failed tries end it). A count would make YADE warn that it
+        # could not place them all, which says nothing about the user's request.
         sp.makeCloud((center[0] - R, lo, center[2] - R), (center[0] + R, hi, center[2] + top * R), rMean=r, rRelFuzz=0,
-                     num=int(preset.n_particles * 2.5), periodic=wrap, seed=preset.seed)
+                     num=-1, periodic=wrap, seed=preset.seed)
         pts = np.array([c for c, _ in sp])
         x, z = pts[:, 0] - center[0], pts[:, 2] - center[2]
         keep = np.hypot(x, z) < R
@@ -208,20 +210,32 @@ def _cloud(preset: DrumPreset, geometry: DrumGeometry, center) -> list[tuple[flo
     return [tuple(p) for p in pts]
 
 
-def load_mesh(path: str, geometry: DrumGeometry, periodic: bool = False) -> Mesh:
-    """A drum mesh from an STL file (parts named shell, baffle<i>, cap<i> as
-    :func:`~drummix.geometry.write_stl` writes them; any other part is treated as wall). It must
-    lie within the drum radius about the axis, or particles would escape unseen."""
+def load_mesh(path: str, geometry: DrumGeometry, periodic: bool = False, scale: float = 1.0) -> Mesh:
+    """A drum mesh from an STL file, binary or ASCII, coordinates times ``scale`` (parts named
+    shell, baffle<i>, cap<i> as :func:`~drummix.geometry.write_stl` writes them; any other part is
+    treated as wall). It must lie within the drum radius about the axis, or particles would
+    escape unseen; in a periodic drum span the period [0, L] in rings shorter than L/2; with end
+    walls have them (facets in the planes y = 0 and y = L)."""
     from .geometry import read_stl
-    m = read_stl(path)
+    m = read_stl(path, scale)
     r = np.hypot(m.triangles[..., 0], m.triangles[..., 2])
     check_range(f"mesh {path}", float(r.max()), r.max() <= geometry.radius * (1 + 1e-6),
                 f"vertices within the drum radius {geometry.radius} m of the y axis (the mesh frame has the axis at x = z = 0)")
     if periodic:
         span = float(np.ptp(m.triangles[..., 1], axis=1).max())
         check_range(f"mesh {path}: axial span of a facet", span, span < 0.45 * geometry.length,
-                    f"< 0.45 L = {0.45 * geometry.length:.4g} m in an axially periodic drum; split the mesh into axial "
-                    "rings (python3 -m drummix.geometry --axial-segments 3)")
+                    f"< 0.45 L = {0.45 * geometry.length:.4g} m in an axially periodic drum; use meshes/periodic/ or split the "
+                    "mesh into axial rings (bin/drummix geometry --axial-segments 3)")
+    y = m.triangles[..., 1]
+    tol = 1e-6 * geometry.length
+    check_range(f"mesh {path}: axial extent", (float(y.min()), float(y.max())),
+                y.min() > -tol and y.max() < geometry.length + tol and np.ptp(y) > geometry.length - tol,
+                f"y from 0 to the drum length {geometry.length:g} m (the mesh frame has the drum's ends at y = 0 and y = L)")
+    if not periodic:
+        flat = np.ptp(y, axis=1) <= tol
+        for end in (0.0, geometry.length):
+            check_range(f"mesh {path}: end cap at y = {end:g} m", "none", bool((flat & (np.abs(y[:, 0] - end) <= tol)).any()),
+                        "facets closing both ends for --end-walls (use meshes/capped/, or run periodic)")
     return m
 
 
@@ -247,7 +261,7 @@ def check_collider(kind: str) -> None:
 
 def build(preset: DrumPreset, dt: float | None = None, settle: bool = True, collider_options: dict | None = None,
           axial_segments: int | None = None, progress: Callable[[str], None] | None = None, mesh_file: str | None = None,
-          collider: str = "grid", measured_dt_limit: bool = True) -> DrumScene:
+          collider: str = "grid", measured_dt_limit: bool = True, mesh_scale: float = 1.0) -> DrumScene:
     """Build the scene in YADE's current ``O`` (reset first); settle and colour unless ``settle``
     is False. ``mesh_file`` replaces the generated drum by an STL (axis along y through x = z = 0).
     ``collider`` is one of ``COLLIDERS``. Refuses bad parameters before anything runs."""
@@ -262,7 +276,7 @@ def build(preset: DrumPreset, dt: float | None = None, settle: bool = True, coll
     if axial_segments is None:
         axial_segments = PERIODIC_AXIAL_SEGMENTS if preset.periodic else 1
     geometry = geometry_of(preset, axial_segments=axial_segments)
-    mesh = load_mesh(mesh_file, geometry, preset.periodic) if mesh_file else drum_mesh(geometry)
+    mesh = load_mesh(mesh_file, geometry, preset.periodic, mesh_scale) if mesh_file else drum_mesh(geometry)
     R, L = geometry.radius, geometry.length
     O.reset()
     margin = 0.25 * R

@@ -7,7 +7,7 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from drummix.geometry import DrumGeometry, drum_mesh, read_stl, write_paper_meshes, write_stl
+from drummix.geometry import DrumGeometry, Mesh, drum_mesh, read_stl, write_paper_meshes, write_stl
 from drummix.presets import ParameterError
 
 REPO = Path(__file__).resolve().parents[2]
@@ -113,12 +113,45 @@ def test_bad_mesh_file_is_refused(tmp_path):
 
 
 def test_committed_paper_meshes_regenerate_identically(tmp_path):
-    """meshes/ is made by `python3 -m drummix.geometry --paper-variants meshes` (README)."""
+    """meshes/ is made by `bin/drummix geometry --paper-variants meshes` (README)."""
     written = write_paper_meshes(tmp_path)
-    committed = sorted((REPO / "meshes").glob("*.stl"))
-    assert sorted(p.name for p in written) == [p.name for p in committed]
+    committed = sorted((REPO / "meshes").rglob("*.stl"))
+    assert sorted(str(p.relative_to(tmp_path)) for p in written) == [str(p.relative_to(REPO / "meshes")) for p in committed]
     for p in written:
-        assert p.read_bytes() == (REPO / "meshes" / p.name).read_bytes(), p.name
+        assert p.read_bytes() == (REPO / "meshes" / p.relative_to(tmp_path)).read_bytes(), p.name
+
+
+def test_binary_stl_round_trip_and_scale(tmp_path):
+    """Binary STL keeps the parts (attribute codes) and the vertices to float32 (~1e-7 relative);
+    a millimetre mesh read with scale 0.001 is the metre mesh."""
+    m = drum_mesh(DrumGeometry(baffle_count=2, baffle_ratio=0.3, baffle_thickness=0.004, end_caps=True))
+    p = tmp_path / "d.stl"
+    write_stl(m, p, binary=True)
+    assert p.stat().st_size == 84 + 50 * len(m)
+    back = read_stl(p)
+    assert np.allclose(back.triangles, m.triangles, rtol=2e-7, atol=1e-9)
+    assert (back.parts == m.parts).all()
+    mm = Mesh(m.triangles * 1000.0, m.parts)
+    write_stl(mm, tmp_path / "mm.stl")
+    assert np.allclose(read_stl(tmp_path / "mm.stl", scale=0.001).triangles, m.triangles, rtol=1e-11, atol=1e-14)
+    with pytest.raises(ParameterError, match="mesh scale"):
+        read_stl(p, scale=0.0)
+
+
+def test_broken_meshes_are_refused_with_the_triangle_or_line(tmp_path):
+    m = drum_mesh(DrumGeometry(baffle_count=0, baffle_ratio=0.0, segments=8))
+    t = m.triangles.copy()
+    t[5, 2] = t[5, 1]  # triangle 6 degenerate
+    write_stl(Mesh(t, m.parts), tmp_path / "deg.stl", binary=True)
+    with pytest.raises(ParameterError, match=r"triangle 6 of 16 is degenerate"):
+        read_stl(tmp_path / "deg.stl")
+    raw = (tmp_path / "deg.stl").read_bytes()
+    (tmp_path / "short.stl").write_bytes(raw[:-7])
+    with pytest.raises(ParameterError, match="truncated"):
+        read_stl(tmp_path / "short.stl")
+    (tmp_path / "nan.stl").write_text("solid x\n facet normal 0 0 1\n outer loop\n vertex 0 0 0\n vertex 1 0 nan\n")
+    with pytest.raises(ParameterError, match="line 5: bad vertex"):
+        read_stl(tmp_path / "nan.stl")
 
 
 def test_baffle_segments_and_distances():
@@ -142,3 +175,23 @@ def test_bed_height_holds_the_particle_volume():
     assert bed_height(half) == pytest.approx(R, rel=1e-3)
     h = bed_height(p)
     assert 0 < h < R
+
+
+def test_every_shipped_mesh_loads_in_its_run_mode_and_is_refused_in_the_other():
+    """meshes/periodic/ fits the axially periodic run, meshes/capped/ the --end-walls run; each is
+    refused in the other mode with the remedy named (a YADE run of each mode: test_main_job)."""
+    from drummix.scene import load_mesh
+    g = DrumGeometry(radius=0.2, length=0.06)
+    periodic = sorted((REPO / "meshes" / "periodic").glob("*.stl"))
+    capped = sorted((REPO / "meshes" / "capped").glob("*.stl"))
+    assert len(periodic) == len(capped) == 25
+    for p in periodic:
+        m = load_mesh(str(p), g, periodic=True)
+        assert not any(part.startswith("cap") for part in m.parts)
+        with pytest.raises(ParameterError, match="end cap"):
+            load_mesh(str(p), g, periodic=False)
+    for p in capped:
+        m = load_mesh(str(p), g, periodic=False)
+        assert {"cap0", "cap1"} <= set(m.parts)
+        with pytest.raises(ParameterError, match="meshes/periodic"):
+            load_mesh(str(p), g, periodic=True)

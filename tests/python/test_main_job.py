@@ -118,6 +118,20 @@ def test_main_job_runs_an_stl_mesh(tmp_path):
     assert p.returncode != 0 and "axial span" in p.stderr and "--axial-segments" in p.stderr, p.stderr[-2000:]
 
 
+@pytest.mark.parametrize("mode", ["periodic", "capped"])
+def test_shipped_meshes_run_in_their_mode(tmp_path, mode):
+    """A shipped paper mesh (binary STL) in a short run of its mode: periodic cell, or end walls."""
+    out = tmp_path / mode
+    args = ["--particles", "150", "--duration", "0.05", "--record-interval", "0.05", "--snapshot-interval", "1",
+            "--vtk-interval", "0", "--no-states", "--quiet", "--baffles", "4", "--baffle-ratio", "0.5"]
+    if mode == "capped":
+        args.append("--end-walls")
+    p = run_yade_script(SCRIPT, *args, "--out", str(out), "--mesh", str(REPO / "meshes" / mode / "drum_R200_L60_nb4_lb0.500.stl"))
+    assert p.returncode == 0, p.stderr[-3000:]
+    summary = json.loads((out / "summary.json").read_text())
+    assert summary["facets"] > 700 and summary["particles"] == 150
+
+
 def test_mesh_file_that_does_not_parse_is_refused(tmp_path):
     bad = tmp_path / "bad.stl"
     bad.write_text("solid drum\n facet normal 0 0 1\n  outer loop\n   vertex 0 0 nope\n")
@@ -149,3 +163,35 @@ def test_yade_batch_runs_the_main_job_from_a_table(tmp_path):
         assert params["parameters"]["cohesion"] == k and params["parameters"]["baffle_ratio"] == ratio
         assert params["parameters"]["particles"] == 100
         assert (tmp_path / case / "summary.json").exists()
+
+
+def test_yade_batch_table_without_out_column_gives_each_line_its_folder(tmp_path):
+    """Lines of a table without an out column write to out/<description>, never to one shared
+    folder (where the second line would find the first one's summary and return at once)."""
+    tiny = dict(radius=0.05, length=0.03, particles=60, rpm=20.0, duration=0.2, record_interval=0.1,
+                snapshot_interval=0.2, vtk_interval=0.0, quiet=True, no_states=True)
+    lines = [" ".join(["description", "cohesion", *tiny])]
+    for case, k in (("first", 0.0), ("second", 1500.0)):
+        lines.append(" ".join([case, repr(k), *(repr(v) for v in tiny.values())]))
+    table = tmp_path / "cases.table"
+    table.write_text("\n".join(lines) + "\n")
+    env = dict(os.environ, OMP_NUM_THREADS="1")
+    p = subprocess.run([str(REPO / "bin" / "yade-batch"), "-j", "1", "--disable-pynotify", "--log", str(tmp_path / "@.log"),
+                        str(table), str(SCRIPT)],
+                       capture_output=True, text=True, timeout=600, cwd=tmp_path, env=env, stdin=subprocess.DEVNULL)
+    assert p.returncode == 0, p.stdout[-3000:]
+    for case, k in (("first", 0.0), ("second", 1500.0)):
+        params = json.loads((tmp_path / "out" / case / "params.json").read_text())
+        assert params["parameters"]["cohesion"] == k
+        assert (tmp_path / "out" / case / "summary.json").exists()
+    assert not (tmp_path / "out" / "main").exists()
+
+
+def test_example_table_parses_with_run_drum_options():
+    """campaigns/example.table names only run_drum.py options (what yade-batch would refuse)."""
+    from drummix.main import parser
+    known = {a.dest for a in parser()._actions}
+    rows = [ln.split() for ln in (REPO / "campaigns" / "example.table").read_text().splitlines()
+            if ln.strip() and not ln.startswith("#")]
+    assert rows[0][0] == "description" and set(rows[0][1:]) <= known
+    assert len(rows) >= 3 and all(len(r) == len(rows[0]) for r in rows)
