@@ -37,7 +37,7 @@ APT_PACKAGES=(cmake build-essential libboost-all-dev libeigen3-dev python3-dev
   libgts-dev libsqlite3-dev python3-pygraphviz python3-matplotlib python3-tk python3-pil
   python3-xlib python3-pickleshare python3-ipython-genutils python3-bibtexparser
   python3-git gnuplot libmpfr-dev libmpc-dev python3-sphinx libvtk9-dev
-  libgtest-dev python3-pytest python3-scipy xz-utils curl ca-certificates)
+  libgtest-dev python3-pytest python3-scipy python3-vtk9 xz-utils curl ca-certificates)
 
 say() { printf '[setup] %s\n' "$*" >&2; }
 die() { printf '[setup] ERROR: %s\n' "$*" >&2; exit 1; }

@@ -156,6 +156,28 @@ class Progress:
         return line
 
 
+PVD_FILES = {"particles.pvd": "drum-spheres.", "drum.pvd": "drum-facets."}
+
+
+def write_pvd(out: Path, dt: float, t0: float) -> None:
+    """ParaView collections of the VTK files, with simulated time since rotation started as
+    their time axis: particles.pvd (spheres) and drum.pvd (facets), beside vtk/."""
+    from xml.sax.saxutils import quoteattr
+    from .recorder import atomic_write_bytes
+    for name, prefix in PVD_FILES.items():
+        files = []
+        for f in (out / "vtk").glob(prefix + "*.vtu"):
+            it = f.name[len(prefix):-len(".vtu")]
+            if it.isdigit():
+                files.append((int(it), f))
+        lines = ['<?xml version="1.0"?>', '<VTKFile type="Collection" version="0.1">', "  <Collection>"]
+        for it, f in sorted(files):
+            # The recorder runs after the integrator: its files hold the state at the end of step it.
+            lines.append(f'    <DataSet timestep="{(it + 1) * dt - t0:.6f}" group="" part="0" file={quoteattr("vtk/" + f.name)}/>')
+        lines += ["  </Collection>", "</VTKFile>", ""]
+        atomic_write_bytes(out / name, "\n".join(lines).encode())
+
+
 CHECKPOINT_META = "checkpoint.json"
 
 
@@ -270,6 +292,8 @@ def run(args: argparse.Namespace) -> dict:
                            title=f"t = {t:.1f} s, k = {args.cohesion:g} J/m$^3$, $L_b/R$ = {args.baffle_ratio:g}")
             loop["next_snap"] += args.snapshot_interval
         progress(t, O.iter)
+        if args.vtk_interval > 0:
+            write_pvd(out, ds.dt, ds.t0)
         if esc:
             raise RuntimeError(f"{esc} particle(s) left the drum at t = {t:.3f} s; results so far are in {out}")
         if args.stop_when_mixed > 0:

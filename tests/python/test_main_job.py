@@ -78,6 +78,22 @@ def test_main_job_writes_every_output(tmp_path):
     vtk = list((out / "vtk").glob("*"))
     assert any(f.suffix in (".vtu", ".vtp", ".vtm") for f in vtk), vtk
     assert len(list((out / "states").glob("*.npz"))) == 5
+    # ParaView: collections with simulated time, files that VTK's own reader opens
+    import xml.etree.ElementTree as ET
+    import vtk
+    for pvd, points in (("particles.pvd", 100), ("drum.pvd", params["facets"] * 3)):
+        sets = ET.parse(out / pvd).getroot().find("Collection").findall("DataSet")
+        times = [float(d.get("timestep")) for d in sets]
+        assert len(times) >= 2 and times == sorted(times), pvd
+        assert times[0] == pytest.approx(0.0, abs=0.01) and times[-1] == pytest.approx(0.4, abs=0.01)  # rotation time [s]
+        for d in sets:
+            reader = vtk.vtkXMLUnstructuredGridReader()
+            reader.SetFileName(str(out / d.get("file")))
+            reader.Update()
+            grid = reader.GetOutput()
+            assert grid.GetNumberOfPoints() == points, (pvd, d.get("file"))
+            if pvd == "particles.pvd":
+                assert grid.GetPointData().GetArray("radii") is not None
     summary = json.loads((out / "summary.json").read_text())
     assert "t_mix_lacey" in summary and summary["particle_steps_per_second"] > 0
     assert not list(out.rglob("*.tmp"))  # nothing half-written
