@@ -1,5 +1,5 @@
 """Mixing indices and flow diagnostics of a drum bed (numpy only; see
-shared/reference/mixing-metrics.md for the definitions).
+docs/reference/mixing-metrics.md for the definitions).
 
 Coordinates: the drum axis is y; the transverse plane is (x, z) with z up. Every function takes
 plain arrays of particle centres, colours (integer labels 0..C-1) and, where needed, velocities,

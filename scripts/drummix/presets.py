@@ -1,4 +1,4 @@
-"""Parameter presets. The paper preset is Table 1 of the paper (shared/paper/)."""
+"""Parameter presets. The paper preset is Table 1 of the paper (docs/paper.md)."""
 from __future__ import annotations
 
 import math

@@ -1,5 +1,5 @@
 """The cohesive Hertz-Mindlin law in YADE, checked against analytic physics
-(shared/reference/contact-model.md, last section). Every expected value is computed here
+(docs/reference/contact-model.md, last section). Every expected value is computed here
 from the formulas, independently of the C++ kernels."""
 from __future__ import annotations
 

@@ -1,5 +1,5 @@
 """Bounded rolling friction, one contact per flat facet patch, and unequal spheres, checked
-against closed forms (shared/reference/contact-model.md). Each expected value is computed here."""
+against closed forms (docs/reference/contact-model.md). Each expected value is computed here."""
 from __future__ import annotations
 
 import math

@@ -1,7 +1,7 @@
 // Linear cohesion F = k A(d): attractive, only while d > 0, a function of d alone.
 // The contact-area law decides the pull-off force (it scales with (k dA/dd)^3).
 // Sources: EDEM Linear Cohesion (V1, V2) pages, LIGGGHTS cohesion_model_sjkr(2).h;
-// see shared/reference/contact-model.md for which parts are inferred.
+// see docs/reference/contact-model.md for which parts are inferred.
 #pragma once
 #include <cmath>
 #include <optional>

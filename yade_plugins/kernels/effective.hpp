@@ -1,6 +1,6 @@
 // Effective (pair) properties of a Hertz–Mindlin contact.
 // Sources: LIGGGHTS global_properties.cpp, YADE HertzMindlin.cpp, EDEM help
-// (see shared/reference/contact-model.md). Header-only, no YADE dependency.
+// (see docs/reference/contact-model.md). Header-only, no YADE dependency.
 #pragma once
 #include <cmath>
 #include <limits>
