@@ -3,7 +3,7 @@ L_b/R = 0.5), settled and turned for --spin-up seconds once, then the same saved
 for a fixed number of rotation steps with
 
   yade          InsertionSortCollider, InteractionLoop + YADE's Law2_ScGeom_MindlinPhys_Mindlin (EDEM damping, no cohesion), NewtonIntegrator
-  ours          InsertionSortCollider, InteractionLoop + our Law2_ScGeom_CohHertzMindlinPhys_CohHertzMindlin (YADE's functor path), NewtonIntegrator
+  ours          InsertionSortCollider, InteractionLoop + our Law2_ScGeom_CohHertzMindlinPhys_CohHertzMindlin (YADE's functor path) + BoundedRollingFriction, NewtonIntegrator
   ours-verlet   GridCollider, VerletInteractionLoop + our law, LeanNewtonIntegrator (the optimised path; what drum scenes use)
   yade-verlet   InsertionSortCollider, VerletInteractionLoop + YADE's law, NewtonIntegrator (how much of the gain is the loop's)
 
@@ -34,7 +34,7 @@ import time
 from pathlib import Path
 
 from yade import O, Vector3
-from yade.wrapper import InteractionLoop, LeanNewtonIntegrator, NewtonIntegrator, VerletInteractionLoop
+from yade.wrapper import BoundedRollingFriction, InteractionLoop, LeanNewtonIntegrator, NewtonIntegrator, VerletInteractionLoop
 
 from drummix import materials, scene
 from drummix.presets import paper_preset
@@ -119,6 +119,9 @@ def configure(state: str, variant: str, collider: str | None = None) -> None:
         phys, law = materials.yade_mindlin_functors(PRESET.particle.restitution)
     cls = VerletInteractionLoop if variant.endswith("verlet") else InteractionLoop
     engines[i] = cls(old.geomDispatcher.functors, phys, law)
+    engines = [e for e in engines if not isinstance(e, BoundedRollingFriction)]
+    if variant == "ours":  # YADE's loop leaves our law's per-body rolling friction to this engine
+        engines.insert(i + 1, BoundedRollingFriction())
     O.engines = engines
     scene.swap_integrator(LeanNewtonIntegrator if variant == "ours-verlet" else NewtonIntegrator)
     # Contacts cache their functors: drop them (for every variant alike) and let a full re-sort

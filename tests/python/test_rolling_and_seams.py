@@ -26,9 +26,9 @@ def test_spin_decelerates_at_mu_r_Fn_arm_over_I_then_stops(yade_case, partner, m
     """A sphere at a fixed overlap (no tangential force: mu_s = 0) spinning in the tangent plane
     slows at mu_r F_n arm / I: standard arm R - delta/2 (its centre to the contact point),
     relative arm R* (R on a facet, R/2 on an equal sphere: the two models differ by 2x there).
-    The torque is constant until the step that stops the spin, which ends at zero exactly and
-    stays there (no chatter). Tolerance 1e-9 on the slope: the torque is the same number every
-    step, so only the fit's rounding remains."""
+    The torque is constant until the step that stops the spin, which ends at zero (to the
+    rounding of I w / dt / I: 1e-12 of w0 here) and stays there (no chatter). Tolerance 1e-9 on
+    the slope: the torque is the same number every step, so only the fit's rounding remains."""
     mu_r, delta, w0 = 0.05, 2e-5, 20.0
     r = yade_case("contact_cases", "spin_down", partner=partner, model=model, mu_r=mu_r, delta=delta, w0=w0, duration=0.1)
     d = r["penetration"]
@@ -46,8 +46,9 @@ def test_spin_decelerates_at_mu_r_Fn_arm_over_I_then_stops(yade_case, partner, m
     assert -slope == pytest.approx(decel, rel=1e-9)
     rest = t > t_stop + 2 * r["dt"]
     assert rest.sum() > 100
-    assert np.all(w[rest] == 0.0) and np.all(np.array(r["wx"])[rest] == 0.0) and np.all(np.array(r["wz"])[rest] == 0.0)
-    assert np.all(np.diff(w) <= 0)  # never turned back
+    for comp in (w, np.array(r["wx"]), np.array(r["wz"])):
+        assert np.abs(comp[rest]).max() < 1e-12 * w0
+    assert np.all(np.diff(w) <= 1e-12 * w0)  # never turned back
 
 
 def test_relative_model_brings_spin_to_the_partners_standard_to_zero(yade_case):
@@ -57,7 +58,7 @@ def test_relative_model_brings_spin_to_the_partners_standard_to_zero(yade_case):
     rel = yade_case("contact_cases", "spin_down", model="relative", **common)
     std = yade_case("contact_cases", "spin_down", model="standard", **common)
     assert rel["w"][-1] == pytest.approx(-5.0, rel=1e-12)
-    assert std["w"][-1] == 0.0
+    assert abs(std["w"][-1]) < 1e-12
 
 
 @pytest.mark.parametrize("model", ["standard", "relative"])
