@@ -282,18 +282,22 @@ bool Law2_ScGeom_CohHertzMindlinPhys_CohHertzMindlin::contact(ScGeom* g, CohHert
 			if (b.dyn1) t.body[id1].limit += k::rollingLimit(muR, fr, arm1);
 			if (b.dyn2) t.body[id2].limit += k::rollingLimit(muR, fr, arm2);
 		} else {
-			// The spin each body is brought to: its partner's, plus its own twist about the normal
-			// relative to it (as cdt, twisting is not resisted).
+			// The spin each body is brought to: the one at which the pair's relative rolling spin
+			// (twist about the normal removed: as cdt, twisting is not resisted) stops, sharing the
+			// change as the inertias do (a kinematic partner keeps its spin; two equal spheres meet
+			// halfway, instead of each taking the other's spin and swapping them every step).
 			const Real     m    = k::rollingLimit(muR, fr, Rstar);
-			const Vector3r wRel = s1.angVel - s2.angVel;
-			const Vector3r twist = n.dot(wRel) * n;
+			Vector3r       wRel = s1.angVel - s2.angVel;
+			wRel -= n.dot(wRel) * n;
+			const Real f1 = b.dyn2 ? s2.inertia / (s1.inertia + s2.inertia) : Real(1);
+			const Real f2 = b.dyn1 ? s1.inertia / (s1.inertia + s2.inertia) : Real(1);
 			if (b.dyn1) {
 				t.body[id1].limit += m;
-				t.body[id1].partnerSpin += m * (s2.angVel + twist);
+				t.body[id1].partnerSpin += m * (s1.angVel - f1 * wRel);
 			}
 			if (b.dyn2) {
 				t.body[id2].limit += m;
-				t.body[id2].partnerSpin += m * (s1.angVel - twist);
+				t.body[id2].partnerSpin += m * (s2.angVel + f2 * wRel);
 			}
 		}
 	}

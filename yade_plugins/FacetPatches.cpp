@@ -35,7 +35,7 @@ namespace {
 std::shared_ptr<const FacetPatches::Adjacency> FacetPatches::build(const Scene* scene)
 {
 	auto         adj = std::make_shared<Adjacency>();
-	const auto&  bodies = *scene->bodies;
+	auto&        bodies = *scene->bodies;
 	adj->scene          = scene;
 	adj->bodies         = bodies.size();
 	adj->neighbours.resize(bodies.size());

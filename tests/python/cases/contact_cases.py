@@ -349,8 +349,8 @@ def case_spin_down(p):
 
 def case_roll_with_spectators(p):
     """A sphere rolling on a big facet between two rows of fixed spheres that it never touches
-    (a gap of 0.3 d): with a large verletDist they are its potential interactions, with a small
-    one they are not. Reports the rolling sphere's trajectory."""
+    (a gap of 2 mm beside its path): with verletDist 0.5 d (3.5 mm) they are its potential
+    interactions, with 0.05 d they are not. Reports the rolling sphere's trajectory."""
     g = 9.81
     scene(gravity=(0, 0, -g), rollingModel=p["model"])
     O.engines[1].verletDist = p["verlet_dist"]
@@ -360,7 +360,7 @@ def case_roll_with_spectators(p):
     b = O.bodies.append(utils.sphere((0, 0, R), R, material=mat))
     for j in range(12):
         for side in (-1, 1):
-            O.bodies.append(utils.sphere((j * 2.2 * R, side * (2.3 * R + 0.3 * 2 * R), 3 * R), R, material=mat, fixed=True))
+            O.bodies.append(utils.sphere((j * 2.2 * R, side * (2 * R + 0.002), R), R, material=mat, fixed=True))
     s = O.bodies[b].state
     K = 4 / 3 * mat.young / (1 - mat.poisson ** 2) / 2 * math.sqrt(R)
     s.pos = (0, 0, R - (s.mass * g / K) ** (2 / 3))
@@ -371,7 +371,7 @@ def case_roll_with_spectators(p):
     potential = []
     O.engines = O.engines + [PyRunner(iterPeriod=50, command="_count()")]
     import builtins
-    builtins._count = lambda: potential.append(len(O.bodies[b].intrs()) - sum(1 for i in O.bodies[b].intrs() if i.isReal))
+    builtins._count = lambda: potential.append(sum(1 for i in O.interactions.all(onlyReal=False) if b in (i.id1, i.id2) and not i.isReal))
     O.run(int(p["duration"] / O.dt), True)
     return dict(t=[r[0] for r in series], x=[r[1] for r in series], v=[r[2] for r in series],
                 w=[r[3] for r in series], potential=max(potential))
