@@ -93,7 +93,8 @@ class Mesh:
     def normals(self) -> np.ndarray:
         a, b, c = self.triangles[:, 0], self.triangles[:, 1], self.triangles[:, 2]
         n = np.cross(b - a, c - a)
-        return n / np.linalg.norm(n, axis=1)[:, None]
+        with np.errstate(invalid="ignore", divide="ignore"):  # a degenerate triangle: NaN, refused on reading
+            return n / np.linalg.norm(n, axis=1)[:, None]
 
     def select(self, prefix: str) -> "Mesh":
         m = np.char.startswith(self.parts.astype(str), prefix)

@@ -127,7 +127,8 @@ def batch_args(args: argparse.Namespace) -> argparse.Namespace:
     from yade.params import table
     for k in defaults:
         setattr(args, k, getattr(table, k))
-    if "out=" not in O.tags.get("params", ""):
+    given = O.tags["params"].split(",") if "params" in O.tags.keys() else []
+    if not any(p.startswith("out=") for p in given):
         # No out column: each line its own folder, named by its description (given or made up by
         # yade-batch from the line's values), so lines never share or skip each other's results.
         safe = "".join(c if c.isalnum() or c in "._-" else "_" for c in O.tags["description"])

@@ -142,10 +142,13 @@ def test_shipped_meshes_run_in_their_mode(tmp_path, mode):
             "--vtk-interval", "0", "--no-states", "--quiet", "--baffles", "4", "--baffle-ratio", "0.5"]
     if mode == "capped":
         args.append("--end-walls")
-    p = run_yade_script(SCRIPT, *args, "--out", str(out), "--mesh", str(REPO / "meshes" / mode / "drum_R200_L60_nb4_lb0.500.stl"))
+    mesh = REPO / "meshes" / mode / "drum_R200_L60_nb4_lb0.500.stl"
+    p = run_yade_script(SCRIPT, *args, "--out", str(out), "--mesh", str(mesh))
     assert p.returncode == 0, p.stderr[-3000:]
     summary = json.loads((out / "summary.json").read_text())
-    assert summary["facets"] > 700 and summary["particles"] == 150
+    from drummix.geometry import read_stl
+    assert summary["facets"] == len(read_stl(mesh)) and summary["particles"] == 150
+    assert summary["final_lacey"] == summary["final_lacey"]  # a number: the run recorded its indices
 
 
 def test_mesh_file_that_does_not_parse_is_refused(tmp_path):
