@@ -305,8 +305,21 @@ bool Law2_ScGeom_CohHertzMindlinPhys_CohHertzMindlin::contact(ScGeom* g, CohHert
 	if (scene->trackEnergy) {
 		scene->energy->add(k::hertzElasticEnergy(K, delta) + k::tangentialElasticEnergy(xi, ks), "elastPotential", elastPotIx, /*reset*/ true);
 		if (kCoh > 0) scene->energy->add(k::cohesionEnergy(area_, pair, kCoh, delta), "cohesionPotential", cohPotIx, /*reset*/ true);
-		scene->energy->add(fn.damping * deltaDot * dt, "normDampDissip", normDampIx, false);
-		scene->energy->add(ft.dampingPower * dt, "tangDampDissip", tangDampIx, false);
+		// A damping force computed from the velocity at t - dt/2 does its work over the step at the
+		// mean of that velocity and the next (leapfrog): the part from the next velocity is booked one
+		// step later, when it is known (second order in dt instead of first).
+		Real normalLate = 0, shearLate = 0;
+		if (p->lastEnergyIter == scene->iter - 1) {
+			normalLate = Real(0.5) * p->lastDampingForce * (deltaDot - p->lastDeltaDot) * dt;
+			shearLate  = Real(0.5) * p->lastShearDamping.dot(vt - p->lastShearVel) * dt;
+		}
+		p->lastDampingForce = fn.damping;
+		p->lastDeltaDot     = deltaDot;
+		p->lastShearDamping = ft.sliding ? Vector3r::Zero() : Vector3r(ct * vt);
+		p->lastShearVel     = vt;
+		p->lastEnergyIter   = scene->iter;
+		scene->energy->add(fn.damping * deltaDot * dt + normalLate, "normDampDissip", normDampIx, false);
+		scene->energy->add(ft.dampingPower * dt + shearLate, "tangDampDissip", tangDampIx, false);
 		scene->energy->add(ft.slipWork, "frictionDissip", frictionIx, false);
 		// The spring's energy changes with S_t at fixed xi too: no force does that work.
 		scene->energy->add(-Real(0.5) * (ks - ksOld) * xiOld2, "shearStiffnessWork", shearStiffIx, false);

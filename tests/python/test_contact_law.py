@@ -243,6 +243,29 @@ def test_energy_ledger_closes(yade_case, mode, tol):
     assert b[names[mode]] > 0.5 * booked  # and by the term that should
 
 
+def _ledger_residual(r):
+    a, b = r["first"], r["last"]
+    lost = _mechanical(a) - _mechanical(b)
+    return (_dissipated(b) - _dissipated(a) - lost) / a["kinetic_exact"], lost / a["kinetic_exact"]
+
+
+def test_cohesive_rolling_bounce_ledger_closes_at_second_order(yade_case):
+    """A spinning sphere thrown at a cohesive facet (impact, sticking, sliding, rolling to rest):
+    the booked terms (damping, friction, rolling, shearStiffnessWork) account for every joule of
+    mechanical energy lost. Damping is booked at the step's mean velocity and rolling at its mean
+    spin, so the residual is the leapfrog's O(dt^2): it must fall at least 3x when dt halves
+    (4x for second order; a first-order booking, as before, gives 2x), and stay below
+    RESIDUAL_AT_0_01 of the input at dt = 0.01 T_R (measured: see the constant)."""
+    res = {}
+    for f in (0.02, 0.01):
+        r = yade_case("contact_cases", "energy", mode="cohesive_rolling", duration=0.3, dt_fraction=f)
+        res[f], lost = _ledger_residual(r)
+        assert r["last"]["kinetic_exact"] < 1e-6 * r["first"]["kinetic_exact"]  # it came to rest
+        assert r["last"]["rollingDissip"] > 0 and r["last"]["normDampDissip"] > 0
+    assert abs(res[0.01]) < RESIDUAL_AT_0_01, res
+    assert abs(res[0.02]) > 3 * abs(res[0.01]), res
+
+
 def test_cohesive_well_conserves_energy_without_damping(yade_case):
     """With e = 1 (no damping) a touching cohesive pair oscillates in the well of
     K d^3/2 - C d: kinetic (on-step velocities) + elastic + cohesion potential stays constant

@@ -160,24 +160,33 @@ def test_mesh_file_that_does_not_parse_is_refused(tmp_path):
     assert not out.exists()
 
 
+def yade_batch(tmp_path, columns: list[str], rows: list[list]) -> subprocess.CompletedProcess:
+    """Write a yade-batch table (values as Python literals) and run run_drum.py over it, one job
+    at a time, in tmp_path; its logs go to tmp_path (else next to the script, in the tree)."""
+    table = tmp_path / "cases.table"
+    table.write_text("\n".join([" ".join(columns), *(" ".join(repr(v) for v in r) for r in rows)]) + "\n")
+    env = dict(os.environ, OMP_NUM_THREADS="1")
+    return subprocess.run([str(REPO / "bin" / "yade-batch"), "-j", "1", "--disable-pynotify", "--log", str(tmp_path / "@.log"),
+                           str(table), str(SCRIPT)],
+                          capture_output=True, text=True, timeout=600, cwd=tmp_path, env=env, stdin=subprocess.DEVNULL)
+
+
+class Word(str):
+    """A table cell written as is (a description), not as a Python literal."""
+    def __repr__(self) -> str:
+        return str(self)
+
+
 def test_yade_batch_runs_the_main_job_from_a_table(tmp_path):
     """yade-batch passes no script arguments: every setting is a table column."""
     tiny = dict(radius=0.05, length=0.03, particles=100, rpm=20.0, duration=0.3, record_interval=0.1,
                 snapshot_interval=0.3, vtk_interval=0.0, quiet=True, no_states=True)
-    cols = ["description", "cohesion", "baffle_ratio", "out", *tiny]
-    lines = [" ".join(cols)]
-    for case, k, ratio in (("k0", 0.0, 0.0), ("k1500", 1500.0, 0.5)):
-        lines.append(" ".join([case, repr(k), repr(ratio), repr(str(tmp_path / case)), *(repr(v) for v in tiny.values())]))
-    table = tmp_path / "cases.table"
-    table.write_text("\n".join(lines) + "\n")
-    env = dict(os.environ, OMP_NUM_THREADS="1")
-    # --log: yade-batch would otherwise write each job's log next to the script, in the source tree.
-    p = subprocess.run([str(REPO / "bin" / "yade-batch"), "-j", "1", "--disable-pynotify", "--log", str(tmp_path / "@.log"),
-                        str(table), str(SCRIPT)],
-                       capture_output=True, text=True, timeout=600, cwd=tmp_path, env=env, stdin=subprocess.DEVNULL)
+    cases = (("k0", 0.0, 0.0), ("k1500", 1500.0, 0.5))
+    p = yade_batch(tmp_path, ["description", "cohesion", "baffle_ratio", "out", *tiny],
+                   [[Word(case), k, ratio, str(tmp_path / case), *tiny.values()] for case, k, ratio in cases])
     logs = "".join(f.read_text()[-2000:] for f in tmp_path.glob("*.log"))
     assert p.returncode == 0, (p.stdout[-3000:], logs)
-    for case, k, ratio in (("k0", 0.0, 0.0), ("k1500", 1500.0, 0.5)):
+    for case, k, ratio in cases:
         params = json.loads((tmp_path / case / "params.json").read_text())
         assert params["parameters"]["cohesion"] == k and params["parameters"]["baffle_ratio"] == ratio
         assert params["parameters"]["particles"] == 100
@@ -189,17 +198,10 @@ def test_yade_batch_table_without_out_column_gives_each_line_its_folder(tmp_path
     folder (where the second line would find the first one's summary and return at once)."""
     tiny = dict(radius=0.05, length=0.03, particles=60, rpm=20.0, duration=0.2, record_interval=0.1,
                 snapshot_interval=0.2, vtk_interval=0.0, quiet=True, no_states=True)
-    lines = [" ".join(["description", "cohesion", *tiny])]
-    for case, k in (("first", 0.0), ("second", 1500.0)):
-        lines.append(" ".join([case, repr(k), *(repr(v) for v in tiny.values())]))
-    table = tmp_path / "cases.table"
-    table.write_text("\n".join(lines) + "\n")
-    env = dict(os.environ, OMP_NUM_THREADS="1")
-    p = subprocess.run([str(REPO / "bin" / "yade-batch"), "-j", "1", "--disable-pynotify", "--log", str(tmp_path / "@.log"),
-                        str(table), str(SCRIPT)],
-                       capture_output=True, text=True, timeout=600, cwd=tmp_path, env=env, stdin=subprocess.DEVNULL)
+    cases = (("first", 0.0), ("second", 1500.0))
+    p = yade_batch(tmp_path, ["description", "cohesion", *tiny], [[Word(case), k, *tiny.values()] for case, k in cases])
     assert p.returncode == 0, p.stdout[-3000:]
-    for case, k in (("first", 0.0), ("second", 1500.0)):
+    for case, k in cases:
         params = json.loads((tmp_path / "out" / case / "params.json").read_text())
         assert params["parameters"]["cohesion"] == k
         assert (tmp_path / "out" / case / "summary.json").exists()
