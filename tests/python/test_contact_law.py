@@ -243,6 +243,9 @@ def test_energy_ledger_closes(yade_case, mode, tol):
     assert b[names[mode]] > 0.5 * booked  # and by the term that should
 
 
+RESIDUAL_AT_0_01 = 1e-3  # of the input kinetic energy, at dt = 0.01 T_R
+
+
 def _ledger_residual(r):
     a, b = r["first"], r["last"]
     lost = _mechanical(a) - _mechanical(b)
