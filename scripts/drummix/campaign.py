@@ -1,9 +1,9 @@
 """Parametric campaigns: cohesion x baffle-length (x count, rpm, repeats) sweeps through
 ``bin/yade-batch``, resumable, aggregated into results/.
 
-    python3 -m drummix.campaign run SWEEP.toml --dir DIR [-j JOBS]    # (re)start; skips finished
-    python3 -m drummix.campaign status --dir DIR                      # done / running / left
-    python3 -m drummix.campaign aggregate --dir DIR --results results # summary.csv and figures
+    bin/drummix campaign run SWEEP.toml --dir DIR [-j JOBS]    # (re)start; skips finished
+    bin/drummix campaign status --dir DIR                      # done / running / left
+    bin/drummix campaign aggregate --dir DIR --results results # summary.csv and figures
 
 A sweep file is TOML with these keys (all optional; defaults: the paper's sweep)::
 
@@ -296,7 +296,7 @@ def figures(sweep: Sweep, root: Path, results: Path, rows: list[dict]) -> None:
 
 
 def main(argv: list[str] | None = None) -> int:
-    ap = argparse.ArgumentParser(prog="python3 -m drummix.campaign", description=__doc__.split("\n\n")[0])
+    ap = argparse.ArgumentParser(prog="drummix campaign", description=__doc__.split("\n\n")[0])
     sub = ap.add_subparsers(dest="cmd", required=True)
     r = sub.add_parser("run", help="run (or resume) a campaign")
     r.add_argument("sweep", nargs="?", default=None, help="sweep file (TOML); default: the paper's sweep")

@@ -90,7 +90,7 @@ def recompute(run_dir: Path, settings: IndexSettings, threshold: float, into: Pa
 
 
 def main(argv: list[str] | None = None) -> int:
-    ap = argparse.ArgumentParser(prog="python3 -m drummix.postprocess", description="Recompute a run's indices from its saved states.")
+    ap = argparse.ArgumentParser(prog="drummix postprocess", description="Recompute a run's indices from its saved states.")
     ap.add_argument("run", type=Path, help="output folder of a drum run (holds params.json and states/)")
     ap.add_argument("--cell-size", type=float, default=None, help="grid cell size [m] (default: the run's)")
     ap.add_argument("--n-min", type=int, default=None, help="minimum particles per cell [-] (default: the run's)")

@@ -7,8 +7,8 @@ particles leave the drum has failed. Jobs run ``--jobs`` at a time (one thread e
 its own folder under ``--dir``; finished cases are skipped on a re-run. ``report`` writes a
 Markdown table (and the cases' light JSON) under ``--results``.
 
-    python3 -m drummix.timestep run --dir /tmp/timestep [--jobs 2] [--particles 2750 --length 0.03]
-    python3 -m drummix.timestep report --dir /tmp/timestep --results results
+    bin/drummix timestep run --dir /tmp/timestep [--jobs 2] [--particles 2750 --length 0.03]
+    bin/drummix timestep report --dir /tmp/timestep --results results
 """
 from __future__ import annotations
 

@@ -195,3 +195,23 @@ def test_every_shipped_mesh_loads_in_its_run_mode_and_is_refused_in_the_other():
         assert {"cap0", "cap1"} <= set(m.parts)
         with pytest.raises(ParameterError, match="meshes/periodic"):
             load_mesh(str(p), g, periodic=True)
+
+
+def test_measured_time_step_limits_are_enforced():
+    """results/timestep.md: stable to 0.3 T_R for k <= 1500 J/m^3, to 0.2 T_R above (0.25 failed at
+    4500 with the relative model); the default dt of the paper preset is within them."""
+    from drummix.presets import paper_preset
+    from drummix.scene import check_time_step, dt_limit_fraction, time_step
+    assert dt_limit_fraction(0.0) == dt_limit_fraction(1500.0) == 0.3
+    assert dt_limit_fraction(4500.0) == dt_limit_fraction(9000.0) == 0.2
+    for k in (0.0, 1500.0, 4500.0):
+        p = paper_preset(cohesion=k)
+        check_time_step(p, time_step(p))  # the default passes
+    p = paper_preset(cohesion=4500.0)
+    t_r = p.particle.rayleigh_time(0.5 * p.particle_diameter)
+    with pytest.raises(ParameterError, match=r"dt=.*0\.2 Rayleigh times, the stable limit measured for cohesion k = 4500"):
+        check_time_step(p, 0.25 * t_r)
+    check_time_step(p, 0.25 * t_r, measured_limit=False)  # a time-step study may go beyond it
+    with pytest.raises(ParameterError, match="hard limit"):
+        check_time_step(p, 0.31 * t_r, measured_limit=False)
+    check_time_step(paper_preset(cohesion=1500.0), 0.3 * t_r)

@@ -109,7 +109,11 @@ def test_main_job_writes_every_output(tmp_path):
 
 @pytest.mark.parametrize("args,name", [(["--baffle-ratio", "1.0"], "baffle_ratio"), (["--rpm", "0"], "rpm"),
                                        (["--baffles", "-2"], "baffle_count"), (["--particles", "100000"], "n_particles"),
-                                       (["--dt-fraction", "0.9"], "dt_fraction")])
+                                       (["--dt-fraction", "0.9"], "dt_fraction"),
+                                       # beyond the limit measured for k = 4500 (results/timestep.md), named with it
+                                       (["--dt-fraction", "0.25"], "limit measured for cohesion k = 4500"),
+                                       (["--duration", "inf"], "not a finite number"), (["--cell-size", "0"], "cell_size"),
+                                       (["--wall-cohesion", "nan"], "not a finite number")])
 def test_bad_parameters_stop_before_running(tmp_path, args, name):
     out = tmp_path / "bad"
     p = run_yade_script(SCRIPT, *TINY, "--out", str(out), *args)
