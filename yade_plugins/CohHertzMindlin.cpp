@@ -374,22 +374,17 @@ void Law2_ScGeom_CohHertzMindlinPhys_CohHertzMindlin::finishStep(Scene* s)
 	if (s->trackEnergy) s->energy->add(-work, "rollingDissip", rollingIx, false);
 }
 
-namespace {
-	// The cohesive laws of every interaction loop of the scene.
-	template <class F> void forEachLaw(Scene* scene, F f)
-	{
-		for (const auto& e : scene->engines) {
-			const auto* loop = dynamic_cast<const InteractionLoop*>(e.get());
-			if (!loop || e->dead) continue;
-			for (const auto& functor : loop->lawDispatcher->functors)
-				if (auto* law = dynamic_cast<Law2_ScGeom_CohHertzMindlinPhys_CohHertzMindlin*>(functor.get())) f(*law);
-		}
-	}
+void Law2_ScGeom_CohHertzMindlinPhys_CohHertzMindlin::finishSteps(Scene* scene, const LawDispatcher& laws)
+{
+	for (const auto& functor : laws.functors)
+		if (auto* law = dynamic_cast<Law2_ScGeom_CohHertzMindlinPhys_CohHertzMindlin*>(functor.get())) law->finishStep(scene);
 }
 
 void BoundedRollingFriction::action()
 {
-	forEachLaw(scene, [this](Law2_ScGeom_CohHertzMindlinPhys_CohHertzMindlin& law) { law.finishStep(scene); });
+	for (const auto& e : scene->engines)
+		if (const auto* loop = dynamic_cast<const InteractionLoop*>(e.get()); loop && !e->dead)
+			Law2_ScGeom_CohHertzMindlinPhys_CohHertzMindlin::finishSteps(scene, *loop->lawDispatcher);
 }
 
 } // namespace yade

@@ -139,6 +139,8 @@ public:
 	// kernels/rolling_friction.hpp): called by VerletInteractionLoop at the end of its step and by
 	// BoundedRollingFriction; a second call in the same step does nothing.
 	void finishStep(Scene* scene);
+	// finishStep() of every law of this class among a loop's law functors.
+	static void finishSteps(Scene* scene, const LawDispatcher& laws);
 	void postLoad(Law2_ScGeom_CohHertzMindlinPhys_CohHertzMindlin&);
 	FUNCTOR2D(ScGeom, CohHertzMindlinPhys);
 	drummix::kernels::AreaLaw area_ = drummix::kernels::AreaLaw::EdemV1;

@@ -126,10 +126,13 @@ bool FacetPatches::owns(const Scene* scene, Body::id_t facet, const Vector3r& ce
 		const Facet*            nf = facetOf(nb);
 		if (!nf) continue;
 		auto w = globalVertices(*nb, *nf);
-		// The neighbour's image that touches this facet (a periodic cell: across the period).
+		// The neighbour's image that touches this facet (a periodic cell: across the period). A
+		// shift of rounding size is not applied, so that this facet and the neighbour see each
+		// other's triangle with the same bits and a tie has exactly one owner.
 		const Vector3r shift = v[n.mine] - w[n.theirs];
-		for (auto& p : w)
-			p += shift;
+		if (shift.norm() > tol)
+			for (auto& p : w)
+				p += shift;
 		if ((cp.point - k::closestPointOnTriangle(cp.point, w[0], w[1], w[2]).point).norm() > tol) continue;
 		const Real other = (centre - k::closestPointOnTriangle(centre, w[0], w[1], w[2]).point).norm();
 		if (k::yieldsTo(distance, facet, other, n.id)) return false;

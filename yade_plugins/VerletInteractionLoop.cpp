@@ -480,11 +480,7 @@ void VerletInteractionLoop::addThreadForces(int threads, int first)
 }
 
 // The laws' per-body terms that need every contact of the step (rolling friction).
-void VerletInteractionLoop::finishLaws()
-{
-	for (const auto& f : lawDispatcher->functors)
-		if (auto* law = dynamic_cast<Law2_ScGeom_CohHertzMindlinPhys_CohHertzMindlin*>(f.get())) law->finishStep(scene);
-}
+void VerletInteractionLoop::finishLaws() { Law2_ScGeom_CohHertzMindlinPhys_CohHertzMindlin::finishSteps(scene, *lawDispatcher); }
 
 // One interaction, exactly as InteractionLoop::action treats it.
 void VerletInteractionLoop::visit(const shared_ptr<Interaction>& I, const Matrix3r& cellHsize)

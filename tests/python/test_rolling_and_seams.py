@@ -82,10 +82,10 @@ def test_rolling_does_not_depend_on_verlet_dist(yade_case, model):
 def test_resting_cohesive_bed_settles_and_rolling_does_no_positive_work(yade_case, model):
     """300 spheres with the paper's cohesion (k = 4500 J/m^3) and mu_r = 0.01 on a seamed facet
     floor at the default dt = 0.2 T_R: after 1 s the mean kinetic energy per particle stays
-    below 1e-15 J (1e-9 of m g d, a speed of ~1e-5 m/s; the old per-contact cap left the standard
-    model at 5e-11 J; measured now: ~1e-35 J, the bed is still), and the rolling torques do no
+    below 1e-15 J (1e-9 of m g d, a speed of ~1e-5 m/s; issue 17 reports 5e-11 J with the old
+    per-contact cap; measured now: ~1e-35 J, the bed is still), and the rolling torques do no
     net positive work over the last 0.3 s beyond rounding (1e-12 of the bed's n m g d; measured
-    5e-22 J, against ~1e-9 J pumped in by the old cap)."""
+    5e-22 J with the standard model)."""
     r = yade_case("contact_cases", "resting_bed", model=model, k=4500.0, n=300, dt_fraction=0.2, settle=0.7, rest=0.3,
                   window=0.3)
     assert r["n"] == 300
