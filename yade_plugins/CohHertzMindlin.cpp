@@ -217,7 +217,7 @@ bool Law2_ScGeom_CohHertzMindlinPhys_CohHertzMindlin::contact(ScGeom* g, CohHert
 	if (b.frame) k::rotateWithFrame(xi, *b.frame);
 	else
 		g->rotate(xi);
-	const Real     xiOld2  = xi.squaredNorm();
+	const Vector3r xiOld   = xi;
 	const Vector3r dxi     = g->shearIncrement();
 	const Vector3r vt      = dxi / dt;
 	const Real     ct      = k::dampingCoefficient(beta, ks, mstar);
@@ -320,9 +320,11 @@ bool Law2_ScGeom_CohHertzMindlinPhys_CohHertzMindlin::contact(ScGeom* g, CohHert
 		p->lastEnergyIter   = scene->iter;
 		scene->energy->add(fn.damping * deltaDot * dt + normalLate, "normDampDissip", normDampIx, false);
 		scene->energy->add(ft.dampingPower * dt + shearLate, "tangDampDissip", tangDampIx, false);
-		scene->energy->add(ft.slipWork, "frictionDissip", frictionIx, false);
-		// The spring's energy changes with S_t at fixed xi too: no force does that work.
-		scene->energy->add(-Real(0.5) * (ks - ksOld) * xiOld2, "shearStiffnessWork", shearStiffIx, false);
+		// Slip and the spring's change with S_t at fixed xi, split as the leapfrog applies the
+		// forces (second order; the slip at the step's own force alone is first order).
+		const auto tw = k::tangentialWorkSplit(xiOld, xi, dxi, ksOld, ks);
+		scene->energy->add(tw.slip, "frictionDissip", frictionIx, false);
+		scene->energy->add(tw.stiffness, "shearStiffnessWork", shearStiffIx, false);
 	}
 	return true;
 }

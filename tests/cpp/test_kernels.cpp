@@ -147,7 +147,6 @@ TEST(Tangential, StickAddsSpringAndDamping)
 	EXPECT_TRUE(xi.isApprox(Vec(1e-6, 2e-7, 0), kRound));
 	EXPECT_TRUE(r.force.isApprox(-100.0 * Vec(1e-6, 2e-7, 0) - 0.5 * vt, kRound));
 	EXPECT_REL(r.dampingPower, 0.5 * 1e-4, kRound);
-	EXPECT_EQ(r.slipWork, 0.0);
 }
 
 TEST(Tangential, CoulombLimitRescalesSpring)
@@ -160,9 +159,28 @@ TEST(Tangential, CoulombLimitRescalesSpring)
 	EXPECT_REL(r.force.norm(), mu_Fn, kRound);
 	EXPECT_TRUE(r.force.normalized().isApprox(-dxi.normalized(), kRound));
 	EXPECT_REL(St * xi.norm(), mu_Fn, kRound);
-	// Work of the limit force over the slipped part of the increment.
-	EXPECT_REL(r.slipWork, mu_Fn * (dxi.norm() - mu_Fn / St), kRound);
 	EXPECT_EQ(r.dampingPower, 0.0);
+	// From a relaxed spring the slipped part of the increment is |dxi| - mu_Fn/St; the trapezoid
+	// gives it half the limit force (the previous step's force, zero, carries the other half).
+	const auto w = k::tangentialWorkSplit(Vec(0, 0, 0), xi, dxi, St, St);
+	EXPECT_REL(w.slip, 0.5 * mu_Fn * (dxi.norm() - mu_Fn / St), kRound);
+	EXPECT_EQ(w.stiffness, 0.0);
+}
+
+TEST(Tangential, WorkSplitClosesTheSpringEnergyExactly)
+{
+	// Any step: spring energy change = trapezoid work on dxi - slip - stiffness term, to rounding.
+	const Vec    x0(2e-6, -1e-6, 0), dxi(5e-6, 3e-6, 0);
+	const double S0 = 150, S1 = 180, lim = 4e-4;
+	Vec          x1 = x0;
+	const auto   r  = k::mindlinTangential(x1, dxi, Vec(0, 0, 0), S1, 0.0, lim);
+	ASSERT_TRUE(r.sliding); // the case that matters: spring rescaled, stiffness changed
+	const auto   w     = k::tangentialWorkSplit(x0, x1, dxi, S0, S1);
+	const double dE    = k::tangentialElasticEnergy(x1, S1) - k::tangentialElasticEnergy(x0, S0);
+	const double trapW = 0.5 * (S0 * x0 + S1 * x1).dot(dxi);
+	EXPECT_NEAR(dE, trapW - w.slip - w.stiffness, 1e-12 * trapW);
+	EXPECT_GT(w.slip, 0.0);
+	EXPECT_REL(w.stiffness, -0.5 * (S1 - S0) * x0.dot(x1), kRound);
 }
 
 TEST(Rolling, LimitIsMuRTimesNormalForceTimesArm)

@@ -222,52 +222,60 @@ def _dissipated(e):
 
 
 def _mechanical(e):
-    """Kinetic (from the bodies' own velocities) + elastic + cohesive potential + gravity's share."""
+    """Kinetic at the half step + elastic + cohesive potential + gravity's potential at the step's
+    mid-point: the ledger whose change is exactly the forces' work at the step-mean velocity."""
+    return e["kinetic_half"] + e.get("elastPotential", 0.0) + e.get("cohesionPotential", 0.0) + e.get("grav_half", 0.0)
+
+
+def _mechanical_on_step(e):
+    """Kinetic at the step (mean of the half-step velocities) + potentials at the step."""
     return e["kinetic_exact"] + e.get("elastPotential", 0.0) + e.get("cohesionPotential", 0.0) + e.get("gravWork", 0.0)
 
 
-@pytest.mark.parametrize("mode,tol", [("normal", 2e-4), ("friction", 5e-4), ("rolling", 1e-6)])
+@pytest.mark.parametrize("mode,tol", [("normal", 2e-4), ("friction", 5e-4), ("rolling", 1e-8)])
 def test_energy_ledger_closes(yade_case, mode, tol):
     """Every joule of mechanical energy lost must appear in the law's dissipation terms:
     mechanical(first) - mechanical(last) = dissipated(last) - dissipated(first), to ``tol`` of
-    the initial kinetic energy at dt = 0.02 T_R. Measured: impact 6.1e-5 (damping booked at the
-    step's mean velocity: second order; 3.4e-3 before), sliding to rolling 1.1e-4 (the slip work
-    is a rectangle-rule sum), rolling to rest with rolling friction 1.8e-9 (the rolling torque's
-    exact share of the leapfrog's kinetic energy change)."""
+    the initial kinetic energy at dt = 0.02 T_R. Measured: impact 6.1e-5 and sliding to rolling
+    2.1e-4 (both end in motion: what is left is the leapfrog's conservative error and the last
+    step's not yet booked half), rolling to rest with rolling friction 3.5e-10 (the rolling
+    torque's exact share of the leapfrog's kinetic energy change)."""
     r = yade_case("contact_cases", "energy", mode=mode, duration={"normal": 0.01, "friction": 0.1, "rolling": 0.3}[mode])
     a, b = r["first"], r["last"]
     lost = _mechanical(a) - _mechanical(b)
     booked = _dissipated(b) - _dissipated(a)
-    assert lost > 0.2 * a["kinetic_exact"]  # something really was dissipated (sliding to rolling: 2/7)
-    assert booked == pytest.approx(lost, abs=tol * a["kinetic_exact"])
+    assert lost > 0.2 * a["kinetic_half"]  # something really was dissipated (sliding to rolling: 2/7)
+    assert booked == pytest.approx(lost, abs=tol * a["kinetic_half"])
     names = {"normal": "normDampDissip", "friction": "frictionDissip", "rolling": "rollingDissip"}
     assert b[names[mode]] > 0.5 * booked  # and by the term that should
 
 
-RESIDUAL_AT_0_01 = 2e-4  # of the input kinetic energy at dt = 0.01 T_R; measured 8.3e-5 (1.7e-4 at 0.02)
+# Of the input kinetic energy, for a bounce that ends at rest. Measured 5.2e-6 (dt = 0.02 T_R),
+# 4.2e-6 (0.01), 1.4e-6 (0.005), 1.1e-6 (0.0025): not first order in dt any more (the sliding
+# and spring terms are split as the leapfrog applies the forces), and not yet 1e-6.
+COHESIVE_BOUNCE_RESIDUAL = 1e-5
 
 
 def _ledger_residual(r):
     a, b = r["first"], r["last"]
     lost = _mechanical(a) - _mechanical(b)
-    return (_dissipated(b) - _dissipated(a) - lost) / a["kinetic_exact"], lost / a["kinetic_exact"]
+    return (_dissipated(b) - _dissipated(a) - lost) / a["kinetic_half"], lost / a["kinetic_half"]
 
 
-def test_cohesive_rolling_bounce_ledger_closes_at_second_order(yade_case):
-    """A spinning sphere thrown at a cohesive facet (impact, sticking, sliding, rolling to rest):
-    the booked terms (damping, friction, rolling, shearStiffnessWork) account for the mechanical
-    energy lost to RESIDUAL_AT_0_01 of the input at dt = 0.01 T_R (measured 8.3e-5; 3.5e-3 at
-    0.02 T_R before damping was booked at the step's mean velocity and rolling at its mean
-    spin). What is left is first order in dt (1.7e-4 at 0.02 T_R): it must fall at least 1.5x
-    when dt halves."""
-    res = {}
+def test_cohesive_rolling_bounce_ledger_closes(yade_case):
+    """A spinning sphere thrown at a cohesive facet (impact, sticking, rolling to rest): the
+    booked terms (damping, friction, rolling, shearStiffnessWork) account for the mechanical
+    energy lost to COHESIVE_BOUNCE_RESIDUAL of the input at dt = 0.02 and 0.01 T_R. Before the
+    tangential work was split by the trapezoid (and the test compared an on-step kinetic energy
+    with half-step bookings) it was 1.7e-4 and 8.3e-5; without the shearStiffnessWork term it
+    would be 1e-2."""
     for f in (0.02, 0.01):
         r = yade_case("contact_cases", "energy", mode="cohesive_rolling", duration=0.3, dt_fraction=f)
-        res[f], lost = _ledger_residual(r)
-        assert r["last"]["kinetic_exact"] < 1e-6 * r["first"]["kinetic_exact"]  # it came to rest
-        assert r["last"]["rollingDissip"] > 0 and r["last"]["normDampDissip"] > 0
-    assert abs(res[0.01]) < RESIDUAL_AT_0_01, res
-    assert abs(res[0.02]) > 1.5 * abs(res[0.01]), res
+        res, lost = _ledger_residual(r)
+        assert r["last"]["kinetic_half"] < 1e-6 * r["first"]["kinetic_half"]  # it came to rest
+        assert r["last"]["rollingDissip"] > 0 and r["last"]["normDampDissip"] > 0 and r["last"]["shearStiffnessWork"] < 0
+        assert lost > 1.0  # the cohesive well holds more than the input
+        assert abs(res) < COHESIVE_BOUNCE_RESIDUAL, (f, res)
 
 
 def test_cohesive_well_conserves_energy_without_damping(yade_case):
@@ -275,7 +283,7 @@ def test_cohesive_well_conserves_energy_without_damping(yade_case):
     K d^3/2 - C d: kinetic (on-step velocities) + elastic + cohesion potential stays constant
     to 0.5 % of the kinetic swing (leapfrog's bounded energy error at dt = 0.02 T_R)."""
     r = yade_case("contact_cases", "energy", mode="cohesion", duration=0.05, dt_fraction=0.02)
-    tot = [_mechanical(x) for x in r["series"]]
+    tot = [_mechanical_on_step(x) for x in r["series"]]
     swing = max(x["kinetic_exact"] for x in r["series"])
     assert swing > 0
     assert max(tot) - min(tot) < 0.005 * swing

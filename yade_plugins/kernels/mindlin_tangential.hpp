@@ -11,7 +11,6 @@ namespace drummix::kernels {
 template <typename Vec, typename Real> struct TangentialResult {
 	Vec  force;        // on body 2 (body 1 gets -force)   [N]
 	bool sliding;      // the Coulomb limit was reached this step
-	Real slipWork;     // energy dissipated by sliding this step (>= 0)   [J]
 	Real dampingPower; // c_t |v_t|^2, energy per time dissipated by damping (0 while sliding)   [W]
 };
 
@@ -29,20 +28,35 @@ TangentialResult<Vec, Real> mindlinTangential(Vec& xi, const Vec& dxi, const Vec
 	const Real elastic2 = St * St * xi.squaredNorm();
 	if (elastic2 > maxForce * maxForce) {
 		// Rescale the spring to the limit; no damping while sliding (LIGGGHTS).
-		const Vec  trial = xi;
 		const Real ratio = maxForce / std::sqrt(elastic2);
 		xi *= ratio;
 		r.force        = -St * xi;
 		r.sliding      = true;
-		r.slipWork     = maxForce * (trial - xi).norm();
 		r.dampingPower = Real(0);
 	} else {
 		r.force        = -St * xi - ct * vt;
 		r.sliding      = false;
-		r.slipWork     = Real(0);
 		r.dampingPower = ct * vt.squaredNorm();
 	}
 	return r;
+}
+
+// The tangential work of one step split as the leapfrog does it: the force of steps n and n+1
+// act, half each, on the displacement between them (the trapezoid; it sums to the exact kinetic
+// energy change). With the spring x0 (stiffness S0, rotated into the current plane) moved by dxi
+// to x1 (S1, after any Coulomb rescale):
+//   slip      = 1/2 (S0 x0 + S1 x1) . (x0 + dxi - x1)   energy dissipated by sliding   [J]
+//   stiffness = -1/2 (S1 - S0) x0 . x1                   energy the spring gains from S_t changing
+//                                                        at fixed displacement, booked as dissipation   [J]
+// so that 1/2 S1|x1|^2 - 1/2 S0|x0|^2 = (spring work on dxi) - slip - stiffness holds exactly.
+template <typename Real> struct TangentialWork {
+	Real slip;
+	Real stiffness;
+};
+template <typename Vec, typename Real> TangentialWork<Real> tangentialWorkSplit(const Vec& x0, const Vec& x1, const Vec& dxi, Real S0, Real S1)
+{
+	const Vec slipDisp = x0 + dxi - x1;
+	return { Real(0.5) * (S0 * x0 + S1 * x1).dot(slipDisp), -Real(0.5) * (S1 - S0) * x0.dot(x1) };
 }
 
 // Elastic energy of the tangential spring 1/2 S_t |xi|^2   [J]

@@ -224,9 +224,9 @@ def case_energy(p):
     g = 0.0 if mode in ("normal", "cohesion") else 9.81
     scene(gravity=(0, 0, -g))
     e = {"normal": 0.5, "cohesion": 1.0}.get(mode, 0.5)
-    mu_s = 0.0 if mode in ("normal", "cohesion") else 0.3
-    mu_r = 0.05 if mode in ("rolling", "cohesive_rolling") else 0.0
-    k = 4500.0 if mode in ("cohesion", "cohesive_rolling") else 0.0
+    mu_s = p.get("mu_s", 0.0 if mode in ("normal", "cohesion") else 0.3)
+    mu_r = p.get("mu_r", 0.05 if mode in ("rolling", "cohesive_rolling") else 0.0)
+    k = p.get("k", 4500.0 if mode in ("cohesion", "cohesive_rolling") else 0.0)
     mat = material(restitution=e, static_friction=mu_s, rolling_friction=mu_r, cohesion=k)
     O.materials.append(mat)
     if mode in ("normal", "cohesion"):
@@ -240,7 +240,7 @@ def case_energy(p):
         b = O.bodies.append(utils.sphere((0, 0, R + 1e-4), R, material=mat))
         s = O.bodies[b].state
         s.vel = (0.1, 0, -0.2)
-        s.angVel = (0, 10.0, 3.0)
+        s.angVel = tuple(p.get("angVel", (0, 10.0, 3.0)))
         moving = [b]
     else:
         big_facet(mat)
@@ -256,19 +256,33 @@ def case_energy(p):
 
     prev = {}
 
+    gvec = Vector3(0, 0, -g)
+
     def ledger():
-        # Leapfrog: after a step the velocities are at t + dt/2 while the potentials were taken
-        # at t; the on-step kinetic energy uses the mean of the two half-step velocities.
-        kin = 0.0
+        # Leapfrog: after step n the velocities are at n + 1/2, the positions at n + 1 and the
+        # potentials were taken at n. Two conventions:
+        # - on step (kinetic_exact): kinetic energy at the mean of the half-step velocities around
+        #   n, with gravWork (gravity's potential at x_n); its fluctuation is second order in dt
+        #   (for the conservation of an undamped oscillation);
+        # - half step (kinetic_half, grav_half): kinetic energy at n + 1/2 and gravity's potential
+        #   at the mid-point of the step, (x_n + x_n+1)/2. Its change is exactly the sum of every
+        #   force's work at the step-mean velocity, the form the law books its dissipation in: the
+        #   ledger to close (for a run from flight to rest, where the two agree).
+        kin = kin_half = grav_half = 0.0
         for i in moving:
             st = O.bodies[i].state
             v0, w0 = prev.get(i, (st.vel, st.angVel))
             v, w = (v0 + st.vel) / 2, (w0 + st.angVel) / 2
             kin += 0.5 * st.mass * v.squaredNorm() + 0.5 * sum(st.inertia[j] * w[j] ** 2 for j in range(3))
+            kin_half += scene_kinetic(st)
+            grav_half -= 0.5 * st.mass * gvec.dot(st.vel) * O.dt
             prev[i] = (Vector3(st.vel), Vector3(st.angVel))
         terms = {k_: O.energy[k_] for k_ in O.energy.keys()}
-        return dict(kinetic_exact=kin, **terms)
+        grav_half += terms.get("gravWork", 0.0)
+        return dict(kinetic_exact=kin, kinetic_half=kin_half, grav_half=grav_half, **terms)
 
+    O.step()
+    ledger()  # the first call only records the half-step velocities the on-step mean needs
     O.step()
     first = ledger()
     series = _track(1, lambda: ledger())
