@@ -48,8 +48,7 @@ void VerletInteractionLoop::compactFused()
 			outside += !current->owns(e.geom) || !current->owns(e.phys);
 		}
 	if (arena_ && outside * 8 <= fusedCount) return;
-	auto   arena = std::make_shared<drummix::Arena>();
-	size_t h     = 0;
+	auto arena = std::make_shared<drummix::Arena>();
 	for (auto& e : entries_) {
 		if (e.kind != Kind::Fused && e.kind != Kind::FusedFacet) continue;
 		const shared_ptr<Interaction>& I = snapshot_[e.at];
@@ -62,7 +61,7 @@ void VerletInteractionLoop::compactFused()
 		I->phys = p;
 		e.geom  = g.get();
 		e.phys  = p.get();
-		held_[h++] = { std::move(g), std::move(p) };
+		held_[e.at] = { std::move(g), std::move(p) };
 	}
 	arena_ = arena;
 	nCompactions++;
@@ -156,9 +155,14 @@ int VerletInteractionLoop::shiftIndex(const Vector3i& cellDist, const Matrix3r& 
 
 void VerletInteractionLoop::rebuild(bool skipFar)
 {
+	// Between collider runs most interactions keep their place in the container: their shared
+	// pointers move from the last lists instead of being copied (an atomic add on a scattered
+	// control block each, the largest cost of a rebuild), and the rest are released at the end.
+	std::vector<shared_ptr<Interaction>> lastSnapshot;
+	std::vector<std::pair<shared_ptr<IGeom>, shared_ptr<IPhys>>> lastHeld;
+	lastSnapshot.swap(snapshot_);
+	lastHeld.swap(held_);
 	entries_.clear();
-	snapshot_.clear();
-	held_.clear();
 	shifts_.clear();
 	fusedFunctors_.clear();
 	detectionFactors_.clear();
@@ -168,26 +172,32 @@ void VerletInteractionLoop::rebuild(bool skipFar)
 	const Real     sqrt3      = std::sqrt(Real(3));
 	shiftIndex(Vector3i::Zero(), cellHsize); // index 0: no shift
 	entries_.reserve(size);
-	snapshot_.reserve(size);
+	snapshot_.resize(size);
+	held_.resize(size);
+	gatherRebuildBodies();
+	const auto known = [&](Body::id_t id) { return id >= 0 && static_cast<size_t>(id) < rebuildBodies_.size() ? rebuildBodies_[id] : RebuildBody(); };
 	for (size_t i = 0; i < size; i++) {
 		const shared_ptr<Interaction>& I = (*scene->interactions)[i];
-		snapshot_.push_back(I);
+		const bool sameAsLast = i < lastSnapshot.size() && lastSnapshot[i].get() == I.get();
+		if (sameAsLast) snapshot_[i] = std::move(lastSnapshot[i]);
+		else
+			snapshot_[i] = I;
 		Entry e;
 		e.I     = I.get();
 		e.at    = static_cast<unsigned>(i);
 		e.id1   = I->getId1();
 		e.id2   = I->getId2();
 		e.shift = shiftIndex(I->cellDist, cellHsize);
-		const Vector3r&         shift2 = shifts_[e.shift].shift2;
-		const shared_ptr<Body>& b1     = Body::byId(e.id1, scene);
-		const shared_ptr<Body>& b2     = Body::byId(e.id2, scene);
-		if (fuse && I->isReal() && b1 && b2 && b1->shape && b2->shape && !b1->isClump() && !b2->isClump()) {
+		const Vector3r&   shift2 = shifts_[e.shift].shift2;
+		const RebuildBody b1     = known(e.id1);
+		const RebuildBody b2     = known(e.id2);
+		if (fuse && I->isReal() && b1.shaped && b2.shaped) {
 			const auto* ss  = exactly<const Ig2_Sphere_Sphere_ScGeom>(I->functorCache.geom.get());
 			const auto* fs  = exactly<const Ig2_Facet_Sphere_ScGeom>(I->functorCache.geom.get());
 			auto*       law = exactly<Law2_ScGeom_CohHertzMindlinPhys_CohHertzMindlin>(I->functorCache.constLaw.get());
 			// A facet contact's interaction has the facet first (swapped when it was made real);
 			// the Hertzian variant's radius factor is private to the functor: left to it.
-			const bool facetPair = fs && !fs->hertzian && exactly<Facet>(b1->shape.get()) && exactly<Sphere>(b2->shape.get());
+			const bool facetPair = fs && !fs->hertzian && b1.facet && b2.sphere;
 			if ((ss || facetPair) && law && exactly<Ip2_CohHertzMindlinMat_CohHertzMindlinMat_CohHertzMindlinPhys>(I->functorCache.phys.get())
 			    && exactly<ScGeom>(I->geom.get()) && exactly<CohHertzMindlinPhys>(I->phys.get())) {
 				e.fusedFunctors = functorsIndex({ ss, ss ? nullptr : fs, law });
@@ -195,24 +205,26 @@ void VerletInteractionLoop::rebuild(bool skipFar)
 				e.readsI        = true;
 				e.geom          = I->geom.get();
 				e.phys          = I->phys.get();
-				held_.emplace_back(I->geom, I->phys);
+				if (sameAsLast && i < lastHeld.size() && lastHeld[i].first.get() == e.geom && lastHeld[i].second.get() == e.phys)
+					held_[i] = std::move(lastHeld[i]);
+				else
+					held_[i] = { I->geom, I->phys };
 			}
-		} else if (!I->isReal() && b1 && b2 && b1->shape && b2->shape && b1->bound && b2->bound && !b1->isClump() && !b2->isClump()
-		           && I->functorCache.geomExists) {
+		} else if (!I->isReal() && b1.shaped && b2.shaped && b1.bounded && b2.bounded && I->functorCache.geomExists) {
 			bool swap = false;
 			if (!I->functorCache.geom) { // resolved as InteractionLoop would on the first visit
-				I->functorCache.geom = geomDispatcher->getFunctor2D(b1->shape, b2->shape, swap);
+				I->functorCache.geom = geomDispatcher->getFunctor2D(Body::byId(e.id1, scene)->shape, Body::byId(e.id2, scene)->shape, swap);
 				if (!I->functorCache.geom) I->functorCache.geomExists = false;
 			}
 			const auto* ss = swap ? nullptr : exactly<const Ig2_Sphere_Sphere_ScGeom>(I->functorCache.geom.get());
 			if (ss) {
-				const Real r1 = static_cast<const Sphere*>(b1->shape.get())->radius, r2 = static_cast<const Sphere*>(b2->shape.get())->radius;
+				const Real r1 = b1.radius, r2 = b2.radius;
 				// The functor squares factor * (r1 + r2): a negative factor (YADE scripts use -1) acts as its magnitude.
 				const Real reach = std::abs(ss->interactionDetectionFactor) * (r1 + r2);
 				if (std::none_of(detectionFactors_.begin(), detectionFactors_.end(), [ss](const auto& f) { return f.first == ss; }))
 					detectionFactors_.emplace_back(ss, ss->interactionDetectionFactor);
 				// Until the collider runs again each centre stays within sweepLength of refPos per axis.
-				const Real nearest = (b2->bound->refPos + shift2 - b1->bound->refPos).norm() - sqrt3 * (b1->bound->sweepLength + b2->bound->sweepLength);
+				const Real nearest = (b2.refPos + shift2 - b1.refPos).norm() - sqrt3 * (b1.sweepLength + b2.sweepLength);
 				if (skipFar && nearest > reach * (1 + 1e-9)) {
 					nSkipped++;
 					continue;
@@ -221,7 +233,7 @@ void VerletInteractionLoop::rebuild(bool skipFar)
 				e.reach2 = std::pow(ss->interactionDetectionFactor * (r1 + r2), 2) * (1 + 1e-12);
 				e.kind   = Kind::Candidate;
 			} else if (const auto* fs = swap ? nullptr : exactly<const Ig2_Facet_Sphere_ScGeom>(I->functorCache.geom.get());
-			           fs && exactly<Facet>(b1->shape.get()) && exactly<Sphere>(b2->shape.get())) {
+			           fs && b1.facet && b2.sphere) {
 				e.kind          = Kind::Facet; // body 1 is the facet (the functor was found without swapping)
 				e.readsI        = true;
 				e.fusedFunctors = functorsIndex({ nullptr, fs, nullptr });
@@ -232,6 +244,8 @@ void VerletInteractionLoop::rebuild(bool skipFar)
 		entries_.push_back(e);
 	}
 	if (compact) compactFused();
+	lastSnapshot.clear(); // the interactions no longer listed (erased ones, most of them) go now
+	lastHeld.clear();
 	keyScene_        = scene;
 	keyFuse_         = fuse;
 	keyColliderRuns_ = colliderRuns(*collider_);
@@ -239,6 +253,28 @@ void VerletInteractionLoop::rebuild(bool skipFar)
 	keyFunctors_     = functorCount(*this);
 	keyHSize_        = cellHsize;
 	nRebuilds++;
+}
+
+// What a rebuild reads of each body, read once per body rather than once per interaction.
+void VerletInteractionLoop::gatherRebuildBodies()
+{
+	const auto& bodies = *scene->bodies;
+	rebuildBodies_.assign(bodies.size(), RebuildBody());
+	for (size_t id = 0; id < bodies.size(); id++) {
+		const shared_ptr<Body>& b = bodies[id];
+		if (!b || !b->shape || b->isClump()) continue;
+		RebuildBody& r = rebuildBodies_[id];
+		r.shaped       = true;
+		r.facet        = exactly<Facet>(b->shape.get()) != nullptr;
+		r.sphere       = exactly<Sphere>(b->shape.get()) != nullptr;
+		// Any Sphere, as the sphere-sphere functor takes subclasses too.
+		if (const Sphere* sp = dynamic_cast<const Sphere*>(b->shape.get())) r.radius = sp->radius;
+		if (b->bound) {
+			r.bounded     = true;
+			r.refPos      = b->bound->refPos;
+			r.sweepLength = b->bound->sweepLength;
+		}
+	}
 }
 
 unsigned short VerletInteractionLoop::functorsIndex(const FusedFunctors& f)

@@ -57,7 +57,15 @@ private:
 	std::vector<Entry>         entries_;
 	std::vector<Shift>         shifts_;
 	std::vector<FusedFunctors> fusedFunctors_;
-	std::vector<std::pair<shared_ptr<IGeom>, shared_ptr<IPhys>>> held_;
+	std::vector<std::pair<shared_ptr<IGeom>, shared_ptr<IPhys>>> held_; // by container position (fused entries' only)
+	// Per body, what a rebuild reads (gathered at its start).
+	struct RebuildBody {
+		bool     shaped = false, bounded = false, sphere = false, facet = false; // shape, bound; exactly Sphere / Facet
+		Real     radius = 0, sweepLength = 0; // radius: of any Sphere
+		Vector3r refPos = Vector3r::Zero();
+	};
+	std::vector<RebuildBody> rebuildBodies_;
+	void                     gatherRebuildBodies();
 	void compactFused(); // see the compact attribute
 	std::shared_ptr<void> arena_; // the block of the last compaction (an Arena, in the .cpp)
 	// Per body, gathered once a step: what the candidates and fused contacts read.
