@@ -1,0 +1,179 @@
+#!/usr/bin/python3
+"""Whole runs side by side: drummix (`bin/drummix run`, analysis and recording as in a campaign)
+and LIGGGHTS 3.8 on the identical paper drum (5500 particles, Table 1, k = 4500 J/m^3, 4 baffles
+of L_b/R = 0.5, periodic, 10 rpm, the same STL, the same settled bed, the same dt), interleaved
+over --rounds rounds, at each thread count (ours: OpenMP threads; LIGGGHTS: MPI ranks). Not a
+test. LIGGGHTS is installed from Debian when missing (needs root), without its recommended
+paraview (which would remove the VTK packages YADE's build needs).
+
+    /usr/bin/python3 bench/bench_vs_liggghts.py [--duration 10] [--rounds 5] [--threads 1,2]
+
+Figures: particle-steps per second over the rotation (each code's own clock around its time loop:
+our run's `wall_time_rotation`, LIGGGHTS' "Loop time"), best and median over rounds, and the
+ratio ours / LIGGGHTS per round (median and best). The rotation starts from the bed our first run
+settled (its `states/state_00000.npz`), so both codes turn the same particles from the same places.
+Writes results/bench/liggghts-<threads>.json and the section of results/benchmarks.md between
+its markers.
+"""
+from __future__ import annotations
+
+import argparse
+import json
+import os
+import shutil
+import statistics
+import subprocess
+import sys
+import time
+from pathlib import Path
+
+REPO = Path(__file__).resolve().parents[1]
+sys.path.insert(0, str(REPO / "scripts"))
+import numpy as np  # noqa: E402
+
+from drummix import liggghts  # noqa: E402
+from drummix.presets import paper_preset  # noqa: E402
+from drummix.recorder import atomic_write_json, provenance  # noqa: E402
+
+MESH = REPO / "meshes" / "periodic" / "drum_R200_L60_nb4_lb0.500.stl"
+OUT = REPO / "results" / "bench"
+BEGIN, END = "<!-- bench_vs_liggghts: begin -->", "<!-- bench_vs_liggghts: end -->"
+
+
+def ensure_liggghts() -> None:
+    if liggghts.available():
+        return
+    if os.geteuid() != 0:
+        sys.exit("bench_vs_liggghts: liggghts is not installed and this is not root: "
+                 "apt-get install --no-install-recommends liggghts")
+    print("+ apt-get install --no-install-recommends liggghts", flush=True)
+    subprocess.run(["apt-get", "install", "-y", "--no-install-recommends", "liggghts"], check=True,
+                   env=dict(os.environ, DEBIAN_FRONTEND="noninteractive"))
+
+
+def run_ours(work: Path, threads: int, duration: float) -> dict:
+    out = work / "ours"
+    shutil.rmtree(out, ignore_errors=True)
+    cmd = [str(REPO / "bin" / "drummix"), "run", "--out", str(out), "--duration", str(duration), "--mesh", str(MESH),
+           "--rolling-model", "relative", "--no-resume", "--quiet", "--vtk-interval", "0"]
+    print("+", " ".join(cmd), f"(DRUMMIX_THREADS={threads})", flush=True)
+    t0 = time.time()
+    subprocess.run(cmd, check=True, env=dict(os.environ, DRUMMIX_THREADS=str(threads), OMP_NUM_THREADS=str(threads)),
+                   stdout=subprocess.DEVNULL)
+    wall = time.time() - t0
+    s = json.loads((out / "summary.json").read_text())
+    steps = int(round(duration / s["dt"]))
+    return dict(code="drummix", threads=threads, particles=s["particles"], steps=steps, dt=s["dt"],
+                rotation_seconds=s["wall_time_rotation"], process_seconds=wall,
+                psps=s["particles"] * steps / s["wall_time_rotation"], bed=str(out / "states" / "state_00000.npz"))
+
+
+def run_liggghts(work: Path, procs: int, duration: float, dt: float, bed: Path, verlet_dist: float) -> dict:
+    d = work / "liggghts"
+    shutil.rmtree(d, ignore_errors=True)
+    (d / "dumps").mkdir(parents=True)
+    preset = paper_preset(4500.0, rolling_model="relative")
+    n = liggghts.write_data(d / "bed.data", dict(np.load(bed)), preset, margin=0.05)
+    liggghts.write_ascii_stl(MESH, d / "drum.stl")
+    deck = liggghts.Deck(duration=duration, dt=dt, skin=2 * verlet_dist, record_interval=0.1)
+    liggghts.check_same_scene(preset, deck)
+    (d / "drum.in").write_text(liggghts.input_deck(preset, deck, d / "bed.data", d / "drum.stl", d / "dumps"))
+    print(f"+ liggghts -in {d / 'drum.in'} ({procs} rank{'s' if procs > 1 else ''})", flush=True)
+    t = liggghts.run(d / "drum.in", procs, log=d / "log.lammps")
+    return dict(code="liggghts", threads=procs, particles=n, atoms_at_end=t.atoms, steps=t.steps, dt=dt,
+                rotation_seconds=t.loop_seconds, process_seconds=t.wall_seconds, psps=t.particle_steps_per_second)
+
+
+def summarise(rows: list[dict]) -> dict:
+    out = {}
+    for code in ("drummix", "liggghts"):
+        v = [r["psps"] for r in rows if r["code"] == code]
+        out[code] = dict(best=max(v), median=statistics.median(v), rounds=len(v))
+    ours = [r["psps"] for r in rows if r["code"] == "drummix"]
+    theirs = [r["psps"] for r in rows if r["code"] == "liggghts"]
+    ratios = [a / b for a, b in zip(ours, theirs)]
+    out["ratio"] = dict(median=statistics.median(ratios), best_over_best=max(ours) / max(theirs), per_round=ratios)
+    return out
+
+
+def render(results: list[dict]) -> str:
+    lines = [BEGIN, "", "| threads / ranks | drummix best (median) [p-steps/s] | LIGGGHTS best (median) | ratio median (best/best) | rounds | rotation | commit |",
+             "|---|---|---|---|---|---|---|"]
+    for r in results:
+        s = r["summary"]
+        lines.append(f"| {r['threads']} | {s['drummix']['best']:.3g} ({s['drummix']['median']:.3g}) | "
+                     f"{s['liggghts']['best']:.3g} ({s['liggghts']['median']:.3g}) | {s['ratio']['median']:.2f} "
+                     f"({s['ratio']['best_over_best']:.2f}) | {s['drummix']['rounds']} | {r['duration']} s | "
+                     f"{r['provenance']['commit'][:7]}{' (dirty)' if r['provenance'].get('dirty') else ''} |")
+    lines += ["", f"Command: `{results[0]['provenance']['command']}`. Machine: {results[0]['cpu']}.", "", END]
+    return "\n".join(lines)
+
+
+def cpu_model() -> str:
+    for line in Path("/proc/cpuinfo").read_text().splitlines():
+        if line.startswith("model name"):
+            return line.split(":", 1)[1].strip()
+    return "unknown"
+
+
+def main(argv: list[str] | None = None) -> int:
+    ap = argparse.ArgumentParser(prog="bench_vs_liggghts.py", description=__doc__.split("\n\n")[0])
+    ap.add_argument("--duration", type=float, default=10.0, help="simulated rotation per run [s] (default 10)")
+    ap.add_argument("--rounds", type=int, default=5, help="interleaved rounds per thread count (default 5)")
+    ap.add_argument("--threads", default="1,2", help="comma-separated thread / rank counts (default 1,2)")
+    ap.add_argument("--work", default=str(Path(os.environ.get("DRUMMIX_CACHE", Path.home() / ".cache" / "drummix")) / "bench-liggghts"),
+                    help="folder for the runs' files (outside the repository)")
+    ap.add_argument("--no-render", action="store_true", help="do not rewrite results/benchmarks.md")
+    a = ap.parse_args(argv)
+    if not (a.duration > 0) or a.duration == float("inf"):
+        ap.error(f"--duration {a.duration} (allowed: > 0 s, finite)")
+    if a.rounds < 1:
+        ap.error(f"--rounds {a.rounds} (allowed: >= 1)")
+    try:
+        counts = [int(x) for x in a.threads.split(",") if x]
+    except ValueError:
+        ap.error(f"--threads {a.threads!r} (allowed: comma-separated positive integers)")
+    if not counts or min(counts) < 1:
+        ap.error(f"--threads {a.threads!r} (allowed: comma-separated positive integers)")
+    ensure_liggghts()
+    work = Path(a.work)
+    work.mkdir(parents=True, exist_ok=True)
+    verlet_dist = 0.25 * 0.5 * paper_preset().particle_diameter  # scene.build's verletDist
+    results = []
+    for n in counts:
+        rows: list[dict] = []
+        bed = None
+        for k in range(a.rounds):
+            order = ("ours", "liggghts") if k % 2 == 0 else ("liggghts", "ours")
+            if bed is None:
+                order = ("ours", "liggghts")  # the first round settles the bed both codes turn
+            for code in order:
+                if code == "ours":
+                    r = run_ours(work / f"t{n}", n, a.duration)
+                    if bed is None:
+                        bed = work / f"bed-t{n}.npz"
+                        shutil.copy(r["bed"], bed)
+                        dt = r["dt"]
+                else:
+                    r = run_liggghts(work / f"t{n}", n, a.duration, dt, bed, verlet_dist)
+                r["round"] = k
+                rows.append(r)
+                print(json.dumps(r), flush=True)
+        res = dict(threads=n, duration=a.duration, rows=rows, summary=summarise(rows), cpu=cpu_model(),
+                   provenance=dict(provenance([sys.argv[0], *(argv if argv is not None else sys.argv[1:])]), parameters=vars(a)))
+        atomic_write_json(OUT / f"liggghts-{n}.json", res)
+        results.append(res)
+        print(json.dumps(res["summary"]), flush=True)
+    if not a.no_render:
+        md = REPO / "results" / "benchmarks.md"
+        text = md.read_text()
+        table = render(results)
+        text = text[:text.index(BEGIN)] + table + text[text.index(END) + len(END):] if BEGIN in text else text.rstrip() + "\n\n## Whole runs against LIGGGHTS 3.8\n\n" + table + "\n"
+        tmp = md.with_suffix(".tmp")
+        tmp.write_text(text)
+        tmp.replace(md)
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())
