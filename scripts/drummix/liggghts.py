@@ -103,7 +103,7 @@ def input_deck(preset: DrumPreset, deck: Deck, data: Path, stl: Path, dump_dir: 
     if dump_dir is not None and deck.record_interval > 0:
         every = max(1, int(round(deck.record_interval / deck.dt)))
         lines.append(f"dump pos all custom {every} {dump_dir}/pos_*.txt id x y z vx vy vz")
-        lines.append("dump_modify pos sort id")
+        lines.append("dump_modify pos sort id format \"%d %.17g %.17g %.17g %.17g %.17g %.17g\"")  # full precision
     lines.append(f"run {steps}")
     return "\n".join(lines) + "\n"
 

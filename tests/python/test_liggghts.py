@@ -1,0 +1,80 @@
+"""drummix.liggghts: the LIGGGHTS deck of the paper drum, written and run (a short run of a small
+bed in the real drum mesh), and its refusals."""
+from __future__ import annotations
+
+import math
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from drummix import liggghts as L
+from drummix.presets import paper_preset
+
+REPO = Path(__file__).resolve().parents[2]
+MESH = REPO / "meshes" / "periodic" / "drum_R200_L60_nb4_lb0.500.stl"
+
+
+def small_bed(n_side: int = 6):
+    """n_side^2 x 2 spheres of the paper's size in a block at the bottom of the drum."""
+    d = 0.007
+    xs = (np.arange(n_side) - (n_side - 1) / 2) * 1.05 * d
+    x, y, z = np.meshgrid(xs, [0.015, 0.045], -0.2 + 0.02 + np.arange(n_side) * 1.05 * d, indexing="ij")
+    return dict(x=x.ravel(), y=y.ravel(), z=z.ravel())
+
+
+def test_deck_matches_the_preset(tmp_path):
+    p = paper_preset(4500.0, rolling_model="relative")
+    n = L.write_data(tmp_path / "bed.data", small_bed(), p, margin=0.05)
+    data = (tmp_path / "bed.data").read_text().splitlines()
+    assert f"{n} atoms" in data and "0 0.059999999999999998 ylo yhi" in data
+    first = data[data.index("Atoms") + 2].split()
+    assert first[1] == "1" and float(first[2]) == p.particle_diameter and float(first[3]) == p.particle.density
+    deck = L.Deck(duration=1.0, dt=1e-4, skin=0.00175)
+    text = L.input_deck(p, deck, tmp_path / "bed.data", tmp_path / "drum.stl", None)
+    assert "pair_style gran model hertz tangential history cohesion sjkr2 rolling_friction cdt" in text
+    assert f"youngsModulus peratomtype {p.particle.young:.17g}" in text  # E = 2 G (1 + nu) = 2.5e5 Pa
+    assert "cohesionEnergyDensity peratomtypepair 2 4500 4500 4500 4500" in text
+    assert "period 6" in text and "axis 0. 1. 0." in text  # 10 rpm about +y, as DrumRotationEngine
+    assert "run 10000" in text and "neighbor 0.00175 bin" in text and "dump" not in text
+    for bad, msg in ((dict(duration=math.inf), "duration"), (dict(dt=0.0), "dt"), (dict(skin=0.0), "skin")):
+        kw = dict(duration=1.0, dt=1e-4, skin=0.00175) | bad
+        with pytest.raises(ValueError, match=msg):
+            L.check_same_scene(p, L.Deck(**kw))
+    with pytest.raises(ValueError, match="periodic=False"):
+        L.check_same_scene(p.with_overrides(periodic=False), deck)
+
+
+@pytest.mark.skipif(L.available() is None, reason="liggghts not installed (scripts/test.sh installs Debian's liggghts)")
+def test_short_liggghts_run_in_the_drum_mesh(tmp_path):
+    """200 steps of a 72-sphere bed falling in the paper drum: LIGGGHTS reads our files, keeps every
+    particle in the drum, and its timing and dumps are read back; the bed falls by g t^2 / 2 at first."""
+    p = paper_preset(4500.0, rolling_model="relative")
+    bed = small_bed()
+    n = L.write_data(tmp_path / "bed.data", bed, p, margin=0.05)
+    L.write_ascii_stl(MESH, tmp_path / "drum.stl")
+    assert (tmp_path / "drum.stl").read_text().startswith("solid")
+    dt = 1e-4
+    deck = L.Deck(duration=200 * dt, dt=dt, skin=0.00175, record_interval=10 * dt)
+    (tmp_path / "dumps").mkdir()
+    (tmp_path / "drum.in").write_text(L.input_deck(p, deck, tmp_path / "bed.data", tmp_path / "drum.stl", tmp_path / "dumps"))
+    t = L.run(tmp_path / "drum.in", 1, log=tmp_path / "log.lammps", timeout=300)
+    assert t.steps == 200 and t.atoms == n == 72 and t.loop_seconds > 0 and t.particle_steps_per_second > 0
+    dumps = L.dump_times(tmp_path / "dumps", dt)
+    assert len(dumps) == 21 and dumps[0][0] == 0.0
+    first, early = L.read_dump(dumps[0][1]), L.read_dump(dumps[1][1])
+    assert np.allclose(first["z"], bed["z"])
+    # 10 steps of free fall before any contact (the block starts 13 mm above the wall): LIGGGHTS'
+    # velocity Verlet gives exactly g t^2 / 2 (YADE's leapfrog from rest: g dt^2 n(n+1)/2).
+    fall = 9.81 * (10 * dt) ** 2 / 2
+    assert np.allclose(bed["z"] - early["z"], fall, rtol=1e-6)
+    last = L.read_dump(dumps[-1][1])
+    assert np.all(np.hypot(last["x"], last["z"]) < 0.2)
+
+
+def test_failed_run_reports_liggghts_message(tmp_path):
+    if L.available() is None:
+        pytest.skip("liggghts not installed")
+    (tmp_path / "bad.in").write_text("atom_style granular\nnosuchcommand 1\n")
+    with pytest.raises(RuntimeError, match="Unknown command"):
+        L.run(tmp_path / "bad.in", 1)
