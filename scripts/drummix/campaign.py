@@ -2,6 +2,7 @@
 ``bin/yade-batch``, resumable, aggregated into results/.
 
     bin/drummix campaign run SWEEP.toml --dir DIR [-j JOBS]    # (re)start; skips finished
+    bin/drummix campaign run SWEEP.toml --dir DIR --backend slurm [--partition P] [--time-limit T]
     bin/drummix campaign status --dir DIR                      # done / running / left
     bin/drummix campaign aggregate --dir DIR --results results # summary.csv and figures
 
@@ -33,6 +34,7 @@ from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
 
+from . import slurm
 from .presets import ParameterError, check_range
 from .recorder import atomic_write_bytes, atomic_write_json, provenance, read_rows
 
@@ -127,10 +129,15 @@ def case_status(case_dir: Path) -> str:
     return "left"
 
 
+def fixed_options(sweep: Sweep) -> dict[str, Any]:
+    """run_drum.py options (by argparse dest) every case of the sweep shares."""
+    return dict(duration=sweep.max_time, stop_when_mixed=sweep.stop_when_mixed, threshold=sweep.threshold,
+                checkpoint_interval=sweep.checkpoint_interval, quiet=True, **sweep.options)
+
+
 def write_table(sweep: Sweep, cases: list[dict], root: Path) -> Path:
     """A yade-batch table of the unfinished cases (values are Python literals)."""
-    fixed = dict(duration=sweep.max_time, stop_when_mixed=sweep.stop_when_mixed, threshold=sweep.threshold,
-                 checkpoint_interval=sweep.checkpoint_interval, quiet=True, **sweep.options)
+    fixed = fixed_options(sweep)
     cols = ["description", "cohesion", "baffle_ratio", "baffles", "rpm", "seed", "out", *fixed]
     lines = [" ".join(cols)]
     for c in cases:
@@ -152,7 +159,7 @@ def status_line(sweep: Sweep, root: Path, t_start: float, done_at_start: int) ->
     return f"campaign {root}: {done} done, {started} running or interrupted, {left} left of {len(st)}; ETA {eta}"
 
 
-def run(sweep: Sweep, root: Path, jobs: int, poll: float = 30.0) -> int:
+def run(sweep: Sweep, root: Path, jobs: int, poll: float = 30.0, job_threads: int = 1) -> int:
     """Run every unfinished case through bin/yade-batch; finished ones are skipped, interrupted
     ones continue from their checkpoints."""
     root.mkdir(parents=True, exist_ok=True)
@@ -163,8 +170,8 @@ def run(sweep: Sweep, root: Path, jobs: int, poll: float = 30.0) -> int:
     if not todo:
         return 0
     table = write_table(sweep, todo, root)
-    cmd = [str(REPO / "bin" / "yade-batch"), "-j", str(jobs), "--disable-pynotify", "--log", str(root / "logs" / "@.log"),
-           str(table), str(REPO / "scripts" / "run_drum.py")]
+    cmd = [str(REPO / "bin" / "yade-batch"), "-j", str(jobs), "--job-threads", str(job_threads), "--disable-pynotify",
+           "--log", str(root / "logs" / "@.log"), str(table), str(REPO / "scripts" / "run_drum.py")]
     (root / "logs").mkdir(exist_ok=True)
     t0 = time.time()
     with open(root / "logs" / "yade-batch.out", "ab") as log:
@@ -178,6 +185,54 @@ def run(sweep: Sweep, root: Path, jobs: int, poll: float = 30.0) -> int:
         print(f"not finished: {', '.join(failed)} (logs in {root / 'logs'}; run again to resume)", file=sys.stderr)
         return 1
     return 0
+
+
+def run_slurm(sweep: Sweep, root: Path, opts: slurm.SlurmOptions, retry_failed: bool = False) -> int:
+    """Submit the unfinished cases as one SLURM job array and return (the cluster runs them).
+    Cases queued or running already, finished ones and (unless retry_failed) failed ones are
+    not submitted; interrupted ones continue from their checkpoints."""
+    opts.validate()
+    root.mkdir(parents=True, exist_ok=True)
+    atomic_write_json(root / "sweep.json", dict(provenance(sys.argv), sweep=sweep.__dict__))
+    cases = sweep.cases()
+    states = slurm.case_states(root, [c["description"] for c in cases])
+    skip = {"done", "running", "pending"} | (set() if retry_failed else {"failed"})
+    todo = [c for c in cases if states[c["description"]] not in skip]
+    for c in cases:
+        if states[c["description"]] == "failed" and not retry_failed:
+            log = slurm.failed_log(root, c["description"])
+            print(f"failed: {c['description']} (exit {slurm.exit_code(root, c['description'])}; log {log}); "
+                  "not submitted again (--retry-failed to do so)", file=sys.stderr)
+    if retry_failed:
+        for c in todo:
+            (root / "slurm" / "exit" / c["description"]).unlink(missing_ok=True)
+    if todo:
+        job = slurm.submit(root, todo, fixed_options(sweep), opts)
+        print(f"submitted job array {job}: {len(todo)} case{'s' if len(todo) != 1 else ''} "
+              f"({opts.cpus_per_task} cpu{'s' if opts.cpus_per_task != 1 else ''} each)", flush=True)
+    print(slurm_status_line(sweep, root), flush=True)
+    return 0
+
+
+def slurm_status_line(sweep: Sweep, root: Path) -> str:
+    descs = [c["description"] for c in sweep.cases()]
+    st = slurm.case_states(root, descs)
+    counts = {k: list(st.values()).count(k) for k in ("done", "running", "pending", "interrupted", "failed", "left")}
+    walls = []
+    for d in descs:
+        p = root / "cases" / d / "summary.json"
+        if st[d] == "done" and p.exists():
+            s = json.loads(p.read_text())
+            walls.append(s["wall_time_rotation"] + s["wall_time_build_and_settle"])
+    remaining = counts["running"] + counts["pending"] + counts["interrupted"] + counts["left"]
+    slots = max(1, counts["running"])
+    eta = f"{sum(walls) / len(walls) * remaining / slots:.0f} s" if walls and remaining else ("0 s" if not remaining else "unknown")
+    line = (f"campaign {root} (slurm): {counts['done']} done, {counts['running']} running, {counts['pending']} pending, "
+            f"{counts['interrupted']} interrupted, {counts['failed']} failed, {counts['left']} left of {len(descs)}; ETA {eta}")
+    for d in descs:
+        if st[d] == "failed":
+            line += f"\n  failed: {d} (exit {slurm.exit_code(root, d)}; log {slurm.failed_log(root, d)})"
+    return line
 
 
 SUMMARY_COLUMNS = ["case", "cohesion", "baffle_ratio", "baffles", "rpm", "seed", "t_mix_lacey", "t_mix_entropy",
@@ -301,8 +356,17 @@ def main(argv: list[str] | None = None) -> int:
     r = sub.add_parser("run", help="run (or resume) a campaign")
     r.add_argument("sweep", nargs="?", default=None, help="sweep file (TOML); default: the paper's sweep")
     r.add_argument("--dir", required=True, type=Path, help="campaign folder (cases, logs, table)")
-    r.add_argument("-j", "--jobs", type=int, default=1, help="simultaneous YADE jobs (yade-batch -j)")
-    r.add_argument("--poll", type=float, default=30.0, help="seconds between progress lines")
+    r.add_argument("-j", "--jobs", type=int, default=1, help="simultaneous YADE jobs (yade-batch -j; local backend)")
+    r.add_argument("--job-threads", type=int, default=1, help="OpenMP threads of each job (SLURM: --cpus-per-task; default 1)")
+    r.add_argument("--poll", type=float, default=30.0, help="seconds between progress lines (local backend)")
+    r.add_argument("--backend", choices=("local", "slurm"), default="local",
+                   help="local: yade-batch on this machine, until done (default); slurm: submit a job array and return")
+    r.add_argument("--partition", default=None, help="SLURM partition (default: the cluster's)")
+    r.add_argument("--account", default=None, help="SLURM account (default: the user's)")
+    r.add_argument("--time-limit", default=None, help="SLURM time limit of each case, as sbatch --time (e.g. 02:00:00)")
+    r.add_argument("--sbatch-option", action="append", default=[], metavar="OPT",
+                   help="further sbatch option, verbatim (repeatable), e.g. --sbatch-option=--qos=short")
+    r.add_argument("--retry-failed", action="store_true", help="SLURM: submit cases whose task failed again")
     s = sub.add_parser("status", help="done / running / left")
     s.add_argument("sweep", nargs="?", default=None)
     s.add_argument("--dir", required=True, type=Path)
@@ -316,9 +380,18 @@ def main(argv: list[str] | None = None) -> int:
     except ParameterError as exc:
         ap.exit(2, f"error: {exc}\n")
     if args.cmd == "run":
-        return run(sweep, args.dir, args.jobs, args.poll)
+        if args.jobs < 1 or args.job_threads < 1:
+            ap.exit(2, f"error: --jobs {args.jobs} --job-threads {args.job_threads} (allowed: >= 1 each)\n")
+        if args.backend == "local":
+            return run(sweep, args.dir, args.jobs, args.poll, args.job_threads)
+        opts = slurm.SlurmOptions(args.partition, args.account, args.time_limit, args.job_threads, tuple(args.sbatch_option))
+        try:
+            return run_slurm(sweep, args.dir, opts, args.retry_failed)
+        except ParameterError as exc:
+            ap.exit(2, f"error: {exc}\n")
     if args.cmd == "status":
-        print(status_line(sweep, args.dir, time.time(), 0))
+        uses_slurm = (args.dir / "slurm" / "submissions.json").exists()
+        print(slurm_status_line(sweep, args.dir) if uses_slurm else status_line(sweep, args.dir, time.time(), 0))
         return 0
     rows = aggregate(sweep, args.dir, args.results)
     print(f"{args.results}/summary.csv: {len(rows)} cases")

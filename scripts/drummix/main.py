@@ -239,7 +239,8 @@ def run(args: argparse.Namespace) -> dict:
         ds, loop = restored
         meta = json.loads((out / "params.json").read_text())
         rows = [r for r in read_rows(out / "timeseries.csv") if int(r["record"]) < loop["next_record"]]
-        log(f"resuming {out} at t = {ds.time():.2f} s (record {loop['next_record']})")
+        # Said even with --quiet (not a progress line): a case's log must show that it resumed.
+        print(f"resuming {out} at t = {ds.time():.2f} s (record {loop['next_record']})", flush=True)
         CsvSeries.rewrite(out / "timeseries.csv", COLUMNS, rows)
     else:
         for stale in out.glob("checkpoint*"):

@@ -111,3 +111,36 @@ def test_micro_campaign_kill_resume_equals_uninterrupted(tmp_path):
     p = campaign("run", str(sweep), "--dir", str(tmp_path / "b"), "--poll", "1")
     out, _ = p.communicate(timeout=120)
     assert p.returncode == 0 and "2 done" in out
+
+
+def test_slurm_task_script_runs_each_case_with_its_options(tmp_path):
+    """The array script names every case once, with run_drum.py flags for the sweep's values
+    (store_true options as bare flags, others with their values), its own output folder, and
+    the sbatch options asked for; bad options are refused by name."""
+    import shlex
+    from drummix import campaign as cp, slurm
+    from drummix.presets import ParameterError
+    s = cp.load_sweep(None)
+    cases = s.cases()[:3]
+    opts = slurm.SlurmOptions(partition="short", account="proj1", time_limit="01:00:00", cpus_per_task=2,
+                              extra=("--qos=low",))
+    text = slurm.task_script(tmp_path, cases, cp.fixed_options(s), opts, "drummix-x")
+    assert f"#SBATCH --array=0-{len(cases) - 1}" in text
+    for a in ("--cpus-per-task=2", "--partition=short", "--account=proj1", "--time=01:00:00", "--qos=low", "--requeue"):
+        assert f"#SBATCH {a}" in text
+    for i, c in enumerate(cases):
+        line = next(x for x in text.splitlines() if x.strip().startswith(f"{i})"))
+        args = shlex.split(line.split("args=(", 1)[1].rsplit(")", 1)[0])
+        assert args[args.index("--out") + 1] == str(tmp_path / "cases" / c["description"])
+        assert float(args[args.index("--cohesion") + 1]) == c["cohesion"]
+        assert float(args[args.index("--baffle-ratio") + 1]) == c["baffle_ratio"]
+        assert args[args.index("--seed") + 1] == str(c["seed"])
+        assert "--quiet" in args and args.count("--quiet") == 1
+        assert float(args[args.index("--duration") + 1]) == s.max_time
+    assert slurm.option_flags({"resume": False, "end_walls": True, "particles": 100}) == ["--no-resume", "--end-walls", "--particles", "100"]
+    with pytest.raises(ParameterError, match="'nosuch'"):
+        slurm.option_flags({"nosuch": 1})
+    with pytest.raises(ParameterError, match="job threads 0"):
+        slurm.SlurmOptions(cpus_per_task=0).validate()
+    with pytest.raises(ParameterError, match="partition"):
+        slurm.SlurmOptions(partition="a b").validate()
