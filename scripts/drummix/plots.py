@@ -47,8 +47,16 @@ def snapshot(path, x, z, colors, radius: float, particle_diameter: float, baffle
     palette = np.array([[0.1, 0.1, 0.1], [1.0, 0.85, 0.0], [0.2, 0.5, 0.9], [0.9, 0.3, 0.3]])
     # marker area in points^2 matching the particle diameter at this figure scale
     size_pt = particle_diameter / (2.4 * radius) * 5 * 72
-    ax.scatter(np.asarray(x) * 1e3, np.asarray(z) * 1e3, s=size_pt**2, c=palette[np.asarray(colors) % 4],
-               edgecolors="none")
+    # Drawn in a random (fixed) order: in id order, which follows the starting height, one layer
+    # would be painted over the other through the drum's depth and look like it dominates.
+    x, z, colors = np.asarray(x), np.asarray(z), np.asarray(colors)
+    order = np.random.default_rng(0).permutation(len(x))
+    ax.scatter(x[order] * 1e3, z[order] * 1e3, s=size_pt**2, c=palette[colors[order] % 4], edgecolors="none")
+    from matplotlib.lines import Line2D
+    present = sorted(set(int(c) % 4 for c in colors))
+    names = {0: "lower layer at start", 1: "upper layer at start"}
+    ax.legend(handles=[Line2D([], [], ls="", marker="o", color=palette[c], label=names.get(c, f"colour {c}")) for c in present],
+              loc="upper right", fontsize=7, framealpha=0.8)
     _drum(ax, radius, baffle_angles, baffle_ratio, -angle)
     lim = 1.08 * radius * 1e3
     ax.set_xlim(-lim, lim)

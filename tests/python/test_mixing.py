@@ -150,3 +150,22 @@ def test_active_layer_of_a_synthetic_flow():
     assert al.max_thickness == pytest.approx(h, abs=0.0035)
     assert al.angle == pytest.approx(30.0, abs=1.0)
     assert al.mean_speed == pytest.approx(np.abs(speed[speed > 0]).mean(), rel=0.05)
+
+
+def test_snapshot_has_no_draw_order_bias(tmp_path):
+    """Two layers seen through the depth: every lower-layer particle has an upper-layer one at
+    the same transverse place, listed after it (ids follow the starting height). Drawn in id
+    order, the upper colour would cover the lower almost everywhere; in the snapshot's random
+    order each colour covers about half of the overlapped discs (between 35 % and 65 %)."""
+    from PIL import Image
+    from drummix import plots
+    rng = np.random.default_rng(3)
+    n = 400
+    x, z = rng.uniform(-0.1, 0.1, n), rng.uniform(-0.15, 0.0, n)
+    xs, zs, colors = np.r_[x, x], np.r_[z, z], np.r_[np.zeros(n, int), np.ones(n, int)]
+    plots.snapshot(tmp_path / "s.png", xs, zs, colors, 0.2, 0.007)
+    img = np.asarray(Image.open(tmp_path / "s.png").convert("RGB")).astype(int)
+    black = np.all(np.abs(img - [26, 26, 26]) < 30, axis=2).sum()
+    gold = np.all(np.abs(img - [255, 217, 0]) < 30, axis=2).sum()
+    assert black + gold > 1000
+    assert 0.35 < gold / (black + gold) < 0.65, (black, gold)
