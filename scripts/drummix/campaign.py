@@ -92,6 +92,41 @@ class Sweep:
         return out
 
 
+def sweep_from_dict(d: dict) -> Sweep:
+    """The Sweep a campaign folder's sweep.json recorded."""
+    kw = {k: tuple(v) if k in LIST_KEYS else v for k, v in d.items()}
+    return Sweep(**kw)
+
+
+def sweep_difference(old: Sweep, new: Sweep) -> list[str]:
+    """The settings in which two sweeps differ, as 'key: old -> new'."""
+    a, b = json.loads(json.dumps(old.__dict__)), json.loads(json.dumps(new.__dict__))
+    out = []
+    for k in sorted(set(a) | set(b)):
+        if k == "options":
+            for o in sorted(set(a.get(k, {})) | set(b.get(k, {}))):
+                if a.get(k, {}).get(o) != b.get(k, {}).get(o):
+                    out.append(f"options.{o}: {a.get(k, {}).get(o)!r} -> {b.get(k, {}).get(o)!r}")
+        elif a.get(k) != b.get(k):
+            out.append(f"{k}: {a.get(k)!r} -> {b.get(k)!r}")
+    return out
+
+
+def folder_sweep(root: Path, given: Sweep | None) -> Sweep:
+    """The sweep a campaign folder was run with; a given one must be the same (refused, with the
+    difference named, otherwise). Without either: the paper's default sweep."""
+    saved = root / "sweep.json"
+    if not saved.exists():
+        return given if given is not None else Sweep()
+    old = sweep_from_dict(json.loads(saved.read_text())["sweep"])
+    if given is not None:
+        diff = sweep_difference(old, given)
+        if diff:
+            raise ParameterError(f"campaign folder {root} holds a different sweep ({'; '.join(diff)}): "
+                                 "use another --dir, or the sweep it was run with")
+    return old
+
+
 def load_sweep(path: str | os.PathLike | None) -> Sweep:
     """Parse and validate a sweep file; refuses unknown keys, empty lists and bad values."""
     if path is None:
@@ -121,12 +156,97 @@ def load_sweep(path: str | os.PathLike | None) -> Sweep:
     return sweep
 
 
-def case_status(case_dir: Path) -> str:
-    if (case_dir / "summary.json").exists():
-        return "done"
-    if (case_dir / "params.json").exists():
-        return "started"
-    return "left"
+# run_drum.py options that do not change a case's physics or results.
+IDENTITY_IGNORED = {"out", "quiet", "resume"}
+
+
+def expected_parameters(sweep: Sweep, case: dict) -> dict[str, Any]:
+    """Every run_drum.py option's value for a case of the sweep (argparse dests)."""
+    from .main import parser
+    p = parser()
+    values = {a.dest: a.default for a in p._actions if a.dest != "help"}
+    values.update(fixed_options(sweep))
+    values.update(cohesion=case["cohesion"], baffle_ratio=case["baffle_ratio"], baffles=case["baffles"], rpm=case["rpm"],
+                  seed=case["seed"])
+    return values
+
+
+def identity_difference(case_dir: Path, expected: dict[str, Any]) -> list[str]:
+    """Options with which the run in case_dir differs from what the sweep asks ('key: ran -> asked')."""
+    try:
+        ran = json.loads((case_dir / "params.json").read_text())["parameters"]
+    except (OSError, KeyError, ValueError):
+        return ["params.json: unreadable"]
+    out = []
+    for k, v in expected.items():
+        if k in IDENTITY_IGNORED:
+            continue
+        r = ran.get(k)
+        same = (r == v) or (isinstance(r, (int, float)) and isinstance(v, (int, float)) and float(r) == float(v))
+        if not same:
+            out.append(f"{k}: {r!r} -> {v!r}")
+    return out
+
+
+def case_status(case_dir: Path, expected: dict[str, Any] | None = None) -> str:
+    """done / started / left; with expected parameters, a finished or started run made with
+    other options is refused, naming them (a case never silently reuses another's run)."""
+    state = "done" if (case_dir / "summary.json").exists() else "started" if (case_dir / "params.json").exists() else "left"
+    if state != "left" and expected is not None:
+        diff = identity_difference(case_dir, expected)
+        if diff:
+            raise ParameterError(f"{case_dir} was run with other options than the sweep asks ({'; '.join(diff)}): "
+                                 "remove it or use another --dir")
+    return state
+
+
+LIGHT_FILES = ("params.json", "timeseries.csv", "summary.json", "final_snapshot.png", "final_state.npz")
+
+
+def finished_case(sweep: Sweep, root: Path, case: dict, published: Path | None) -> Path | None:
+    """Where a case's finished run is: its campaign folder, else the published (committed)
+    results; None if neither holds it. Both are checked against the sweep's options."""
+    expected = expected_parameters(sweep, case)
+    d = root / "cases" / case["description"]
+    if case_status(d, expected) == "done":
+        return d
+    if published is not None:
+        p = published / "cases" / case["description"]
+        if all((p / f).exists() for f in ("params.json", "summary.json", "timeseries.csv")) and case_status(p, expected) == "done":
+            return p
+    return None
+
+
+def publish(sweep: Sweep, root: Path, dest: Path, git_commit: bool = False) -> list[str]:
+    """Copy each finished case's light results (LIGHT_FILES: kilobytes) to dest/cases/<case>/;
+    with git_commit, commit each new case on its own (only those paths). Returns the new cases."""
+    import shutil
+    new = []
+    for c in sweep.cases():
+        src = root / "cases" / c["description"]
+        if case_status(src, expected_parameters(sweep, c)) != "done":
+            continue
+        out = dest / "cases" / c["description"]
+        if (out / "summary.json").exists() and (out / "summary.json").read_bytes() == (src / "summary.json").read_bytes():
+            continue
+        out.mkdir(parents=True, exist_ok=True)
+        for f in LIGHT_FILES:
+            if (src / f).exists():
+                tmp = out / f".{f}.tmp"
+                shutil.copyfile(src / f, tmp)
+                tmp.replace(out / f)
+        new.append(c["description"])
+        if git_commit:
+            # In the repository that holds dest (this clone for results/...); only these paths.
+            top = subprocess.run(["git", "-C", str(out), "rev-parse", "--show-toplevel"], capture_output=True, text=True)
+            if top.returncode != 0:
+                raise ParameterError(f"--git-commit: {dest} is not inside a git repository")
+            commit = json.loads((src / "summary.json").read_text()).get("commit", "unknown")[:7]
+            git = ["git", "-C", top.stdout.strip()]
+            subprocess.run([*git, "add", "--", str(out.resolve())], check=True)
+            subprocess.run([*git, "commit", "-q", "-m", f"study: case {c['description']} (run at {commit})", "--",
+                            str(out.resolve())], check=True)
+    return new
 
 
 def fixed_options(sweep: Sweep) -> dict[str, Any]:
@@ -149,8 +269,9 @@ def write_table(sweep: Sweep, cases: list[dict], root: Path) -> Path:
     return path
 
 
-def status_line(sweep: Sweep, root: Path, t_start: float, done_at_start: int) -> str:
-    st = [case_status(root / "cases" / c["description"]) for c in sweep.cases()]
+def status_line(sweep: Sweep, root: Path, t_start: float, done_at_start: int, published: Path | None = None) -> str:
+    st = ["done" if finished_case(sweep, root, c, published) else case_status(root / "cases" / c["description"])
+          for c in sweep.cases()]
     done, started = st.count("done"), st.count("started")
     left = len(st) - done - started
     new = done - done_at_start
@@ -159,14 +280,27 @@ def status_line(sweep: Sweep, root: Path, t_start: float, done_at_start: int) ->
     return f"campaign {root}: {done} done, {started} running or interrupted, {left} left of {len(st)}; ETA {eta}"
 
 
-def run(sweep: Sweep, root: Path, jobs: int, poll: float = 30.0, job_threads: int = 1) -> int:
-    """Run every unfinished case through bin/yade-batch; finished ones are skipped, interrupted
-    ones continue from their checkpoints."""
+def start(sweep: Sweep, root: Path) -> None:
+    """Record the sweep in a new campaign folder; an existing folder must hold the same one."""
+    folder_sweep(root, sweep)
     root.mkdir(parents=True, exist_ok=True)
-    atomic_write_json(root / "sweep.json", dict(provenance(sys.argv), sweep=sweep.__dict__))
-    todo = [c for c in sweep.cases() if case_status(root / "cases" / c["description"]) != "done"]
+    if not (root / "sweep.json").exists():
+        atomic_write_json(root / "sweep.json", dict(provenance(sys.argv), sweep=sweep.__dict__))
+
+
+def run(sweep: Sweep, root: Path, jobs: int, poll: float = 30.0, job_threads: int = 1, published: Path | None = None,
+        git_commit: bool = False) -> int:
+    """Run every unfinished case through bin/yade-batch; finished ones (here or in the published
+    results) are skipped, interrupted ones continue from their checkpoints. With published, each
+    case's light results go there as it finishes (and are committed with git_commit)."""
+    start(sweep, root)
+    todo = [c for c in sweep.cases() if finished_case(sweep, root, c, published) is None]
+    for c in todo:  # a started run with other options is refused before anything runs
+        case_status(root / "cases" / c["description"], expected_parameters(sweep, c))
     done0 = len(sweep.cases()) - len(todo)
-    print(status_line(sweep, root, time.time(), done0), flush=True)
+    print(status_line(sweep, root, time.time(), done0, published), flush=True)
+    if published is not None:
+        publish(sweep, root, published, git_commit)
     if not todo:
         return 0
     table = write_table(sweep, todo, root)
@@ -178,9 +312,15 @@ def run(sweep: Sweep, root: Path, jobs: int, poll: float = 30.0, job_threads: in
         proc = subprocess.Popen(cmd, stdout=log, stderr=subprocess.STDOUT, cwd=root, stdin=subprocess.DEVNULL)
         while proc.poll() is None:
             time.sleep(poll)
-            print(status_line(sweep, root, t0, done0), flush=True)
-    print(status_line(sweep, root, t0, done0), flush=True)
-    failed = [c["description"] for c in todo if case_status(root / "cases" / c["description"]) != "done"]
+            if published is not None:
+                for d in publish(sweep, root, published, git_commit):
+                    print(f"published {d} to {published}", flush=True)
+            print(status_line(sweep, root, t0, done0, published), flush=True)
+    if published is not None:
+        for d in publish(sweep, root, published, git_commit):
+            print(f"published {d} to {published}", flush=True)
+    print(status_line(sweep, root, t0, done0, published), flush=True)
+    failed = [c["description"] for c in todo if finished_case(sweep, root, c, published) is None]
     if failed:
         print(f"not finished: {', '.join(failed)} (logs in {root / 'logs'}; run again to resume)", file=sys.stderr)
         return 1
@@ -192,9 +332,10 @@ def run_slurm(sweep: Sweep, root: Path, opts: slurm.SlurmOptions, retry_failed: 
     Cases queued or running already, finished ones and (unless retry_failed) failed ones are
     not submitted; interrupted ones continue from their checkpoints."""
     opts.validate()
-    root.mkdir(parents=True, exist_ok=True)
-    atomic_write_json(root / "sweep.json", dict(provenance(sys.argv), sweep=sweep.__dict__))
+    start(sweep, root)
     cases = sweep.cases()
+    for c in cases:
+        case_status(root / "cases" / c["description"], expected_parameters(sweep, c))
     states = slurm.case_states(root, [c["description"] for c in cases])
     skip = {"done", "running", "pending"} | (set() if retry_failed else {"failed"})
     todo = [c for c in cases if states[c["description"]] not in skip]
@@ -236,129 +377,188 @@ def slurm_status_line(sweep: Sweep, root: Path) -> str:
 
 
 SUMMARY_COLUMNS = ["case", "cohesion", "baffle_ratio", "baffles", "rpm", "seed", "t_mix_lacey", "t_mix_entropy",
-                   "t_mix_lacey_revolutions", "t_half_lacey", "lacey_at_half_cap", "tau_lacey", "tau_entropy",
-                   "final_lacey", "final_entropy",
+                   "t_mix_lacey_revolutions", "t_half_lacey", "lacey_at_half_cap", "lacey_at_5s", "lacey_at_10s",
+                   "tau_lacey", "tau_entropy", "final_lacey", "final_entropy",
                    "simulated_time", "angle_of_repose", "active_thickness", "active_speed", "fill_fraction",
                    "wall_time", "particle_steps_per_second", "commit"]
+FIXED_TIMES = (5.0, 10.0)  # s: the Lacey index at these times, a fit-free rate for every run
 
 
-def aggregate(sweep: Sweep, root: Path, results: Path) -> list[dict]:
-    """results/summary.csv (one row per finished case) and the campaign figures."""
+def tracked_by_git(path: Path) -> bool:
+    proc = subprocess.run(["git", "-C", str(REPO), "ls-files", "--error-unmatch", str(path)], capture_output=True)
+    return proc.returncode == 0
+
+
+def aggregate(sweep: Sweep, root: Path, results: Path, published: Path | None = None, overwrite: bool = False) -> list[dict]:
+    """results/summary.csv (one row per finished run), claims.md / claims.json (C1-C4 with
+    intervals over seeds) and the campaign figures. Runs come from the campaign folder or the
+    published results. Committed results are not replaced by different ones unless overwrite."""
     import csv
     import io
 
     import numpy as np
 
+    from . import claims
     from .mixing import mixing_time
-    rows = []
+    rows, where = [], {}
     for c in sweep.cases():
-        d = root / "cases" / c["description"]
-        if case_status(d) != "done":
+        d = finished_case(sweep, root, c, published)
+        if d is None:
             continue
+        where[c["description"]] = d
         s = json.loads((d / "summary.json").read_text())
         ts = read_rows(d / "timeseries.csv")
         fit = lambda n: (s.get(f"fit_{n}") or {}).get("tau")  # noqa: E731
         t, lacey = [float(r["time"]) for r in ts], [float(r["lacey"]) for r in ts]
         # Rate measures that need no fit and no final mixing: runs capped before Lacey reaches
-        # the threshold still rank by how soon they are half mixed and how far they got halfway.
+        # the threshold still rank by how soon they are half mixed and how far they got.
         t_half = mixing_time(t, lacey, 0.5)
-        at_half_cap = float(np.interp(0.5 * sweep.max_time, t, lacey)) if t and t[-1] >= 0.5 * sweep.max_time else None
+        at = lambda x: float(np.interp(x, t, lacey)) if t and t[-1] >= x - 1e-9 else None  # noqa: E731
         rows.append(dict(case=c["description"], cohesion=c["cohesion"], baffle_ratio=c["baffle_ratio"], baffles=c["baffles"],
                          rpm=c["rpm"], seed=c["seed"], t_mix_lacey=s["t_mix_lacey"], t_mix_entropy=s["t_mix_entropy"],
                          t_mix_lacey_revolutions=s["t_mix_lacey_revolutions"], t_half_lacey=t_half,
-                         lacey_at_half_cap=at_half_cap, tau_lacey=fit("lacey"),
-                         tau_entropy=fit("entropy"), final_lacey=s["final_lacey"], final_entropy=s["final_entropy"],
-                         simulated_time=float(ts[-1]["time"]), angle_of_repose=s.get("angle_of_repose_mean_last_2s"),
+                         lacey_at_half_cap=at(0.5 * sweep.max_time), lacey_at_5s=at(5.0), lacey_at_10s=at(10.0),
+                         tau_lacey=fit("lacey"), tau_entropy=fit("entropy"), final_lacey=s["final_lacey"],
+                         final_entropy=s["final_entropy"], simulated_time=float(ts[-1]["time"]),
+                         angle_of_repose=s.get("angle_of_repose_mean_last_2s"),
                          active_thickness=s.get("active_thickness_mean_last_2s"),
                          active_speed=s.get("active_speed_mean_last_2s"), fill_fraction=s["fill_fraction"],
                          wall_time=s["wall_time_rotation"] + s["wall_time_build_and_settle"],
                          particle_steps_per_second=s["particle_steps_per_second"], commit=s["commit"]))
-    results.mkdir(parents=True, exist_ok=True)
     buf = io.StringIO()
     w = csv.DictWriter(buf, SUMMARY_COLUMNS, lineterminator="\n")
     w.writeheader()
     for r in rows:
         w.writerow({k: ("" if v is None else v) for k, v in r.items()})
-    atomic_write_bytes(results / "summary.csv", buf.getvalue().encode())
-    atomic_write_json(results / "summary.provenance.json", dict(provenance(sys.argv), campaign=str(root),
-                                                                 sweep=sweep.__dict__, cases=len(rows)))
+    target = results / "summary.csv"
+    if (not overwrite and target.exists() and tracked_by_git(target) and target.read_bytes() != buf.getvalue().encode()):
+        raise ParameterError(f"{target} is committed and would change: pass --overwrite to replace it, or another --results")
+    results.mkdir(parents=True, exist_ok=True)
+    atomic_write_bytes(target, buf.getvalue().encode())
+    est = claims.case_estimates(rows, sweep.max_time, FIXED_TIMES)
+    verdicts = claims.verdicts(est, list(sweep.cohesion), list(sweep.baffle_ratio))
+    prov = dict(provenance(sys.argv), campaign=str(root), published=str(published) if published else None, sweep=sweep.__dict__,
+                runs=len(rows), commits=sorted({r["commit"] for r in rows}))
+    atomic_write_json(results / "summary.provenance.json", prov)
+    atomic_write_json(results / "claims.json", dict(prov, verdicts=verdicts,
+                                                    estimates={f"k={k:g},lb={r:g}": {q: (v.__dict__ if hasattr(v, "__dict__") else v)
+                                                                                      for q, v in e.items()}
+                                                               for (k, r), e in est.items()}))
+    header = (f"# Claims C1-C4 from {len(rows)} runs\n\nCommand: `{prov['command']}`; runs made at "
+              f"{', '.join(c[:7] for c in prov['commits']) or 'no commit'}. Time cap {sweep.max_time:g} s; intervals: "
+              "95 % t-intervals over seeds; a run not mixed by the cap counts as > cap (drummix.stats).\n\n")
+    atomic_write_bytes(results / "claims.md", (header + claims.markdown(est, verdicts)).encode())
     if rows:
-        figures(sweep, root, results, rows)
+        figures(sweep, where, results, rows, est)
     return rows
 
 
-def figures(sweep: Sweep, root: Path, results: Path, rows: list[dict]) -> None:
+def figures(sweep: Sweep, where: dict[str, Path], results: Path, rows: list[dict], est: dict) -> None:
     import numpy as np
     from . import plots
     plt = plots.pyplot()
-    # t_R against L_b/R per cohesion; error bars over repeats; "not reached" drawn at the cap
+    # t_R against L_b/R per cohesion: mean and 95 % interval over seeds; censored cases as
+    # triangles at their lower bound (> cap for the unmixed runs), never as the cap.
     fig, ax = plt.subplots(figsize=(6, 4))
     for k in sweep.cohesion:
-        xs, ys, es, capped = [], [], [], []
+        xs, ys, lo, hi, cens_x, cens_y = [], [], [], [], [], []
         for r in sweep.baffle_ratio:
-            vals = [row["t_mix_lacey"] for row in rows if row["cohesion"] == k and row["baffle_ratio"] == r]
-            if not vals:
+            e = est.get((float(k), float(r)))
+            if e is None:
                 continue
-            reached = [v for v in vals if v is not None]
-            if reached:
-                xs.append(r)
-                ys.append(np.mean(reached))
-                es.append(np.std(reached) if len(reached) > 1 else 0.0)
-            if len(reached) < len(vals):
-                capped.append(r)
-        line = ax.errorbar(xs, ys, yerr=es, marker="o", capsize=3, label=f"k = {k:g} J/m$^3$")
-        if capped:
-            ax.scatter(capped, [sweep.max_time] * len(capped), marker="^", color=line[0].get_color())
+            t = e["t_mix"]
+            if t.mean is None:
+                cens_x.append(r)
+                cens_y.append(t.low)
+                continue
+            xs.append(r)
+            ys.append(t.mean)
+            lo.append(t.mean - t.low if np.isfinite(t.low) else 0.0)
+            hi.append(t.high - t.mean if np.isfinite(t.high) else 0.0)
+        line = ax.errorbar(xs, ys, yerr=[lo, hi], marker="o", capsize=3, label=f"k = {k:g} J/m$^3$")
+        if cens_x:
+            ax.scatter(cens_x, cens_y, marker="^", s=60, color=line[0].get_color())
+    ax.axhline(sweep.max_time, color="0.6", ls=":", lw=1)
     ax.set_xlabel("baffle length $L_b/R$ [-]")
     ax.set_ylabel("mixing time $t_R$ (Lacey $\\geq$ %g) [s]" % sweep.threshold)
     ax.grid(alpha=0.3)
-    ax.legend(fontsize=8, title="triangles: not mixed by the time cap", title_fontsize=7)
+    ax.legend(fontsize=8, title="bars: 95 % over seeds; triangles: lower bound, not all mixed by the cap (dotted)",
+              title_fontsize=6)
     plots.save(fig, results / "t_mix_vs_baffle_length.png")
-    # M(t) curves per cohesion
+    # M(t): mean over seeds with the band of their range, per case
     fig, axes = plt.subplots(1, len(sweep.cohesion), figsize=(4 * len(sweep.cohesion), 3.5), squeeze=False, sharey=True)
     for ax, k in zip(axes[0], sweep.cohesion):
-        for row in rows:
-            if row["cohesion"] != k:
+        for r in sweep.baffle_ratio:
+            runs = [x for x in rows if x["cohesion"] == k and x["baffle_ratio"] == r]
+            if not runs:
                 continue
-            ts = read_rows(root / "cases" / row["case"] / "timeseries.csv")
-            ax.plot([float(r["time"]) for r in ts], [float(r["lacey"]) for r in ts], label=f"$L_b/R$={row['baffle_ratio']:g}")
+            series = [read_rows(where[x["case"]] / "timeseries.csv") for x in runs]
+            t_end = min(float(s[-1]["time"]) for s in series)
+            grid = np.linspace(0, t_end, 200)
+            m = np.array([np.interp(grid, [float(q["time"]) for q in s], [float(q["lacey"]) for q in s]) for s in series])
+            line, = ax.plot(grid, m.mean(axis=0), label=f"$L_b/R$={r:g} (n={len(runs)})")
+            if len(runs) > 1:
+                ax.fill_between(grid, m.min(axis=0), m.max(axis=0), color=line.get_color(), alpha=0.2, lw=0)
         ax.axhline(sweep.threshold, color="0.5", ls="--", lw=1)
         ax.set_title(f"k = {k:g} J/m$^3$")
         ax.set_xlabel("time [s]")
         ax.grid(alpha=0.3)
-    axes[0][0].set_ylabel("Lacey index M [-]")
+    axes[0][0].set_ylabel("Lacey index M [-] (mean; band: range over seeds)")
     axes[0][-1].legend(fontsize=7)
     plots.save(fig, results / "mixing_curves.png")
-    # grid of final transverse snapshots
+    # final transverse sections of seed 1, baffles drawn, random draw order, colour key
     nr, nc = len(sweep.cohesion), len(sweep.baffle_ratio)
     fig, axes = plt.subplots(nr, nc, figsize=(2.2 * nc, 2.2 * nr), squeeze=False)
+    palette = np.array([[0.1, 0.1, 0.1], [1.0, 0.85, 0.0]])
     for i, k in enumerate(sweep.cohesion):
         for j, r in enumerate(sweep.baffle_ratio):
             ax = axes[i][j]
             ax.set_axis_off()
-            row = next((x for x in rows if x["cohesion"] == k and x["baffle_ratio"] == r and x["seed"] == 1), None)
-            states = sorted((root / "cases" / row["case"] / "states").glob("*.npz")) if row else []
-            if not states:
+            row = next((x for x in rows if x["cohesion"] == k and x["baffle_ratio"] == r and x["seed"] == min(
+                y["seed"] for y in rows if y["cohesion"] == k and y["baffle_ratio"] == r)), None)
+            if row is None:
                 continue
-            d = np.load(states[-1])
-            ax.scatter(d["x"], d["z"], s=0.3, c=np.where(d["color"] == 1, "gold", "k"))
-            t = np.linspace(0, 2 * math.pi, 200)
-            R = json.loads((root / "cases" / row["case"] / "params.json").read_text())["preset"]["drum_radius"]
-            ax.plot(R * np.cos(t), R * np.sin(t), color="0.4", lw=0.8)
+            d = final_state(where[row["case"]])
+            if d is None:
+                continue
+            params = json.loads((where[row["case"]] / "params.json").read_text())
+            R = params["preset"]["drum_radius"]
+            order = np.random.default_rng(0).permutation(len(d["x"]))
+            ax.scatter(d["x"][order] * 1e3, d["z"][order] * 1e3, s=0.3, c=palette[d["color"][order] % 2])
+            n_b = params["preset"]["baffle_count"] if r > 0 else 0
+            plots.draw_drum(ax, R, [2 * math.pi * a / n_b for a in range(n_b)], r, -float(d["angle"]))
             ax.set_aspect("equal")
             ax.set_title(f"k={k:g}, $L_b/R$={r:g}\nt={float(d['time']):.1f} s", fontsize=6)
+    from matplotlib.lines import Line2D
+    fig.legend(handles=[Line2D([], [], ls="", marker="o", color=palette[0], label="lower layer at start"),
+                        Line2D([], [], ls="", marker="o", color=palette[1], label="upper layer at start")],
+               loc="lower center", ncol=2, fontsize=7)
     plots.save(fig, results / "final_snapshots.png")
+
+
+def final_state(case: Path):
+    """The run's final section: final_state.npz, else its last saved state."""
+    import numpy as np
+    if (case / "final_state.npz").exists():
+        return np.load(case / "final_state.npz")
+    states = sorted((case / "states").glob("*.npz"))
+    return np.load(states[-1]) if states else None
 
 
 def main(argv: list[str] | None = None) -> int:
     ap = argparse.ArgumentParser(prog="drummix campaign", description=__doc__.split("\n\n")[0])
     sub = ap.add_subparsers(dest="cmd", required=True)
+    sweep_help = "sweep file (TOML); default: the one the campaign folder was run with, else the paper's sweep"
+    published_help = "folder of published (committed) light results, e.g. results/study: finished cases there count as done"
     r = sub.add_parser("run", help="run (or resume) a campaign")
-    r.add_argument("sweep", nargs="?", default=None, help="sweep file (TOML); default: the paper's sweep")
+    r.add_argument("sweep", nargs="?", default=None, help=sweep_help)
     r.add_argument("--dir", required=True, type=Path, help="campaign folder (cases, logs, table)")
-    r.add_argument("-j", "--jobs", type=int, default=1, help="simultaneous YADE jobs (yade-batch -j; local backend)")
+    r.add_argument("-j", "--jobs", type=int, default=1, help="simultaneous YADE threads (yade-batch -j; local backend; default 1)")
     r.add_argument("--job-threads", type=int, default=1, help="OpenMP threads of each job (SLURM: --cpus-per-task; default 1)")
-    r.add_argument("--poll", type=float, default=30.0, help="seconds between progress lines (local backend)")
+    r.add_argument("--poll", type=float, default=30.0, help="seconds between progress lines (local backend; default 30)")
+    r.add_argument("--publish", type=Path, default=None, metavar="DIR",
+                   help="copy each finished case's light results to DIR/cases/ as it finishes; " + published_help)
+    r.add_argument("--git-commit", action="store_true", help="with --publish: commit each published case on its own")
     r.add_argument("--backend", choices=("local", "slurm"), default="local",
                    help="local: yade-batch on this machine, until done (default); slurm: submit a job array and return")
     r.add_argument("--partition", default=None, help="SLURM partition (default: the cluster's)")
@@ -368,33 +568,46 @@ def main(argv: list[str] | None = None) -> int:
                    help="further sbatch option, verbatim (repeatable), e.g. --sbatch-option=--qos=short")
     r.add_argument("--retry-failed", action="store_true", help="SLURM: submit cases whose task failed again")
     s = sub.add_parser("status", help="done / running / left")
-    s.add_argument("sweep", nargs="?", default=None)
+    s.add_argument("sweep", nargs="?", default=None, help=sweep_help)
     s.add_argument("--dir", required=True, type=Path)
-    a = sub.add_parser("aggregate", help="results/summary.csv and figures")
-    a.add_argument("sweep", nargs="?", default=None)
+    s.add_argument("--published", type=Path, default=None, help=published_help)
+    p = sub.add_parser("publish", help="copy the finished cases' light results to a folder (and commit them)")
+    p.add_argument("sweep", nargs="?", default=None, help=sweep_help)
+    p.add_argument("--dir", required=True, type=Path)
+    p.add_argument("--to", required=True, type=Path, help="destination, e.g. results/study")
+    p.add_argument("--git-commit", action="store_true", help="commit each published case on its own")
+    a = sub.add_parser("aggregate", help="summary.csv, claims.md and figures")
+    a.add_argument("sweep", nargs="?", default=None, help=sweep_help)
     a.add_argument("--dir", required=True, type=Path)
-    a.add_argument("--results", type=Path, default=REPO / "results")
+    a.add_argument("--published", type=Path, default=None, help=published_help)
+    a.add_argument("--results", type=Path, default=REPO / "results", help="output folder (default results/)")
+    a.add_argument("--overwrite", action="store_true", help="replace a committed summary.csv that would change")
     args = ap.parse_args(argv)
     try:
-        sweep = load_sweep(args.sweep)
+        sweep = folder_sweep(args.dir, load_sweep(args.sweep) if args.sweep else None)
+        if args.cmd == "run":
+            if args.jobs < 1 or args.job_threads < 1:
+                raise ParameterError(f"--jobs {args.jobs} --job-threads {args.job_threads} (allowed: >= 1 each)")
+            if args.git_commit and args.publish is None:
+                raise ParameterError("--git-commit needs --publish DIR")
+            if args.backend == "local":
+                return run(sweep, args.dir, args.jobs, args.poll, args.job_threads, args.publish, args.git_commit)
+            if args.publish is not None:
+                raise ParameterError("--publish works with the local backend; with SLURM, run `campaign publish` as cases finish")
+            opts = slurm.SlurmOptions(args.partition, args.account, args.time_limit, args.job_threads, tuple(args.sbatch_option))
+            return run_slurm(sweep, args.dir, opts, args.retry_failed)
+        if args.cmd == "status":
+            uses_slurm = (args.dir / "slurm" / "submissions.json").exists()
+            print(slurm_status_line(sweep, args.dir) if uses_slurm else status_line(sweep, args.dir, time.time(), 0, args.published))
+            return 0
+        if args.cmd == "publish":
+            new = publish(sweep, args.dir, args.to, args.git_commit)
+            print(f"published {len(new)} case{'s' if len(new) != 1 else ''} to {args.to}")
+            return 0
+        rows = aggregate(sweep, args.dir, args.results, args.published, args.overwrite)
     except ParameterError as exc:
         ap.exit(2, f"error: {exc}\n")
-    if args.cmd == "run":
-        if args.jobs < 1 or args.job_threads < 1:
-            ap.exit(2, f"error: --jobs {args.jobs} --job-threads {args.job_threads} (allowed: >= 1 each)\n")
-        if args.backend == "local":
-            return run(sweep, args.dir, args.jobs, args.poll, args.job_threads)
-        opts = slurm.SlurmOptions(args.partition, args.account, args.time_limit, args.job_threads, tuple(args.sbatch_option))
-        try:
-            return run_slurm(sweep, args.dir, opts, args.retry_failed)
-        except ParameterError as exc:
-            ap.exit(2, f"error: {exc}\n")
-    if args.cmd == "status":
-        uses_slurm = (args.dir / "slurm" / "submissions.json").exists()
-        print(slurm_status_line(sweep, args.dir) if uses_slurm else status_line(sweep, args.dir, time.time(), 0))
-        return 0
-    rows = aggregate(sweep, args.dir, args.results)
-    print(f"{args.results}/summary.csv: {len(rows)} cases")
+    print(f"{args.results}/summary.csv: {len(rows)} runs; {args.results}/claims.md")
     return 0
 
 

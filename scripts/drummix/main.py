@@ -7,6 +7,7 @@ like the long options with '_' for '-', values as Python literals) override the 
 from __future__ import annotations
 
 import argparse
+import io
 import json
 import math
 import os
@@ -19,7 +20,7 @@ import numpy as np
 from .geometry import DrumGeometry
 from .mixing import Grid, IndexSettings, bed_metrics
 from .presets import ROLLING_MODELS, DrumPreset, ParameterError, ParticleMaterial, check_range
-from .recorder import CsvSeries, atomic_write_json, provenance, read_rows
+from .recorder import CsvSeries, atomic_write_bytes, atomic_write_json, provenance, read_rows
 
 COLUMNS = ["record", "time", "revolutions", "kinetic_energy", "particles", "escaped", "lacey", "entropy", "cells_used",
            "mean_per_cell", "angle_of_repose", "active_thickness", "active_speed"]
@@ -321,12 +322,23 @@ def run(args: argparse.Namespace) -> dict:
 
 
 def finish(out: Path, args, meta: dict, wall: float, rate: float, build_wall: float, ds) -> dict:
+    from . import plots
     from .postprocess import summarise, write_figures
     rows = read_rows(out / "timeseries.csv")
     summary = dict(meta, wall_time_rotation=wall, wall_time_build_and_settle=build_wall, particle_steps_per_second=rate,
                    **summarise(rows, args.threshold, ds.preset.rpm / 60.0))
     s = ds.state()
     write_figures(out, rows, summary, args.threshold, ds.preset.rpm / 60.0, s, ds.radius, args.diameter)
+    # The final section, as a picture and as a compact state (kilobytes: what a campaign commits).
+    g = ds.geometry
+    t_end = float(rows[-1]["time"]) if rows else 0.0
+    plots.snapshot(out / "final_snapshot.png", s["x"], s["z"], s["color"], ds.radius, args.diameter,
+                   g.baffle_angles() if g.baffle_ratio > 0 else (), g.baffle_ratio, ds.angle(),
+                   title=f"t = {t_end:.1f} s, k = {args.cohesion:g} J/m$^3$, $L_b/R$ = {args.baffle_ratio:g}")
+    buf = io.BytesIO()
+    np.savez_compressed(buf, time=t_end, angle=ds.angle(), x=s["x"].astype(np.float32), z=s["z"].astype(np.float32),
+                        color=s["color"].astype(np.int8))
+    atomic_write_bytes(out / "final_state.npz", buf.getvalue())
     atomic_write_json(out / "summary.json", summary)
     return summary
 

@@ -27,7 +27,8 @@ def save(fig, path: str | Path, dpi: int = 150) -> None:
     atomic_write_bytes(path, buf.getvalue())
 
 
-def _drum(ax, radius: float, baffle_angles: Sequence[float], baffle_ratio: float, angle: float) -> None:
+def draw_drum(ax, radius: float, baffle_angles: Sequence[float], baffle_ratio: float, angle: float) -> None:
+    """The drum wall and its baffles [mm], turned by ``angle`` in the view."""
     t = np.linspace(0, 2 * math.pi, 400)
     ax.plot(radius * np.cos(t) * 1e3, radius * np.sin(t) * 1e3, color="0.3", lw=2)
     for phi in baffle_angles:
@@ -57,7 +58,7 @@ def snapshot(path, x, z, colors, radius: float, particle_diameter: float, baffle
     names = {0: "lower layer at start", 1: "upper layer at start"}
     ax.legend(handles=[Line2D([], [], ls="", marker="o", color=palette[c], label=names.get(c, f"colour {c}")) for c in present],
               loc="upper right", fontsize=7, framealpha=0.8)
-    _drum(ax, radius, baffle_angles, baffle_ratio, -angle)
+    draw_drum(ax, radius, baffle_angles, baffle_ratio, -angle)
     lim = 1.08 * radius * 1e3
     ax.set_xlim(-lim, lim)
     ax.set_ylim(-lim, lim)

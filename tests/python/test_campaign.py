@@ -4,6 +4,7 @@ uninterrupted one."""
 from __future__ import annotations
 
 import csv
+import json
 import os
 import signal
 import subprocess
@@ -144,3 +145,90 @@ def test_slurm_task_script_runs_each_case_with_its_options(tmp_path):
         slurm.SlurmOptions(cpus_per_task=0).validate()
     with pytest.raises(ParameterError, match="partition"):
         slurm.SlurmOptions(partition="a b").validate()
+
+
+def test_a_different_sweep_into_a_campaign_folder_is_refused(tmp_path):
+    """The folder keeps the sweep it was run with: another one is refused with the difference
+    named (before anything runs), and status/aggregate without a sweep file use the saved one."""
+    from drummix import campaign as cp
+    from drummix.presets import ParameterError
+    sweep = tmp_path / "micro.toml"
+    sweep.write_text(MICRO)
+    s = cp.load_sweep(sweep)
+    cp.start(s, tmp_path / "c")
+    assert cp.folder_sweep(tmp_path / "c", None) == s
+    other = tmp_path / "other.toml"
+    other.write_text(MICRO.replace("max_time = 0.6", "max_time = 0.9").replace("particles = 80", "particles = 90"))
+    with pytest.raises(ParameterError, match=r"max_time: 0.6 -> 0.9; options.particles: 80 -> 90"):
+        cp.folder_sweep(tmp_path / "c", cp.load_sweep(other))
+    p = campaign("run", str(other), "--dir", str(tmp_path / "c"))
+    out, _ = p.communicate(timeout=60)
+    assert p.returncode == 2 and "holds a different sweep" in out and not (tmp_path / "c" / "cases").exists()
+
+
+def test_a_case_run_with_other_options_is_never_reused(tmp_path):
+    """A case folder whose params.json says another particle count (or any option that changes
+    the run) is refused by name instead of being counted as done."""
+    from drummix import campaign as cp
+    from drummix.presets import ParameterError
+    sweep = tmp_path / "micro.toml"
+    sweep.write_text(MICRO)
+    s = cp.load_sweep(sweep)
+    c = s.cases()[0]
+    d = tmp_path / "c" / "cases" / c["description"]
+    d.mkdir(parents=True)
+    params = dict(cp.expected_parameters(s, c), particles=50)
+    (d / "params.json").write_text(json.dumps({"parameters": params}))
+    (d / "summary.json").write_text("{}")
+    with pytest.raises(ParameterError, match=r"particles: 50 -> 80"):
+        cp.finished_case(s, tmp_path / "c", c, None)
+    (d / "params.json").write_text(json.dumps({"parameters": dict(params, particles=80)}))
+    assert cp.finished_case(s, tmp_path / "c", c, None) == d
+
+
+def test_publish_commits_each_case_and_a_fresh_folder_skips_published_cases(tmp_path):
+    """Light results copied to a folder inside a git repository, one commit per case; a campaign
+    in a new folder (a new machine) counts them as done; aggregate reads them."""
+    from drummix import campaign as cp
+    sweep = tmp_path / "micro.toml"
+    sweep.write_text(MICRO)
+    s = cp.load_sweep(sweep)
+    root = tmp_path / "c"
+    for c in s.cases():  # finished runs, as run_drum.py leaves them
+        d = root / "cases" / c["description"]
+        d.mkdir(parents=True)
+        (d / "params.json").write_text(json.dumps({"parameters": cp.expected_parameters(s, c), "preset": {"drum_radius": 0.05}}))
+        (d / "summary.json").write_text(json.dumps(dict(t_mix_lacey=None, t_mix_entropy=None, t_mix_lacey_revolutions=None,
+                                                        final_lacey=0.5, final_entropy=0.4, fill_fraction=0.3,
+                                                        wall_time_rotation=1.0, wall_time_build_and_settle=1.0,
+                                                        particle_steps_per_second=1e5, commit="abc1234")))
+        (d / "timeseries.csv").write_text("record,time,lacey\n0,0.0,0.1\n1,0.3,0.6\n2,0.6,0.7\n")
+    repo = tmp_path / "repo"
+    subprocess.run(["git", "init", "-q", str(repo)], check=True)
+    for k, v in (("user.email", "t@example.org"), ("user.name", "t")):
+        subprocess.run(["git", "-C", str(repo), "config", k, v], check=True)
+    new = cp.publish(s, root, repo / "results" / "study", git_commit=True)
+    assert sorted(new) == sorted(c["description"] for c in s.cases())
+    log = subprocess.run(["git", "-C", str(repo), "log", "--format=%s"], capture_output=True, text=True).stdout.split("\n")
+    assert sum(x.startswith("study: case ") for x in log) == 2
+    assert cp.publish(s, root, repo / "results" / "study", git_commit=True) == []  # nothing new
+    fresh = tmp_path / "fresh"
+    for c in s.cases():
+        assert cp.finished_case(s, fresh, c, repo / "results" / "study") is not None
+    assert "2 done" in cp.status_line(s, fresh, 0.0, 0, repo / "results" / "study")
+    rows = cp.aggregate(s, fresh, tmp_path / "res", repo / "results" / "study")
+    assert len(rows) == 2 and (tmp_path / "res" / "claims.md").exists()
+    assert all(r["t_half_lacey"] == 0.3 for r in rows)  # the first record at M >= 0.5 that stays there
+
+
+def test_aggregate_does_not_overwrite_committed_results(tmp_path):
+    """results/summary.csv is committed: an aggregate that would change it is refused unless
+    --overwrite, and the file is left as it was."""
+    target = REPO / "results" / "summary.csv"
+    before = target.read_bytes()
+    sweep = tmp_path / "micro.toml"
+    sweep.write_text(MICRO)
+    p = campaign("aggregate", str(sweep), "--dir", str(tmp_path / "empty"), "--results", str(REPO / "results"))
+    out, _ = p.communicate(timeout=60)
+    assert p.returncode == 2 and "is committed and would change" in out
+    assert target.read_bytes() == before

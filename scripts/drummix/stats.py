@@ -1,0 +1,100 @@
+"""Statistics over packings (seeds) for the study: means with 95 % t-intervals, runs censored by
+the time cap, and verdicts on claims from comparisons of intervals.
+
+A mixing time t_R is *censored* when the run hit the cap before mixing: all we know is t_R > cap.
+It is never averaged as the cap. An estimate keeps the interval's bounds:
+
+- all seeds mixed: mean +- t(0.975, n-1) s / sqrt(n) (n >= 2; with n = 1 the interval is unbounded);
+- some censored: the lower bound is the t-interval's with the censored values set to the cap
+  (each true value is larger; the bound is meant as a conservative one), the upper bound is
+  infinite;
+- all censored: [cap, inf).
+
+A comparison "A is faster than B" is *supported* when A's upper bound is below B's lower bound,
+*contradicted* when B's upper bound is below A's lower bound, *inconclusive* otherwise.
+"""
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+from typing import Iterable, Sequence
+
+from scipy.stats import t as student_t
+
+CONFIDENCE = 0.95
+
+
+@dataclass(frozen=True)
+class Estimate:
+    """A quantity over seeds: mean (None if censored values make it unknown) and 95 % bounds."""
+
+    mean: float | None
+    low: float
+    high: float
+    n: int
+    censored: int = 0
+
+    def text(self, unit: str = "s", digits: int = 1) -> str:
+        f = f"{{:.{digits}f}}"
+        u = f" {unit}" if unit else ""
+        if self.n == 0:
+            return "no runs"
+        if self.mean is None:
+            return f"> {f.format(self.low)}{u} ({self.censored} of {self.n} not mixed by the cap)"
+        if math.isinf(self.high):
+            return f"{f.format(self.mean)}{u} (n = {self.n}; no interval from one run)"
+        return f"{f.format(self.mean)}{u} [{f.format(self.low)}, {f.format(self.high)}] (95 %, n = {self.n})"
+
+
+def t_interval(values: Sequence[float], confidence: float = CONFIDENCE) -> Estimate:
+    """Mean and t-interval of uncensored values."""
+    n = len(values)
+    if n == 0:
+        return Estimate(None, -math.inf, math.inf, 0)
+    m = sum(values) / n
+    if n == 1:
+        return Estimate(m, -math.inf, math.inf, 1)
+    s = math.sqrt(sum((v - m) ** 2 for v in values) / (n - 1))
+    h = student_t.ppf(0.5 + confidence / 2, n - 1) * s / math.sqrt(n)
+    return Estimate(m, m - h, m + h, n)
+
+
+def censored_interval(values: Sequence[float | None], cap: float, confidence: float = CONFIDENCE) -> Estimate:
+    """Mixing times over seeds, None for a run the cap stopped before mixing (t_R > cap)."""
+    n = len(values)
+    k = sum(v is None for v in values)
+    if k == 0:
+        return t_interval([float(v) for v in values], confidence)
+    if k == n:
+        return Estimate(None, cap, math.inf, n, k)
+    filled = [cap if v is None else float(v) for v in values]
+    return Estimate(None, t_interval(filled, confidence).low, math.inf, n, k)
+
+
+SUPPORTED, CONTRADICTED, INCONCLUSIVE = "supported", "contradicted", "inconclusive"
+
+
+def faster(a: Estimate, b: Estimate) -> str:
+    """Is the quantity of A smaller than B's (A mixes faster)?"""
+    if a.n == 0 or b.n == 0:
+        return INCONCLUSIVE
+    if a.high < b.low:
+        return SUPPORTED
+    if b.high < a.low:
+        return CONTRADICTED
+    return INCONCLUSIVE
+
+
+def larger(a: Estimate, b: Estimate) -> str:
+    """Is A's quantity larger than B's (e.g. Lacey index at a fixed time)?"""
+    return faster(b, a)
+
+
+def combine(verdicts: Iterable[str]) -> str:
+    """All of several comparisons at once: contradicted if any is, supported if all are."""
+    v = list(verdicts)
+    if not v:
+        return INCONCLUSIVE
+    if CONTRADICTED in v:
+        return CONTRADICTED
+    return SUPPORTED if all(x == SUPPORTED for x in v) else INCONCLUSIVE

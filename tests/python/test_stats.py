@@ -1,0 +1,82 @@
+"""Intervals over seeds, censoring by the time cap, and the verdicts on C1-C4."""
+from __future__ import annotations
+
+import math
+
+import pytest
+
+from drummix import claims, stats
+
+
+def test_t_interval_matches_the_t_distribution():
+    # n = 3, s = 1: half-width t(0.975, 2) / sqrt(3) = 4.3027 / 1.7321
+    e = stats.t_interval([1.0, 2.0, 3.0])
+    assert e.mean == 2.0 and e.n == 3
+    assert e.high - e.mean == pytest.approx(4.302653 / math.sqrt(3), rel=1e-6)
+    one = stats.t_interval([4.0])
+    assert one.mean == 4.0 and math.isinf(one.low) and math.isinf(one.high)
+    assert "no interval" in one.text()
+
+
+def test_censored_runs_are_never_averaged_as_the_cap():
+    e = stats.censored_interval([5.0, None, 7.0], cap=10.0)
+    assert e.mean is None and e.censored == 1 and math.isinf(e.high)
+    assert e.low == pytest.approx(stats.t_interval([5.0, 10.0, 7.0]).low)
+    assert e.text().startswith("> ") and "1 of 3 not mixed" in e.text()
+    allc = stats.censored_interval([None, None], cap=60.0)
+    assert (allc.low, allc.high, allc.mean) == (60.0, math.inf, None)
+
+
+def test_verdicts_from_intervals():
+    fast, slow = stats.t_interval([5.0, 5.2, 4.9]), stats.t_interval([9.0, 9.3, 8.8])
+    assert stats.faster(fast, slow) == stats.SUPPORTED
+    assert stats.faster(slow, fast) == stats.CONTRADICTED
+    wide = stats.t_interval([4.0, 10.0, 7.0])
+    assert stats.faster(fast, wide) == stats.INCONCLUSIVE
+    never = stats.censored_interval([None, None, None], cap=60.0)
+    assert stats.faster(slow, never) == stats.SUPPORTED  # mixed by 9.3 s, the other not by 60 s
+    assert stats.combine([stats.SUPPORTED, stats.INCONCLUSIVE]) == stats.INCONCLUSIVE
+    assert stats.combine([stats.SUPPORTED, stats.CONTRADICTED]) == stats.CONTRADICTED
+
+
+def rows_for(table: dict[tuple[float, float], list[float | None]], cap: float = 60.0) -> list[dict]:
+    out = []
+    for (k, r), ts in table.items():
+        for s, t in enumerate(ts, 1):
+            out.append(dict(cohesion=k, baffle_ratio=r, seed=s, t_mix_lacey=t, t_half_lacey=None if t is None else t / 2,
+                            lacey_at_5s=0.5, lacey_at_10s=0.8))
+    return out
+
+
+def by_claim(v):
+    return {(x["claim"], x["quantity"]): x["verdict"] for x in v}
+
+
+def test_claims_as_the_paper_states_them_are_supported():
+    # high cohesion: slow without baffles, best at 0.5, slower again at 0.75; low cohesion: best at 0.25
+    table = {(1500.0, 0.0): [12, 12.5, 11.8], (1500.0, 0.25): [8, 8.2, 7.9], (1500.0, 0.5): [11, 11.3, 10.8],
+             (1500.0, 0.75): [14, 14.2, 13.7],
+             (4500.0, 0.0): [None, None, None], (4500.0, 0.25): [30, 31, 29], (4500.0, 0.5): [20, 20.5, 19.6],
+             (4500.0, 0.75): [26, 27, 25.5]}
+    est = claims.case_estimates(rows_for(table), cap=60.0)
+    v = by_claim(claims.verdicts(est, [1500.0, 4500.0], [0.0, 0.25, 0.5, 0.75]))
+    for c in ("C1", "C2", "C3", "C4"):
+        assert v[(c, "t_mix")] == stats.SUPPORTED, (c, v)
+    md = claims.markdown(est, claims.verdicts(est, [1500.0, 4500.0], [0.0, 0.25, 0.5, 0.75]))
+    assert "> 60.0 s (3 of 3 not mixed by the cap)" in md and "**supported**" in md
+
+
+def test_claims_contradicted_and_inconclusive():
+    # high cohesion mixes faster than low (C1 reversed), 0.75 clearly beats 0.5 (C3 contradicted),
+    # at low cohesion 0.5 beats every shorter baffle (C4 contradicted); a noisy case: inconclusive
+    table = {(1500.0, 0.0): [20, 21, 19], (1500.0, 0.25): [18, 18.5, 17.5], (1500.0, 0.5): [10, 10.2, 9.9],
+             (1500.0, 0.75): [10, 30, 20],
+             (4500.0, 0.0): [15, 15.5, 14.6], (4500.0, 0.25): [12, 12.5, 11.8], (4500.0, 0.5): [9, 9.2, 8.9],
+             (4500.0, 0.75): [5, 5.1, 4.9]}
+    est = claims.case_estimates(rows_for(table), cap=60.0)
+    v = by_claim(claims.verdicts(est, [1500.0, 4500.0], [0.0, 0.25, 0.5, 0.75]))
+    assert v[("C1", "t_mix")] == stats.CONTRADICTED
+    assert v[("C3", "t_mix")] == stats.CONTRADICTED
+    assert v[("C4", "t_mix")] == stats.CONTRADICTED
+    one_seed = claims.case_estimates(rows_for({(1500.0, 0.0): [10], (4500.0, 0.0): [20]}), cap=60.0)
+    assert by_claim(claims.verdicts(one_seed, [1500.0, 4500.0], [0.0]))[("C1", "t_mix")] == stats.INCONCLUSIVE
