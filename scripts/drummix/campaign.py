@@ -79,10 +79,11 @@ class Sweep:
                         "a run_drum.py option other than the swept ones: " + ", ".join(sorted(known)))
 
     def cases(self) -> list[dict[str, Any]]:
-        """One dict per job; L_b/R = 0 appears once per cohesion and rpm (no baffles)."""
+        """One dict per job; L_b/R = 0 appears once per cohesion and rpm (no baffles). Seeds come
+        outermost: a study run in pieces has every case once before it has any twice."""
         out, seen = [], set()
-        for k, r, n, w, s in itertools.product(self.cohesion, self.baffle_ratio, self.baffle_count, self.rpm,
-                                               range(1, self.repeats + 1)):
+        for s, k, r, n, w in itertools.product(range(1, self.repeats + 1), self.cohesion, self.baffle_ratio,
+                                               self.baffle_count, self.rpm):
             n = 0 if r == 0 else n
             name = f"k{k:g}_lb{r:.3f}_nb{n}_rpm{w:g}_s{s}"
             if name in seen:
