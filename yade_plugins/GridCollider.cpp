@@ -251,13 +251,20 @@ void GridCollider::scanInteractions(int threads)
 	const long            n  = static_cast<long>(ic.size());
 	const Body::id_t      nb = static_cast<Body::id_t>(bounded_.size());
 	pairIds_.resize(n);
+	seen_.resize(n);
+	seenIds_.resize(n);
 #pragma omp parallel for schedule(static) num_threads(threads)
 	for (long pos = 0; pos < n; pos++) {
-		const Interaction& I = *ic[pos];
-		Body::id_t         a = I.getId1(), b = I.getId2();
-		if (a > b) std::swap(a, b);
+		const shared_ptr<Interaction>& I = ic[pos];
+		if (seen_[pos].get() != I.get()) { // changed since the last run (Python, a cleared container)
+			seen_[pos]       = I;
+			Body::id_t a = I->getId1(), b = I->getId2();
+			seenIds_[pos]    = a < b ? std::make_pair(a, b) : std::make_pair(b, a);
+		}
+		const auto [a, b] = seenIds_[pos];
 		// Out-of-range ids are InteractionContainer::erase's to reject, as in conditionalyEraseNonReal.
-		const bool erase = !I.isReal() && shouldBeErased(a, b, scene);
+		// The same test as !isReal() && shouldBeErased(), the object read only for parted bounds.
+		const bool erase = shouldBeErased(a, b, scene) && !I->isReal();
 		pairIds_[pos]    = { a, b, erase };
 	}
 	// Key: the smaller id, or -1 for a pair to erase (out-of-range ids fall out of the buckets too).
@@ -272,8 +279,16 @@ void GridCollider::scanInteractions(int threads)
 	}
 	bucket(key, larger, nb, partnerStart_, partners_);
 	// From the last position down: the one moved into an erased place is never to be erased.
-	for (long pos = n - 1; pos >= 0; pos--)
-		if (pairIds_[pos].erase) ic.erase(pairIds_[pos].id1, pairIds_[pos].id2, static_cast<int>(pos));
+	// The list follows the container: its last moves into the erased place.
+	for (long pos = n - 1; pos >= 0; pos--) {
+		if (!pairIds_[pos].erase || !ic.erase(pairIds_[pos].id1, pairIds_[pos].id2, static_cast<int>(pos))) continue;
+		if (pos + 1 < static_cast<long>(seen_.size())) {
+			seen_[pos]    = std::move(seen_.back());
+			seenIds_[pos] = seenIds_.back();
+		}
+		seen_.pop_back();
+		seenIds_.pop_back();
+	}
 	nErased = erased;
 }
 
@@ -451,7 +466,11 @@ void GridCollider::action()
 		for (const NewPair& p : f) {
 			auto I      = shared_ptr<Interaction>(new Interaction(p.id1, p.id2));
 			I->cellDist = p.cellDist;
-			scene->interactions->insert(I);
+			if (!scene->interactions->insert(I)) continue;
+			if (seen_.size() + 1 == scene->interactions->size()) { // appended last, as insert() does
+				seen_.push_back(I);
+				seenIds_.emplace_back(p.id1, p.id2);
+			}
 			nNew++;
 		}
 	scene->bodies->insertedBodies.clear();

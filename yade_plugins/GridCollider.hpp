@@ -38,6 +38,11 @@ private:
 		bool       erase;
 	};
 	std::vector<PairIds>    pairIds_;      // the container's pairs, by position
+	// The container as the last run left it, by position: each interaction held (so that no
+	// address is reused while listed) with its ids, so that a run reads an interaction object
+	// only where the container changed or the pair's bounds parted (one cache miss each).
+	std::vector<shared_ptr<Interaction>>           seen_;
+	std::vector<std::pair<Body::id_t, Body::id_t>> seenIds_; // smaller id first
 	std::vector<int>        partnerStart_; // partners_ of id: [partnerStart_[id], partnerStart_[id+1])
 	std::vector<Body::id_t> partners_;     // the larger ids of the container's pairs, by the smaller
 	bool                    periodic_ = false;
