@@ -172,3 +172,23 @@ def check_same_scene(preset: DrumPreset, deck: Deck) -> None:
         raise ValueError(f"liggghts: duration={deck.duration} (allowed: > 0 s)")
     if not deck.skin > 0:
         raise ValueError(f"liggghts: skin={deck.skin} (allowed: > 0 m)")
+
+
+def bed_series(dump_dir: Path, dt: float, colors, preset: DrumPreset, cell_size: float | None = None,
+               n_min: int = 10) -> list[dict]:
+    """The time series a drummix run records (Lacey, entropy, angle of repose, active layer),
+    computed from a LIGGGHTS run's dumps with drummix's own indices. ``colors``: the layer of
+    each particle, in the order of the data file (atom id - 1)."""
+    from .mixing import Grid, IndexSettings, bed_metrics
+    cell = cell_size if cell_size is not None else 3 * preset.particle_diameter
+    settings = IndexSettings(cell_size=cell, n_min=n_min)
+    grid = Grid.covering(0.0, 0.0, preset.drum_radius, cell)
+    colors = np.asarray(colors)
+    rows = []
+    for t, f in dump_times(dump_dir, dt):
+        d = read_dump(f)
+        c = colors[d["id"] - 1]  # atoms lost by LIGGGHTS are missing from the dump
+        rows.append(dict(time=t, particles=len(d["id"]),
+                         **bed_metrics(d["x"], d["z"], d["vx"], d["vz"], c, grid, settings, preset.drum_radius,
+                                       preset.particle_diameter)))
+    return rows

@@ -78,3 +78,25 @@ def test_failed_run_reports_liggghts_message(tmp_path):
     (tmp_path / "bad.in").write_text("atom_style granular\nnosuchcommand 1\n")
     with pytest.raises(RuntimeError, match="Unknown command"):
         L.run(tmp_path / "bad.in", 1)
+
+
+@pytest.mark.skipif(L.available() is None, reason="liggghts not installed")
+def test_bed_series_from_dumps_uses_drummix_indices(tmp_path):
+    """The indices of a LIGGGHTS run, from its dumps, are drummix's: the first dump gives the
+    same Lacey index as the bed it started from, computed directly."""
+    from drummix.mixing import Grid, IndexSettings, indices
+    p = paper_preset(4500.0, rolling_model="relative")
+    bed = small_bed()
+    colors = (bed["z"] > np.median(bed["z"])).astype(int)
+    L.write_data(tmp_path / "bed.data", bed, p, margin=0.05)
+    L.write_ascii_stl(MESH, tmp_path / "drum.stl")
+    dt = 1e-4
+    (tmp_path / "dumps").mkdir()
+    deck = L.Deck(duration=50 * dt, dt=dt, skin=0.00175, record_interval=10 * dt)
+    (tmp_path / "drum.in").write_text(L.input_deck(p, deck, tmp_path / "bed.data", tmp_path / "drum.stl", tmp_path / "dumps"))
+    L.run(tmp_path / "drum.in", 1, timeout=300)
+    rows = L.bed_series(tmp_path / "dumps", dt, colors, p, cell_size=0.021, n_min=1)
+    assert [r["time"] for r in rows] == pytest.approx([0, 0.001, 0.002, 0.003, 0.004, 0.005])
+    direct = indices(Grid.covering(0.0, 0.0, 0.2, 0.021), IndexSettings(cell_size=0.021, n_min=1), bed["x"], bed["z"], colors)
+    assert rows[0]["lacey"] == pytest.approx(direct["lacey"], abs=1e-12)
+    assert all(r["particles"] == 72 for r in rows)

@@ -1,0 +1,150 @@
+#!/usr/bin/python3
+"""Cross-code validation (not a test): the same drum cases to t_R in drummix (relative rolling
+model = LIGGGHTS' cdt) and LIGGGHTS 3.8, from the same settled beds, several seeds each; writes
+results/validation.md, results/validation.json and results/validation_curves.png.
+
+    /usr/bin/python3 bench/validate_vs_liggghts.py [--seeds 3] [--cap 60] [--jobs 2]
+
+Each drummix run stops once Lacey >= 0.9 has held for 2 s (cap --cap); LIGGGHTS then turns the
+bed that run started from for as long as the drummix run lasted plus --extra seconds (capped),
+and its Lacey index is computed from its position dumps with drummix's own indices
+(drummix.liggghts.bed_series). Jobs of the two codes run --jobs at a time, one thread each.
+"""
+from __future__ import annotations
+
+import argparse
+import json
+import os
+import shutil
+import subprocess
+import sys
+from concurrent.futures import ThreadPoolExecutor
+from pathlib import Path
+
+REPO = Path(__file__).resolve().parents[1]
+sys.path.insert(0, str(REPO / "scripts"))
+import numpy as np  # noqa: E402
+
+from drummix import liggghts, stats  # noqa: E402
+from drummix.geometry import paper_variant_name  # noqa: E402
+from drummix.mixing import mixing_time  # noqa: E402
+from drummix.presets import paper_preset  # noqa: E402
+from drummix.recorder import atomic_write_bytes, atomic_write_json, provenance, read_rows  # noqa: E402
+
+CASES = [(1500.0, 0, 0.0), (4500.0, 4, 0.25), (4500.0, 4, 0.75)]  # (k [J/m^3], baffles, L_b/R)
+THRESHOLD = 0.9
+
+
+def name(k: float, nb: int, lb: float, seed: int) -> str:
+    return f"k{k:g}_nb{nb}_lb{lb:.3f}_s{seed}"
+
+
+def run_ours(work: Path, k: float, nb: int, lb: float, seed: int, cap: float) -> Path:
+    out = work / ("ours-" + name(k, nb, lb, seed))
+    if (out / "summary.json").exists():
+        return out
+    mesh = REPO / "meshes" / "periodic" / paper_variant_name(nb, lb)
+    cmd = [str(REPO / "bin" / "drummix"), "run", "--out", str(out), "--cohesion", str(k), "--baffles", str(nb),
+           "--baffle-ratio", str(lb), "--seed", str(seed), "--rolling-model", "relative", "--mesh", str(mesh),
+           "--duration", str(cap), "--stop-when-mixed", "2", "--threshold", str(THRESHOLD), "--vtk-interval", "0",
+           "--checkpoint-interval", "2", "--quiet"]
+    subprocess.run(cmd, check=True, stdout=subprocess.DEVNULL, env=dict(os.environ, DRUMMIX_THREADS="1", OMP_NUM_THREADS="1"))
+    return out
+
+
+def run_theirs(work: Path, ours: Path, k: float, nb: int, lb: float, seed: int, duration: float) -> Path:
+    d = work / ("liggghts-" + name(k, nb, lb, seed))
+    if (d / "series.json").exists():
+        return d
+    shutil.rmtree(d, ignore_errors=True)
+    (d / "dumps").mkdir(parents=True)
+    s = json.loads((ours / "summary.json").read_text())
+    preset = paper_preset(k, rolling_model="relative", baffle_count=nb, baffle_ratio=lb, seed=seed)
+    bed = dict(np.load(ours / "states" / "state_00000.npz"))
+    liggghts.write_data(d / "bed.data", bed, preset, margin=0.05)
+    liggghts.write_ascii_stl(REPO / "meshes" / "periodic" / paper_variant_name(nb, lb), d / "drum.stl")
+    deck = liggghts.Deck(duration=duration, dt=s["dt"], skin=2 * 0.25 * 0.5 * preset.particle_diameter, record_interval=0.1)
+    liggghts.check_same_scene(preset, deck)
+    (d / "drum.in").write_text(liggghts.input_deck(preset, deck, d / "bed.data", d / "drum.stl", d / "dumps"))
+    timing = liggghts.run(d / "drum.in", 1, log=d / "log.lammps")
+    rows = liggghts.bed_series(d / "dumps", s["dt"], bed["color"], preset)
+    atomic_write_json(d / "series.json", dict(rows=rows, psps=timing.particle_steps_per_second))
+    shutil.rmtree(d / "dumps")  # heavy; the series keeps what the comparison needs
+    return d
+
+
+def main(argv: list[str] | None = None) -> int:
+    ap = argparse.ArgumentParser(prog="validate_vs_liggghts.py", description=__doc__.split("\n\n")[0])
+    ap.add_argument("--seeds", type=int, default=3, help="packings per case (default 3)")
+    ap.add_argument("--cap", type=float, default=60.0, help="time cap of a run [s] (default 60)")
+    ap.add_argument("--extra", type=float, default=5.0, help="LIGGGHTS runs this much longer than drummix's run [s] (default 5)")
+    ap.add_argument("--jobs", type=int, default=2, help="simultaneous one-thread jobs (default 2)")
+    ap.add_argument("--work", type=Path, default=Path(os.environ.get("DRUMMIX_CACHE", Path.home() / ".cache" / "drummix")) / "validation")
+    a = ap.parse_args(argv)
+    for flag, v, ok in (("--seeds", a.seeds, a.seeds >= 1), ("--cap", a.cap, 0 < a.cap < float("inf")),
+                        ("--extra", a.extra, a.extra >= 0), ("--jobs", a.jobs, a.jobs >= 1)):
+        if not ok:
+            ap.error(f"{flag} {v} (allowed: {'>= 1' if flag in ('--seeds', '--jobs') else '> 0, finite' if flag == '--cap' else '>= 0'})")
+    if liggghts.available() is None:
+        sys.exit("validate_vs_liggghts: liggghts not installed (apt-get install --no-install-recommends liggghts)")
+    a.work.mkdir(parents=True, exist_ok=True)
+    runs = [(k, nb, lb, s) for (k, nb, lb) in CASES for s in range(1, a.seeds + 1)]
+
+    def both(r):
+        k, nb, lb, s = r
+        ours = run_ours(a.work, k, nb, lb, s, a.cap)
+        t_end = float(read_rows(ours / "timeseries.csv")[-1]["time"])
+        theirs = run_theirs(a.work, ours, k, nb, lb, s, min(a.cap, t_end + a.extra))
+        print(f"done {name(k, nb, lb, s)}", flush=True)
+        return ours, theirs
+
+    with ThreadPoolExecutor(max_workers=a.jobs) as pool:
+        done = list(pool.map(both, runs))
+    report(a, runs, done)
+    return 0
+
+
+def report(a, runs, done) -> None:
+    from drummix import plots
+    plt = plots.pyplot()
+    table, out = [], {}
+    fig, axes = plt.subplots(1, len(CASES), figsize=(4.2 * len(CASES), 3.5), squeeze=False, sharey=True)
+    for ci, (k, nb, lb) in enumerate(CASES):
+        ax = axes[0][ci]
+        t_ours, t_theirs = [], []
+        for (r, (ours, theirs)) in zip(runs, done):
+            if r[:3] != (k, nb, lb):
+                continue
+            o = read_rows(ours / "timeseries.csv")
+            to, mo = [float(x["time"]) for x in o], [float(x["lacey"]) for x in o]
+            th = json.loads((theirs / "series.json").read_text())["rows"]
+            tt, mt = [x["time"] for x in th], [x["lacey"] for x in th]
+            t_ours.append(mixing_time(to, mo, THRESHOLD))
+            t_theirs.append(mixing_time(tt, mt, THRESHOLD))
+            ax.plot(to, mo, color="tab:blue", lw=1, label="drummix" if r[3] == 1 else None)
+            ax.plot(tt, mt, color="tab:orange", lw=1, label="LIGGGHTS 3.8" if r[3] == 1 else None)
+        eo, et = stats.censored_interval(t_ours, a.cap), stats.censored_interval(t_theirs, a.cap)
+        table.append(f"| {k:g} | {nb} × {lb:g} | {eo.text()} | {et.text()} | "
+                     f"{', '.join('—' if v is None else f'{v:.1f}' for v in t_ours)} | "
+                     f"{', '.join('—' if v is None else f'{v:.1f}' for v in t_theirs)} |")
+        out[f"k={k:g},nb={nb},lb={lb:g}"] = dict(drummix=t_ours, liggghts=t_theirs)
+        ax.axhline(THRESHOLD, color="0.5", ls="--", lw=1)
+        ax.set_title(f"k = {k:g} J/m$^3$, {nb} × $L_b/R$ = {lb:g}", fontsize=9)
+        ax.set_xlabel("time [s]")
+        ax.grid(alpha=0.3)
+    axes[0][0].set_ylabel("Lacey index M [-]")
+    axes[0][0].legend(fontsize=8)
+    plots.save(fig, REPO / "results" / "validation_curves.png")
+    prov = dict(provenance([sys.argv[0], *sys.argv[1:]]), parameters={k: str(v) for k, v in vars(a).items()})
+    atomic_write_json(REPO / "results" / "validation.json", dict(prov, t_mix=out))
+    md = ["# drummix against LIGGGHTS 3.8: the same drums to t_R", "",
+          f"Command: `{prov['command']}` at {prov['commit'][:7]}. Both codes start from the bed each drummix run "
+          f"settled; relative rolling model (= cdt), same STL, dt and materials; t_R: Lacey >= {THRESHOLD} to the end "
+          "of the run, both series computed with drummix's indices; intervals: 95 % over seeds.", "",
+          "| k [J/m³] | baffles | drummix t_R | LIGGGHTS t_R | drummix per seed [s] | LIGGGHTS per seed [s] |",
+          "|---|---|---|---|---|---|", *table, "", "![M(t) of both codes](validation_curves.png)", ""]
+    atomic_write_bytes(REPO / "results" / "validation.md", "\n".join(md).encode())
+
+
+if __name__ == "__main__":
+    sys.exit(main())
