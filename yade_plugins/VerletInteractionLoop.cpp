@@ -178,6 +178,12 @@ void VerletInteractionLoop::rebuild(bool skipFar)
 	const auto known = [&](Body::id_t id) { return id >= 0 && static_cast<size_t>(id) < rebuildBodies_.size() ? rebuildBodies_[id] : RebuildBody(); };
 	for (size_t i = 0; i < size; i++) {
 		const shared_ptr<Interaction>& I = (*scene->interactions)[i];
+		// Each interaction object is a cache miss of its own: ask for one well ahead.
+		if (i + 16 < size) {
+			const Interaction* ahead = (*scene->interactions)[i + 16].get();
+			__builtin_prefetch(ahead);
+			__builtin_prefetch(reinterpret_cast<const char*>(ahead) + 64);
+		}
 		const bool sameAsLast = i < lastSnapshot.size() && lastSnapshot[i].get() == I.get();
 		if (sameAsLast) snapshot_[i] = std::move(lastSnapshot[i]);
 		else
