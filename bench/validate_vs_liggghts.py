@@ -68,7 +68,7 @@ def run_theirs(work: Path, ours: Path, k: float, nb: int, lb: float, seed: int, 
     (d / "drum.in").write_text(liggghts.input_deck(preset, deck, d / "bed.data", d / "drum.stl", d / "dumps"))
     timing = liggghts.run(d / "drum.in", 1, log=d / "log.lammps")
     rows = liggghts.bed_series(d / "dumps", s["dt"], bed["color"], preset)
-    atomic_write_json(d / "series.json", dict(rows=rows, psps=timing.particle_steps_per_second))
+    atomic_write_json(d / "series.json", dict(rows=rows, duration=duration, psps=timing.particle_steps_per_second))
     shutil.rmtree(d / "dumps")  # heavy; the series keeps what the comparison needs
     return d
 
@@ -87,6 +87,7 @@ def main(argv: list[str] | None = None) -> int:
             ap.error(f"{flag} {v} (allowed: {'>= 1' if flag in ('--seeds', '--jobs') else '> 0, finite' if flag == '--cap' else '>= 0'})")
     if liggghts.available() is None:
         sys.exit("validate_vs_liggghts: liggghts not installed (apt-get install --no-install-recommends liggghts)")
+    a.work = a.work / f"cap{a.cap:g}_extra{a.extra:g}"  # runs cached per setting that changes them
     a.work.mkdir(parents=True, exist_ok=True)
     runs = [(k, nb, lb, s) for (k, nb, lb) in CASES for s in range(1, a.seeds + 1)]
 
@@ -111,19 +112,22 @@ def report(a, runs, done) -> None:
     fig, axes = plt.subplots(1, len(CASES), figsize=(4.2 * len(CASES), 3.5), squeeze=False, sharey=True)
     for ci, (k, nb, lb) in enumerate(CASES):
         ax = axes[0][ci]
-        t_ours, t_theirs = [], []
+        t_ours, t_theirs, caps_ours, caps_theirs = [], [], [], []
         for (r, (ours, theirs)) in zip(runs, done):
             if r[:3] != (k, nb, lb):
                 continue
             o = read_rows(ours / "timeseries.csv")
             to, mo = [float(x["time"]) for x in o], [float(x["lacey"]) for x in o]
-            th = json.loads((theirs / "series.json").read_text())["rows"]
+            series = json.loads((theirs / "series.json").read_text())
+            th = series["rows"]
             tt, mt = [x["time"] for x in th], [x["lacey"] for x in th]
             t_ours.append(mixing_time(to, mo, THRESHOLD))
             t_theirs.append(mixing_time(tt, mt, THRESHOLD))
+            caps_ours.append(to[-1])  # a run not mixed is censored at its own end
+            caps_theirs.append(series["duration"])
             ax.plot(to, mo, color="tab:blue", lw=1, label="drummix" if r[3] == 1 else None)
             ax.plot(tt, mt, color="tab:orange", lw=1, label="LIGGGHTS 3.8" if r[3] == 1 else None)
-        eo, et = stats.censored_interval(t_ours, a.cap), stats.censored_interval(t_theirs, a.cap)
+        eo, et = stats.censored_interval(t_ours, caps_ours), stats.censored_interval(t_theirs, caps_theirs)
         table.append(f"| {k:g} | {nb} × {lb:g} | {eo.text()} | {et.text()} | "
                      f"{', '.join('—' if v is None else f'{v:.1f}' for v in t_ours)} | "
                      f"{', '.join('—' if v is None else f'{v:.1f}' for v in t_theirs)} |")

@@ -73,10 +73,13 @@ class Sweep:
         check_range("max_time", self.max_time, self.max_time > 0, "> 0 s")
         check_range("stop_when_mixed", self.stop_when_mixed, self.stop_when_mixed >= 0, ">= 0 s")
         check_range("checkpoint_interval", self.checkpoint_interval, self.checkpoint_interval >= 0, ">= 0 s")
-        known = {a.dest for a in parser()._actions} - {"help", "out"}
+        # Swept or set by the sweep's own keys (duration = max_time, ...), or resume semantics.
+        reserved = {"help", "out", "cohesion", "baffles", "baffle_ratio", "rpm", "seed", "duration", "stop_when_mixed",
+                    "threshold", "checkpoint_interval", "quiet", "resume"}
+        known = {a.dest for a in parser()._actions}
         for k in self.options:
-            check_range(f"options.{k}", k, k in known - set(LIST_KEYS) - {"cohesion", "baffles", "rpm", "seed"},
-                        "a run_drum.py option other than the swept ones: " + ", ".join(sorted(known)))
+            check_range(f"options.{k}", k, k in known - reserved,
+                        "a run_drum.py option other than those the sweep sets itself: " + ", ".join(sorted(known - reserved)))
 
     def cases(self) -> list[dict[str, Any]]:
         """One dict per job; L_b/R = 0 appears once per cohesion and rpm (no baffles). Seeds come
@@ -178,11 +181,13 @@ def identity_difference(case_dir: Path, expected: dict[str, Any]) -> list[str]:
         ran = json.loads((case_dir / "params.json").read_text())["parameters"]
     except (OSError, KeyError, ValueError):
         return ["params.json: unreadable"]
+    from .main import parser
+    defaults = {a.dest: a.default for a in parser()._actions}
     out = []
     for k, v in expected.items():
         if k in IDENTITY_IGNORED:
             continue
-        r = ran.get(k)
+        r = ran.get(k, defaults.get(k))  # an option newer than the run: it ran with its default
         same = (r == v) or (isinstance(r, (int, float)) and isinstance(v, (int, float)) and float(r) == float(v))
         if not same:
             out.append(f"{k}: {r!r} -> {v!r}")
@@ -228,26 +233,43 @@ def publish(sweep: Sweep, root: Path, dest: Path, git_commit: bool = False) -> l
         if case_status(src, expected_parameters(sweep, c)) != "done":
             continue
         out = dest / "cases" / c["description"]
-        if (out / "summary.json").exists() and (out / "summary.json").read_bytes() == (src / "summary.json").read_bytes():
-            continue
-        out.mkdir(parents=True, exist_ok=True)
-        for f in LIGHT_FILES:
-            if (src / f).exists():
-                tmp = out / f".{f}.tmp"
-                shutil.copyfile(src / f, tmp)
-                tmp.replace(out / f)
-        new.append(c["description"])
-        if git_commit:
+        copied = (out / "summary.json").exists() and (out / "summary.json").read_bytes() == (src / "summary.json").read_bytes()
+        if not copied:
+            out.mkdir(parents=True, exist_ok=True)
+            # summary.json last: a copy cut short is not taken for a finished one.
+            for f in [x for x in LIGHT_FILES if x != "summary.json"] + ["summary.json"]:
+                if (src / f).exists():
+                    tmp = out / f".{f}.tmp"
+                    shutil.copyfile(src / f, tmp)
+                    tmp.replace(out / f)
+        needs_commit = git_commit and not _committed(out)  # (also a copy whose commit failed before)
+        if needs_commit or (not git_commit and not copied):
+            new.append(c["description"])
+        if needs_commit:
             # In the repository that holds dest (this clone for results/...); only these paths.
             top = subprocess.run(["git", "-C", str(out), "rev-parse", "--show-toplevel"], capture_output=True, text=True)
             if top.returncode != 0:
                 raise ParameterError(f"--git-commit: {dest} is not inside a git repository")
             commit = json.loads((src / "summary.json").read_text()).get("commit", "unknown")[:7]
             git = ["git", "-C", top.stdout.strip()]
-            subprocess.run([*git, "add", "--", str(out.resolve())], check=True)
-            subprocess.run([*git, "commit", "-q", "-m", f"study: case {c['description']} (run at {commit})", "--",
-                            str(out.resolve())], check=True)
+            for cmd in ([*git, "add", "--", str(out.resolve())],
+                        [*git, "commit", "-q", "-m", f"study: case {c['description']} (run at {commit})", "--", str(out.resolve())]):
+                proc = subprocess.run(cmd, capture_output=True, text=True)
+                if proc.returncode != 0:
+                    raise ParameterError(f"publishing {c['description']}: {' '.join(cmd[3:5])} failed: "
+                                         f"{(proc.stderr or proc.stdout).strip()}")
     return new
+
+
+def _committed(path: Path) -> bool:
+    """Every file under path is committed and unchanged (and there is at least one)."""
+    top = subprocess.run(["git", "-C", str(path), "rev-parse", "--show-toplevel"], capture_output=True, text=True)
+    if top.returncode != 0:
+        return False
+    git = ["git", "-C", top.stdout.strip()]
+    tracked = subprocess.run([*git, "ls-files", "--", str(path.resolve())], capture_output=True, text=True).stdout.strip()
+    dirty = subprocess.run([*git, "status", "--porcelain", "--", str(path.resolve())], capture_output=True, text=True).stdout.strip()
+    return bool(tracked) and not dirty
 
 
 def fixed_options(sweep: Sweep) -> dict[str, Any]:
@@ -281,6 +303,31 @@ def status_line(sweep: Sweep, root: Path, t_start: float, done_at_start: int, pu
     return f"campaign {root}: {done} done, {started} running or interrupted, {left} left of {len(st)}; ETA {eta}"
 
 
+class folder_lock:
+    """One local driver per campaign folder: a second one is refused (its cases would be run twice)."""
+
+    def __init__(self, root: Path):
+        self.path = root / "campaign.lock"
+
+    def __enter__(self):
+        try:
+            fd = os.open(self.path, os.O_CREAT | os.O_EXCL | os.O_WRONLY)
+        except FileExistsError:
+            try:
+                pid = int(self.path.read_text().strip())
+                os.kill(pid, 0)
+            except (OSError, ValueError):  # left by a driver that died: take it over
+                self.path.unlink(missing_ok=True)
+                return self.__enter__()
+            raise ParameterError(f"{self.path.parent} is being run by process {pid} (remove {self.path} if it is not)")
+        os.write(fd, str(os.getpid()).encode())
+        os.close(fd)
+        return self
+
+    def __exit__(self, *exc):
+        self.path.unlink(missing_ok=True)
+
+
 def start(sweep: Sweep, root: Path) -> None:
     """Record the sweep in a new campaign folder; an existing folder must hold the same one."""
     folder_sweep(root, sweep)
@@ -309,14 +356,22 @@ def run(sweep: Sweep, root: Path, jobs: int, poll: float = 30.0, job_threads: in
            "--log", str(root / "logs" / "@.log"), str(table), str(REPO / "scripts" / "run_drum.py")]
     (root / "logs").mkdir(exist_ok=True)
     t0 = time.time()
-    with open(root / "logs" / "yade-batch.out", "ab") as log:
+    with open(root / "logs" / "yade-batch.out", "ab") as log, folder_lock(root):
         proc = subprocess.Popen(cmd, stdout=log, stderr=subprocess.STDOUT, cwd=root, stdin=subprocess.DEVNULL)
-        while proc.poll() is None:
-            time.sleep(poll)
-            if published is not None:
-                for d in publish(sweep, root, published, git_commit):
-                    print(f"published {d} to {published}", flush=True)
-            print(status_line(sweep, root, t0, done0, published), flush=True)
+        try:
+            while proc.poll() is None:
+                time.sleep(poll)
+                if published is not None:
+                    for d in publish(sweep, root, published, git_commit):
+                        print(f"published {d} to {published}", flush=True)
+                print(status_line(sweep, root, t0, done0, published), flush=True)
+        finally:
+            if proc.poll() is None:  # this driver failed or was interrupted: stop its jobs too
+                proc.terminate()
+                try:
+                    proc.wait(timeout=60)
+                except subprocess.TimeoutExpired:
+                    proc.kill()
     if published is not None:
         for d in publish(sweep, root, published, git_commit):
             print(f"published {d} to {published}", flush=True)
@@ -328,7 +383,12 @@ def run(sweep: Sweep, root: Path, jobs: int, poll: float = 30.0, job_threads: in
     return 0
 
 
-def run_slurm(sweep: Sweep, root: Path, opts: slurm.SlurmOptions, retry_failed: bool = False) -> int:
+def published_done(sweep: Sweep, root: Path, published: Path | None) -> set[str]:
+    return {c["description"] for c in sweep.cases() if published is not None and finished_case(sweep, root, c, published)}
+
+
+def run_slurm(sweep: Sweep, root: Path, opts: slurm.SlurmOptions, retry_failed: bool = False,
+              published: Path | None = None) -> int:
     """Submit the unfinished cases as one SLURM job array and return (the cluster runs them).
     Cases queued or running already, finished ones and (unless retry_failed) failed ones are
     not submitted; interrupted ones continue from their checkpoints."""
@@ -337,7 +397,7 @@ def run_slurm(sweep: Sweep, root: Path, opts: slurm.SlurmOptions, retry_failed: 
     cases = sweep.cases()
     for c in cases:
         case_status(root / "cases" / c["description"], expected_parameters(sweep, c))
-    states = slurm.case_states(root, [c["description"] for c in cases])
+    states = slurm.case_states(root, [c["description"] for c in cases], published_done(sweep, root, published))
     skip = {"done", "running", "pending"} | (set() if retry_failed else {"failed"})
     todo = [c for c in cases if states[c["description"]] not in skip]
     for c in cases:
@@ -345,25 +405,24 @@ def run_slurm(sweep: Sweep, root: Path, opts: slurm.SlurmOptions, retry_failed: 
             log = slurm.failed_log(root, c["description"])
             print(f"failed: {c['description']} (exit {slurm.exit_code(root, c['description'])}; log {log}); "
                   "not submitted again (--retry-failed to do so)", file=sys.stderr)
-    if retry_failed:
-        for c in todo:
-            (root / "slurm" / "exit" / c["description"]).unlink(missing_ok=True)
     if todo:
         job = slurm.submit(root, todo, fixed_options(sweep), opts)
+        for c in todo:  # their old exit codes belong to tasks before this submission
+            (root / "slurm" / "exit" / c["description"]).unlink(missing_ok=True)
         print(f"submitted job array {job}: {len(todo)} case{'s' if len(todo) != 1 else ''} "
               f"({opts.cpus_per_task} cpu{'s' if opts.cpus_per_task != 1 else ''} each)", flush=True)
-    print(slurm_status_line(sweep, root), flush=True)
+    print(slurm_status_line(sweep, root, published), flush=True)
     return 0
 
 
-def slurm_status_line(sweep: Sweep, root: Path) -> str:
+def slurm_status_line(sweep: Sweep, root: Path, published: Path | None = None) -> str:
     descs = [c["description"] for c in sweep.cases()]
-    st = slurm.case_states(root, descs)
+    st = slurm.case_states(root, descs, published_done(sweep, root, published))
     counts = {k: list(st.values()).count(k) for k in ("done", "running", "pending", "interrupted", "failed", "left")}
     walls = []
     for d in descs:
         p = root / "cases" / d / "summary.json"
-        if st[d] == "done" and p.exists():
+        if st[d] == "done" and p.exists():  # (published cases: their wall time is not this campaign's)
             s = json.loads(p.read_text())
             walls.append(s["wall_time_rotation"] + s["wall_time_build_and_settle"])
     remaining = counts["running"] + counts["pending"] + counts["interrupted"] + counts["left"]
@@ -386,7 +445,8 @@ FIXED_TIMES = (5.0, 10.0)  # s: the Lacey index at these times, a fit-free rate 
 
 
 def tracked_by_git(path: Path) -> bool:
-    proc = subprocess.run(["git", "-C", str(REPO), "ls-files", "--error-unmatch", str(path)], capture_output=True)
+    path = Path(path).resolve()
+    proc = subprocess.run(["git", "-C", str(path.parent), "ls-files", "--error-unmatch", str(path)], capture_output=True)
     return proc.returncode == 0
 
 
@@ -414,7 +474,16 @@ def aggregate(sweep: Sweep, root: Path, results: Path, published: Path | None = 
         # Rate measures that need no fit and no final mixing: runs capped before Lacey reaches
         # the threshold still rank by how soon they are half mixed and how far they got.
         t_half = mixing_time(t, lacey, 0.5)
-        at = lambda x: float(np.interp(x, t, lacey)) if t and t[-1] >= x - 1e-9 else None  # noqa: E731
+        # A run stopped because it stayed mixed keeps its last value (it held above the
+        # threshold for stop_when_mixed); only runs cut by the cap or unfinished lack later values.
+        stopped_mixed = s["t_mix_lacey"] is not None and sweep.stop_when_mixed > 0
+
+        def at(x: float) -> float | None:
+            if not t:
+                return None
+            if t[-1] >= x - 1e-9:
+                return float(np.interp(x, t, lacey))
+            return float(lacey[-1]) if stopped_mixed else None
         rows.append(dict(case=c["description"], cohesion=c["cohesion"], baffle_ratio=c["baffle_ratio"], baffles=c["baffles"],
                          rpm=c["rpm"], seed=c["seed"], t_mix_lacey=s["t_mix_lacey"], t_mix_entropy=s["t_mix_entropy"],
                          t_mix_lacey_revolutions=s["t_mix_lacey_revolutions"], t_half_lacey=t_half,
@@ -436,20 +505,25 @@ def aggregate(sweep: Sweep, root: Path, results: Path, published: Path | None = 
         raise ParameterError(f"{target} is committed and would change: pass --overwrite to replace it, or another --results")
     results.mkdir(parents=True, exist_ok=True)
     atomic_write_bytes(target, buf.getvalue().encode())
-    est = claims.case_estimates(rows, sweep.max_time, FIXED_TIMES)
-    verdicts = claims.verdicts(est, list(sweep.cohesion), list(sweep.baffle_ratio))
+    # Cases are grouped by (cohesion, L_b/R): only a sweep with one baffle count and one speed
+    # has one case per group.
+    single = len(sweep.baffle_count) == 1 and len(sweep.rpm) == 1
+    est = claims.case_estimates(rows, sweep.max_time, FIXED_TIMES) if single else {}
+    verdicts = claims.verdicts(est, list(sweep.cohesion), list(sweep.baffle_ratio)) if single else []
     prov = dict(provenance(sys.argv), campaign=str(root), published=str(published) if published else None, sweep=sweep.__dict__,
                 runs=len(rows), commits=sorted({r["commit"] for r in rows}))
     atomic_write_json(results / "summary.provenance.json", prov)
-    atomic_write_json(results / "claims.json", dict(prov, verdicts=verdicts,
-                                                    estimates={f"k={k:g},lb={r:g}": {q: (v.__dict__ if hasattr(v, "__dict__") else v)
-                                                                                      for q, v in e.items()}
-                                                               for (k, r), e in est.items()}))
+    finite = lambda x: x if not isinstance(x, float) or math.isfinite(x) else None  # noqa: E731 (JSON has no inf)
+    atomic_write_json(results / "claims.json", dict(prov, verdicts=verdicts, estimates={
+        f"k={k:g},lb={r:g}": {q: ({a: finite(b) for a, b in v.__dict__.items()} if hasattr(v, "__dict__") else v)
+                              for q, v in e.items()} for (k, r), e in est.items()}))
     header = (f"# Claims C1-C4 from {len(rows)} runs\n\nCommand: `{prov['command']}`; runs made at "
               f"{', '.join(c[:7] for c in prov['commits']) or 'no commit'}. Time cap {sweep.max_time:g} s; intervals: "
               "95 % t-intervals over seeds; a run not mixed by the cap counts as > cap (drummix.stats).\n\n")
-    atomic_write_bytes(results / "claims.md", (header + claims.markdown(est, verdicts)).encode())
-    if rows:
+    body = claims.markdown(est, verdicts) if single else ("Not decided: the sweep varies the baffle count or the speed "
+                                                          "(the claims compare cohesions and baffle lengths at one of each).\n")
+    atomic_write_bytes(results / "claims.md", (header + body).encode())
+    if rows and single:
         figures(sweep, where, results, rows, est)
     return rows
 
@@ -584,6 +658,7 @@ def main(argv: list[str] | None = None) -> int:
     a.add_argument("--results", type=Path, default=REPO / "results", help="output folder (default results/)")
     a.add_argument("--overwrite", action="store_true", help="replace a committed summary.csv that would change")
     args = ap.parse_args(argv)
+    args.dir = args.dir.resolve()  # yade-batch runs in the folder: every path it is given must be absolute
     try:
         sweep = folder_sweep(args.dir, load_sweep(args.sweep) if args.sweep else None)
         if args.cmd == "run":
@@ -593,13 +668,14 @@ def main(argv: list[str] | None = None) -> int:
                 raise ParameterError("--git-commit needs --publish DIR")
             if args.backend == "local":
                 return run(sweep, args.dir, args.jobs, args.poll, args.job_threads, args.publish, args.git_commit)
-            if args.publish is not None:
-                raise ParameterError("--publish works with the local backend; with SLURM, run `campaign publish` as cases finish")
             opts = slurm.SlurmOptions(args.partition, args.account, args.time_limit, args.job_threads, tuple(args.sbatch_option))
-            return run_slurm(sweep, args.dir, opts, args.retry_failed)
+            if args.publish is not None:  # what finished since the last call, then skip what is published
+                publish(sweep, args.dir, args.publish, args.git_commit)
+            return run_slurm(sweep, args.dir, opts, args.retry_failed, args.publish)
         if args.cmd == "status":
             uses_slurm = (args.dir / "slurm" / "submissions.json").exists()
-            print(slurm_status_line(sweep, args.dir) if uses_slurm else status_line(sweep, args.dir, time.time(), 0, args.published))
+            print(slurm_status_line(sweep, args.dir, args.published) if uses_slurm
+                  else status_line(sweep, args.dir, time.time(), 0, args.published))
             return 0
         if args.cmd == "publish":
             new = publish(sweep, args.dir, args.to, args.git_commit)

@@ -1,6 +1,7 @@
 """The paper's claims C1-C4 decided from a campaign's cases, with intervals over seeds.
 
-Per case (cohesion k, baffle length L_b/R; baffle count and speed fixed by the sweep) and quantity:
+Per case (cohesion k, baffle length L_b/R; decided only for sweeps with one baffle count and one
+speed, see campaign.aggregate) and quantity:
 t_R (Lacey above the threshold, censored by the cap), t_half (time to M = 0.5, a fit-free rate,
 censored likewise) and the Lacey index at fixed times. The claims, as tested (A < B: A mixes
 faster with 95 % intervals apart; see drummix.stats):
@@ -9,7 +10,7 @@ faster with 95 % intervals apart; see drummix.stats):
   swept cohesions in increasing order; contradicted if the reverse holds anywhere.
 - C2 baffles enhance mixing, especially at high cohesion: at the highest cohesion, the fastest
   baffled drum (lowest mean) < no baffles; "especially": its gain t(0) - t(best) exceeds the
-  lowest cohesion's gain (interval of the difference of gains above 0).
+  gain at the lowest cohesion above 0 (interval of the difference of gains above 0).
 - C3 at high cohesion the optimum is L_b/R = 0.5 and longer baffles slow mixing again: at the
   highest cohesion, t(0.5) < t(r) for every other swept r.
 - C4 low-cohesion beds need much shorter baffles: at the lowest cohesion > 0, the fastest
@@ -81,11 +82,11 @@ def verdicts(est: dict, cohesions: list[float], ratios: list[float]) -> list[dic
         # C2
         baffled = [r for r in rs if r > 0]
         c2 = []
-        if 0.0 in rs and baffled:
-            best = _best(est, k_hi, baffled, q)
+        best = _best(est, k_hi, baffled, q) if 0.0 in rs and baffled else None
+        if best is not None:  # (None: no baffled case of that cohesion has finished yet)
             c2.append(cmp((k_hi, best), (k_hi, 0.0), f"best baffles {label}(L_b/R={best:g}) < no baffles at k={k_hi:g}"))
-            if k_lo is not None and k_lo != k_hi and all(key in est for key in ((k_lo, 0.0), (k_hi, 0.0))):
-                best_lo = _best(est, k_lo, baffled, q)
+            best_lo = _best(est, k_lo, baffled, q) if k_lo is not None else None
+            if best_lo is not None and k_lo != k_hi and all(key in est for key in ((k_lo, 0.0), (k_hi, 0.0))):
                 gain_hi = difference(est[(k_hi, 0.0)][q], est[(k_hi, best)][q])
                 gain_lo = difference(est[(k_lo, 0.0)][q], est[(k_lo, best_lo)][q])
                 d = difference(gain_hi, gain_lo)

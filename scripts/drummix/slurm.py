@@ -26,7 +26,7 @@ from .recorder import atomic_write_bytes, atomic_write_json
 
 REPO = Path(__file__).resolve().parents[2]
 # squeue's states of a task that is still the scheduler's (anything else: it has ended).
-QUEUED = {"PENDING", "CONFIGURING", "REQUEUED", "REQUEUE_HOLD", "REQUEUE_FED", "RESIZING", "SUSPENDED"}
+QUEUED = {"PENDING", "CONFIGURING", "REQUEUED", "REQUEUE_HOLD", "REQUEUE_FED", "RESIZING", "SUSPENDED", "PREEMPTED"}
 RUNNING = {"RUNNING", "COMPLETING", "STAGE_OUT", "SIGNALING"}
 
 
@@ -146,8 +146,11 @@ def queue(root: Path) -> dict[str, str]:
     ids = ",".join(s["job"] for s in subs)
     proc = subprocess.run(["squeue", "-h", "-r", "-j", ids, "-o", "%F %K %T"], capture_output=True, text=True)
     if proc.returncode != 0:
-        # squeue refuses ids it has forgotten (all ended long ago): nothing is queued then.
-        return states
+        # squeue refuses ids it has forgotten (all ended long ago): nothing is queued then. Any
+        # other failure (controller down, timeout) must not make queued cases look interrupted.
+        if "Invalid job id" in proc.stderr:
+            return states
+        raise ParameterError(f"squeue failed, the queue is unknown: {proc.stderr.strip() or proc.stdout.strip()}")
     by_job = {s["job"]: s["cases"] for s in subs}
     for row in proc.stdout.splitlines():
         parts = row.split()
@@ -161,20 +164,21 @@ def queue(root: Path) -> dict[str, str]:
     return states
 
 
-def case_states(root: Path, descriptions: list[str]) -> dict[str, str]:
-    """done / failed / running / pending / interrupted / left for each case."""
+def case_states(root: Path, descriptions: list[str], done: set[str] | frozenset[str] = frozenset()) -> dict[str, str]:
+    """done / failed / running / pending / interrupted / left for each case (``done``: cases
+    known to be finished elsewhere, e.g. in published results)."""
     q = queue(root)
     out = {}
     for d in descriptions:
         case = root / "cases" / d
         rc = exit_code(root, d)
-        if (case / "summary.json").exists():
+        if d in done or (case / "summary.json").exists():
             out[d] = "done"
         elif d in q and q[d] in RUNNING:
             out[d] = "running"
         elif d in q and q[d] in QUEUED:
             out[d] = "pending"
-        elif rc is not None and rc != 0:
+        elif rc is not None and 0 < rc < 128:  # >= 128: killed by a signal (the scheduler): interrupted
             out[d] = "failed"
         elif (case / "params.json").exists():
             out[d] = "interrupted"

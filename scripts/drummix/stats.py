@@ -6,8 +6,8 @@ It is never averaged as the cap. An estimate keeps the interval's bounds:
 
 - all seeds mixed: mean +- t(0.975, n-1) s / sqrt(n) (n >= 2; with n = 1 the interval is unbounded);
 - some censored: the lower bound is the t-interval's with the censored values set to the cap
-  (each true value is larger; the bound is meant as a conservative one), the upper bound is
-  infinite;
+  (each true value is larger, so it is meant as a cautious bound, not a guaranteed one), at
+  least 0; the upper bound is infinite;
 - all censored: [cap, inf).
 
 A comparison "A is faster than B" is *supported* when A's upper bound is below B's lower bound,
@@ -59,16 +59,20 @@ def t_interval(values: Sequence[float], confidence: float = CONFIDENCE) -> Estim
     return Estimate(m, m - h, m + h, n)
 
 
-def censored_interval(values: Sequence[float | None], cap: float, confidence: float = CONFIDENCE) -> Estimate:
-    """Mixing times over seeds, None for a run the cap stopped before mixing (t_R > cap)."""
+def censored_interval(values: Sequence[float | None], cap: float | Sequence[float], confidence: float = CONFIDENCE) -> Estimate:
+    """Times (>= 0) over seeds, None for a run that ended before reaching it (> its cap; one cap
+    for all runs or one per run). The lower bound is never below 0; with every run censored it is
+    the smallest cap."""
     n = len(values)
+    caps = [float(cap)] * n if isinstance(cap, (int, float)) else [float(c) for c in cap]
     k = sum(v is None for v in values)
     if k == 0:
-        return t_interval([float(v) for v in values], confidence)
+        e = t_interval([float(v) for v in values], confidence)
+        return Estimate(e.mean, max(e.low, 0.0), e.high, e.n)
     if k == n:
-        return Estimate(None, cap, math.inf, n, k)
-    filled = [cap if v is None else float(v) for v in values]
-    return Estimate(None, t_interval(filled, confidence).low, math.inf, n, k)
+        return Estimate(None, min(caps), math.inf, n, k)
+    filled = [c if v is None else float(v) for v, c in zip(values, caps)]
+    return Estimate(None, max(t_interval(filled, confidence).low, 0.0), math.inf, n, k)
 
 
 SUPPORTED, CONTRADICTED, INCONCLUSIVE = "supported", "contradicted", "inconclusive"

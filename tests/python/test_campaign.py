@@ -224,7 +224,10 @@ def test_publish_commits_each_case_and_a_fresh_folder_skips_published_cases(tmp_
 def test_aggregate_does_not_overwrite_committed_results(tmp_path):
     """results/summary.csv is committed: an aggregate that would change it is refused unless
     --overwrite, and the file is left as it was."""
+    from drummix.campaign import tracked_by_git
     target = REPO / "results" / "summary.csv"
+    if not tracked_by_git(target):
+        pytest.skip("results/summary.csv is not committed in this checkout (nothing to protect)")
     before = target.read_bytes()
     sweep = tmp_path / "micro.toml"
     sweep.write_text(MICRO)
@@ -232,3 +235,39 @@ def test_aggregate_does_not_overwrite_committed_results(tmp_path):
     out, _ = p.communicate(timeout=60)
     assert p.returncode == 2 and "is committed and would change" in out
     assert target.read_bytes() == before
+
+
+def test_sweep_options_the_sweep_sets_itself_are_refused():
+    from drummix import campaign as cp
+    from drummix.presets import ParameterError
+    for key in ("duration", "resume", "quiet", "seed"):
+        with pytest.raises(ParameterError, match=f"options.{key}"):
+            cp.Sweep(options={key: 1}).validate()
+
+
+def test_an_option_newer_than_a_run_counts_as_its_default(tmp_path):
+    """A run made before an option existed ran with that option's default: not a different case."""
+    from drummix import campaign as cp
+    s = cp.load_sweep(None)
+    c = s.cases()[0]
+    d = tmp_path / "case"
+    d.mkdir()
+    params = cp.expected_parameters(s, c)
+    params.pop("no_states")  # as if the option came later
+    (d / "params.json").write_text(json.dumps({"parameters": params}))
+    assert cp.identity_difference(d, cp.expected_parameters(s, c)) == []
+    params["no_states"] = True
+    (d / "params.json").write_text(json.dumps({"parameters": params}))
+    assert cp.identity_difference(d, cp.expected_parameters(s, c)) == ["no_states: True -> False"]
+
+
+def test_slurm_task_killed_by_a_signal_is_interrupted_not_failed(tmp_path):
+    from drummix import slurm
+    (tmp_path / "slurm" / "exit").mkdir(parents=True)
+    (tmp_path / "cases" / "a").mkdir(parents=True)
+    (tmp_path / "cases" / "a" / "params.json").write_text("{}")
+    (tmp_path / "cases" / "b").mkdir(parents=True)
+    (tmp_path / "cases" / "b" / "params.json").write_text("{}")
+    (tmp_path / "slurm" / "exit" / "a").write_text("143\n")  # SIGTERM from the scheduler
+    (tmp_path / "slurm" / "exit" / "b").write_text("1\n")
+    assert slurm.case_states(tmp_path, ["a", "b", "c"]) == {"a": "interrupted", "b": "failed", "c": "left"}

@@ -80,3 +80,19 @@ def test_claims_contradicted_and_inconclusive():
     assert v[("C4", "t_mix")] == stats.CONTRADICTED
     one_seed = claims.case_estimates(rows_for({(1500.0, 0.0): [10], (4500.0, 0.0): [20]}), cap=60.0)
     assert by_claim(claims.verdicts(one_seed, [1500.0, 4500.0], [0.0]))[("C1", "t_mix")] == stats.INCONCLUSIVE
+
+
+def test_a_partial_study_gives_inconclusive_claims_not_a_crash():
+    """After the first piece of a study (no baffled case at high cohesion yet, one cohesion
+    missing), every claim is decided as far as the cases allow, without an error."""
+    table = {(1500.0, 0.0): [12.0], (1500.0, 0.25): [8.0], (4500.0, 0.0): [None]}
+    est = claims.case_estimates(rows_for(table), cap=60.0)
+    v = claims.verdicts(est, [0.0, 1500.0, 4500.0], [0.0, 0.25, 0.5])
+    assert {x["claim"] for x in v} == {"C1", "C2", "C3", "C4"}
+    assert all(x["verdict"] == stats.INCONCLUSIVE for x in v)
+
+
+def test_censored_lower_bounds_are_per_run_and_never_negative():
+    e = stats.censored_interval([1.0, None], cap=[60.0, 25.0])  # the second run lasted 25 s
+    assert e.low >= 0.0 and e.mean is None
+    assert stats.censored_interval([None, None], cap=[40.0, 25.0]).low == 25.0
