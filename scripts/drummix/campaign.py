@@ -18,6 +18,8 @@ A sweep file is TOML with these keys (all optional; defaults: the paper's sweep)
     threshold = 0.9
     checkpoint_interval = 2.0           # s of simulated time
     [options]                           # any other run_drum.py option, e.g. particles = 5500
+    [slurm]                             # defaults for --backend slurm: partition, account,
+                                        # time_limit ("04:00:00"), sbatch_options = ["--qos=low"]
 """
 from __future__ import annotations
 
@@ -56,6 +58,9 @@ class Sweep:
     threshold: float = 0.9
     checkpoint_interval: float = 2.0
     options: dict = field(default_factory=dict)
+    # [slurm] partition, account, time_limit, sbatch_options: defaults of campaign run's flags
+    # for the SLURM backend (not part of the sweep's identity: they change where it runs, not what)
+    slurm: dict = field(default_factory=dict)
 
     def validate(self) -> None:
         from .main import parser
@@ -102,11 +107,12 @@ def sweep_from_dict(d: dict) -> Sweep:
     return Sweep(**kw)
 
 
+
 def sweep_difference(old: Sweep, new: Sweep) -> list[str]:
     """The settings in which two sweeps differ, as 'key: old -> new'."""
     a, b = json.loads(json.dumps(old.__dict__)), json.loads(json.dumps(new.__dict__))
     out = []
-    for k in sorted(set(a) | set(b)):
+    for k in sorted((set(a) | set(b)) - {"slurm"}):
         if k == "options":
             for o in sorted(set(a.get(k, {})) | set(b.get(k, {}))):
                 if a.get(k, {}).get(o) != b.get(k, {}).get(o):
@@ -152,8 +158,16 @@ def load_sweep(path: str | os.PathLike | None) -> Sweep:
             kw[key] = SCALAR_KEYS[key](value)
         elif key == "options" and isinstance(value, dict):
             kw[key] = dict(value)
+        elif key == "slurm" and isinstance(value, dict):
+            for k2, v2 in value.items():
+                ok = (k2 in ("partition", "account", "time_limit") and isinstance(v2, str)) or (
+                    k2 == "sbatch_options" and isinstance(v2, list) and all(isinstance(x, str) for x in v2))
+                if not ok:
+                    raise ParameterError(f"sweep file {path}: slurm.{k2}={v2!r} (allowed: partition, account, time_limit "
+                                         "as strings; sbatch_options as a list of strings)")
+            kw[key] = dict(value)
         else:
-            allowed = ", ".join(sorted([*LIST_KEYS, *SCALAR_KEYS, "options"]))
+            allowed = ", ".join(sorted([*LIST_KEYS, *SCALAR_KEYS, "options", "slurm"]))
             raise ParameterError(f"sweep file {path}: unknown key {key!r} (allowed: {allowed})")
     sweep = Sweep(**kw)
     sweep.validate()
@@ -668,7 +682,10 @@ def main(argv: list[str] | None = None) -> int:
                 raise ParameterError("--git-commit needs --publish DIR")
             if args.backend == "local":
                 return run(sweep, args.dir, args.jobs, args.poll, args.job_threads, args.publish, args.git_commit)
-            opts = slurm.SlurmOptions(args.partition, args.account, args.time_limit, args.job_threads, tuple(args.sbatch_option))
+            conf = sweep.slurm  # the sweep file's [slurm] table; flags win
+            opts = slurm.SlurmOptions(args.partition or conf.get("partition"), args.account or conf.get("account"),
+                                      args.time_limit or conf.get("time_limit"), args.job_threads,
+                                      tuple(conf.get("sbatch_options", [])) + tuple(args.sbatch_option))
             if args.publish is not None:  # what finished since the last call, then skip what is published
                 publish(sweep, args.dir, args.publish, args.git_commit)
             return run_slurm(sweep, args.dir, opts, args.retry_failed, args.publish)

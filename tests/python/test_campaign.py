@@ -271,3 +271,20 @@ def test_slurm_task_killed_by_a_signal_is_interrupted_not_failed(tmp_path):
     (tmp_path / "slurm" / "exit" / "a").write_text("143\n")  # SIGTERM from the scheduler
     (tmp_path / "slurm" / "exit" / "b").write_text("1\n")
     assert slurm.case_states(tmp_path, ["a", "b", "c"]) == {"a": "interrupted", "b": "failed", "c": "left"}
+
+
+def test_slurm_settings_from_the_sweep_file_are_not_its_identity(tmp_path):
+    """[slurm] in a sweep file gives the SLURM flags' defaults; a sweep that differs only there is
+    the same sweep; bad values are refused by name."""
+    from drummix import campaign as cp
+    from drummix.presets import ParameterError
+    f = tmp_path / "s.toml"
+    f.write_text(MICRO + '\n[slurm]\npartition = "short"\ntime_limit = "01:00:00"\nsbatch_options = ["--qos=low"]\n')
+    s = cp.load_sweep(f)
+    assert s.slurm == {"partition": "short", "time_limit": "01:00:00", "sbatch_options": ["--qos=low"]}
+    g = tmp_path / "plain.toml"
+    g.write_text(MICRO)
+    assert cp.sweep_difference(s, cp.load_sweep(g)) == []
+    f.write_text(MICRO + '\n[slurm]\npartition = 3\n')
+    with pytest.raises(ParameterError, match="slurm.partition=3"):
+        cp.load_sweep(f)
