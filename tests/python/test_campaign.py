@@ -78,14 +78,30 @@ def summary(results: Path) -> list[dict]:
         return [{k: r[k] for k in COMPARED} for r in csv.DictReader(f)]
 
 
-def test_micro_campaign_kill_resume_equals_uninterrupted(tmp_path):
+def micro_sweep(tmp_path: Path) -> Path:
     sweep = tmp_path / "micro.toml"
     sweep.write_text(MICRO)
-    # uninterrupted
-    p = campaign("run", str(sweep), "--dir", str(tmp_path / "a"), "--poll", "1")
+    return sweep
+
+
+def run_uninterrupted(sweep: Path, root: Path) -> str:
+    """The micro campaign run locally in one go; its output."""
+    p = campaign("run", str(sweep), "--dir", str(root), "--poll", "1")
     out, _ = p.communicate(timeout=900)
     assert p.returncode == 0, out[-3000:]
-    assert "2 done" in out
+    return out
+
+
+def aggregated(sweep: Path, root: Path, results: Path) -> list[dict]:
+    q = campaign("aggregate", str(sweep), "--dir", str(root), "--results", str(results))
+    o, _ = q.communicate(timeout=300)
+    assert q.returncode == 0, o[-3000:]
+    return summary(results)
+
+
+def test_micro_campaign_kill_resume_equals_uninterrupted(tmp_path):
+    sweep = micro_sweep(tmp_path)
+    assert "2 done" in run_uninterrupted(sweep, tmp_path / "a")
     # killed once a checkpoint exists, then resumed
     p = campaign("run", str(sweep), "--dir", str(tmp_path / "b"), "--poll", "1", start_new_session=True)
     deadline = time.time() + 600
@@ -100,11 +116,7 @@ def test_micro_campaign_kill_resume_equals_uninterrupted(tmp_path):
     out, _ = p.communicate(timeout=900)
     assert p.returncode == 0, out[-3000:]
     # aggregate both and compare
-    for d in ("a", "b"):
-        q = campaign("aggregate", str(sweep), "--dir", str(tmp_path / d), "--results", str(tmp_path / f"results-{d}"))
-        o, _ = q.communicate(timeout=300)
-        assert q.returncode == 0, o[-3000:]
-    a, b = summary(tmp_path / "results-a"), summary(tmp_path / "results-b")
+    a, b = aggregated(sweep, tmp_path / "a", tmp_path / "results-a"), aggregated(sweep, tmp_path / "b", tmp_path / "results-b")
     assert len(a) == 2 and a == b
     for f in ("t_mix_vs_baffle_length.png", "mixing_curves.png", "final_snapshots.png"):
         assert (tmp_path / "results-b" / f).stat().st_size > 1000

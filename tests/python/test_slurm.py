@@ -14,7 +14,7 @@ from pathlib import Path
 import pytest
 
 from slurm_cluster import LocalSlurm, missing
-from test_campaign import MICRO, campaign, summary
+from test_campaign import aggregated, micro_sweep, run_uninterrupted
 
 REPO = Path(__file__).resolve().parents[2]
 
@@ -45,12 +45,8 @@ def status(cluster: LocalSlurm, sweep: Path, root: Path) -> str:
 
 
 def test_slurm_campaign_cancel_resume_equals_local(tmp_path):
-    sweep = tmp_path / "micro.toml"
-    sweep.write_text(MICRO)
-    # the same sweep run locally, uninterrupted
-    p = campaign("run", str(sweep), "--dir", str(tmp_path / "local"), "--poll", "1")
-    out, _ = p.communicate(timeout=900)
-    assert p.returncode == 0, out[-3000:]
+    sweep = micro_sweep(tmp_path)
+    run_uninterrupted(sweep, tmp_path / "local")  # the same sweep run locally, uninterrupted
     root = tmp_path / "cluster"
     with LocalSlurm(tmp_path / "slurm") as cluster:
         p = drummix(cluster, "run", str(sweep), "--dir", str(root), "--backend", "slurm", "--job-threads", "1",
@@ -81,11 +77,8 @@ def test_slurm_campaign_cancel_resume_equals_local(tmp_path):
         # a bad partition: refused with SLURM's message, before anything runs
         p = drummix(cluster, "run", str(sweep), "--dir", str(tmp_path / "bad"), "--backend", "slurm", "--partition", "nosuch")
         assert p.returncode == 2 and "Invalid partition name specified" in p.stderr, p.stdout + p.stderr
-    for d in ("local", "cluster"):
-        q = campaign("aggregate", str(sweep), "--dir", str(tmp_path / d), "--results", str(tmp_path / f"results-{d}"))
-        o, _ = q.communicate(timeout=300)
-        assert q.returncode == 0, o[-3000:]
-    a, b = summary(tmp_path / "results-local"), summary(tmp_path / "results-cluster")
+    a = aggregated(sweep, tmp_path / "local", tmp_path / "results-local")
+    b = aggregated(sweep, tmp_path / "cluster", tmp_path / "results-cluster")
     assert len(a) == 2 and a == b
 
 
