@@ -105,7 +105,10 @@ def render(results: list[dict]) -> str:
                      f"{s['liggghts']['best']:.3g} ({s['liggghts']['median']:.3g}) | {s['ratio']['median']:.2f} "
                      f"({s['ratio']['best_over_best']:.2f}) | {s['drummix']['rounds']} | {r['duration']} s | "
                      f"{r['provenance']['commit'][:7]}{' (dirty)' if r['provenance'].get('dirty') else ''} |")
-    lines += ["", f"Command: `{results[0]['provenance']['command']}`. Machine: {results[0]['cpu']}.", "", END]
+    commands = sorted({r["provenance"]["command"] for r in results})
+    lines += ["", "Command: " + "; ".join(f"`{c}`" for c in commands) + f". Machine: {results[0]['cpu']}. "
+              "Particle-steps per second over the 10 s of rotation by each code's own clock; ratio: drummix over "
+              "LIGGGHTS in the same round.", "", END]
     return "\n".join(lines)
 
 
@@ -165,9 +168,12 @@ def main(argv: list[str] | None = None) -> int:
         results.append(res)
         print(json.dumps(res["summary"]), flush=True)
     if not a.no_render:
+        # Every thread count measured so far (each row names its own commit and command).
+        saved = {r["threads"]: r for r in (json.loads(f.read_text()) for f in sorted(OUT.glob("liggghts-*.json")))}
+        saved.update({r["threads"]: r for r in results})
         md = REPO / "results" / "benchmarks.md"
         text = md.read_text()
-        table = render(results)
+        table = render([saved[k] for k in sorted(saved)])
         text = text[:text.index(BEGIN)] + table + text[text.index(END) + len(END):] if BEGIN in text else text.rstrip() + "\n\n## Whole runs against LIGGGHTS 3.8\n\n" + table + "\n"
         tmp = md.with_suffix(".tmp")
         tmp.write_text(text)
