@@ -134,7 +134,8 @@ def run(deck_file: Path, procs: int = 1, log: Path | None = None, timeout: float
     if procs > 1:
         cmd = ["mpirun", "--allow-run-as-root", "--oversubscribe", "-np", str(procs), "--bind-to", "none"] + cmd
     t0 = time.time()
-    proc = subprocess.run(cmd, capture_output=True, text=True, timeout=timeout, cwd=deck_file.parent,
+    # errors="replace": after an error LIGGGHTS echoes an uninitialised buffer (random bytes).
+    proc = subprocess.run(cmd, capture_output=True, text=True, errors="replace", timeout=timeout, cwd=deck_file.parent,
                           env={"OMP_NUM_THREADS": "1", "PATH": "/usr/bin:/bin", "HOME": str(Path.home())})
     wall = time.time() - t0
     out = proc.stdout + proc.stderr
