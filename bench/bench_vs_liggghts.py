@@ -139,6 +139,8 @@ def main(argv: list[str] | None = None) -> int:
     if not counts or min(counts) < 1:
         ap.error(f"--threads {a.threads!r} (allowed: comma-separated positive integers)")
     ensure_liggghts()
+    # Taken now: the commit and state of the tree that is measured, not the one at the end.
+    prov = dict(provenance([sys.argv[0], *(argv if argv is not None else sys.argv[1:])]), parameters=vars(a))
     work = Path(a.work)
     work.mkdir(parents=True, exist_ok=True)
     verlet_dist = 0.25 * 0.5 * paper_preset().particle_diameter  # scene.build's verletDist
@@ -163,7 +165,7 @@ def main(argv: list[str] | None = None) -> int:
                 rows.append(r)
                 print(json.dumps(r), flush=True)
         res = dict(threads=n, duration=a.duration, rows=rows, summary=summarise(rows), cpu=cpu_model(),
-                   provenance=dict(provenance([sys.argv[0], *(argv if argv is not None else sys.argv[1:])]), parameters=vars(a)))
+                   provenance=prov)
         atomic_write_json(OUT / f"liggghts-{n}.json", res)
         results.append(res)
         print(json.dumps(res["summary"]), flush=True)

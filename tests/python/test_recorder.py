@@ -58,3 +58,17 @@ def test_atomic_json_never_leaves_a_temporary(tmp_path):
         atomic_write_json(tmp_path / "p.json", {"x": object()})
     assert (tmp_path / "p.json").read_text().strip().startswith("{")
     assert sorted(os.listdir(tmp_path)) == ["p.json"]
+
+
+def test_atomic_writes_get_the_mode_of_a_plain_file(tmp_path):
+    """Results written atomically are readable by others as a plain open() would make them
+    (mkstemp alone leaves them 0600)."""
+    import os
+    import stat
+    from drummix.recorder import atomic_write_bytes
+    old = os.umask(0o022)
+    try:
+        atomic_write_bytes(tmp_path / "r.json", b"{}")
+    finally:
+        os.umask(old)
+    assert stat.S_IMODE((tmp_path / "r.json").stat().st_mode) == 0o644
