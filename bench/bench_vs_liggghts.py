@@ -33,7 +33,7 @@ import numpy as np  # noqa: E402
 
 from drummix import liggghts  # noqa: E402
 from drummix.presets import paper_preset  # noqa: E402
-from drummix.recorder import atomic_write_json, provenance  # noqa: E402
+from drummix.recorder import atomic_write_json, cpu_model, provenance  # noqa: E402
 
 MESH = REPO / "meshes" / "periodic" / "drum_R200_L60_nb4_lb0.500.stl"
 OUT = REPO / "results" / "bench"
@@ -110,13 +110,6 @@ def render(results: list[dict]) -> str:
               "Particle-steps per second over the 10 s of rotation by each code's own clock; ratio: drummix over "
               "LIGGGHTS in the same round.", "", END]
     return "\n".join(lines)
-
-
-def cpu_model() -> str:
-    for line in Path("/proc/cpuinfo").read_text().splitlines():
-        if line.startswith("model name"):
-            return line.split(":", 1)[1].strip()
-    return "unknown"
 
 
 def main(argv: list[str] | None = None) -> int:

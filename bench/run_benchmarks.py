@@ -12,7 +12,6 @@ from __future__ import annotations
 import argparse
 import json
 import os
-import platform
 import subprocess
 import sys
 from pathlib import Path
@@ -20,7 +19,7 @@ from pathlib import Path
 REPO = Path(__file__).resolve().parents[1]
 OUT = REPO / "results" / "bench"
 sys.path.insert(0, str(REPO / "scripts"))
-from drummix.recorder import atomic_write_bytes, provenance  # noqa: E402
+from drummix.recorder import atomic_write_bytes, cpu_model, provenance  # noqa: E402
 
 
 def run(threads: int, factor: int, repeats: int, steps: int) -> Path:
@@ -34,16 +33,6 @@ def run(threads: int, factor: int, repeats: int, steps: int) -> Path:
     print("+", " ".join(cmd), flush=True)
     subprocess.run(cmd, check=True, env=dict(os.environ, OMP_NUM_THREADS=str(threads)))
     return out
-
-
-def cpu_model() -> str:
-    try:
-        for line in Path("/proc/cpuinfo").read_text().splitlines():
-            if line.startswith("model name"):
-                return line.split(":", 1)[1].strip()
-    except OSError:
-        pass
-    return platform.processor() or "unknown"
 
 
 def render() -> str:

@@ -63,7 +63,7 @@ class Sweep:
     slurm: dict = field(default_factory=dict)
 
     def validate(self) -> None:
-        from .main import parser
+        from .main import option_actions
         for key in LIST_KEYS:
             check_range(key, list(getattr(self, key)), len(getattr(self, key)) > 0, "a non-empty list")
         for k in self.cohesion:
@@ -81,7 +81,7 @@ class Sweep:
         # Swept or set by the sweep's own keys (duration = max_time, ...), or resume semantics.
         reserved = {"help", "out", "cohesion", "baffles", "baffle_ratio", "rpm", "seed", "duration", "stop_when_mixed",
                     "threshold", "checkpoint_interval", "quiet", "resume"}
-        known = {a.dest for a in parser()._actions}
+        known = set(option_actions())
         for k in self.options:
             check_range(f"options.{k}", k, k in known - reserved,
                         "a run_drum.py option other than those the sweep sets itself: " + ", ".join(sorted(known - reserved)))
@@ -180,9 +180,8 @@ IDENTITY_IGNORED = {"out", "quiet", "resume"}
 
 def expected_parameters(sweep: Sweep, case: dict) -> dict[str, Any]:
     """Every run_drum.py option's value for a case of the sweep (argparse dests)."""
-    from .main import parser
-    p = parser()
-    values = {a.dest: a.default for a in p._actions if a.dest != "help"}
+    from .main import option_actions
+    values = {d: a.default for d, a in option_actions().items()}
     values.update(fixed_options(sweep))
     values.update(cohesion=case["cohesion"], baffle_ratio=case["baffle_ratio"], baffles=case["baffles"], rpm=case["rpm"],
                   seed=case["seed"])
@@ -195,8 +194,8 @@ def identity_difference(case_dir: Path, expected: dict[str, Any]) -> list[str]:
         ran = json.loads((case_dir / "params.json").read_text())["parameters"]
     except (OSError, KeyError, ValueError):
         return ["params.json: unreadable"]
-    from .main import parser
-    defaults = {a.dest: a.default for a in parser()._actions}
+    from .main import option_actions
+    defaults = {d: a.default for d, a in option_actions().items()}
     out = []
     for k, v in expected.items():
         if k in IDENTITY_IGNORED:
@@ -598,7 +597,7 @@ def figures(sweep: Sweep, where: dict[str, Path], results: Path, rows: list[dict
     # final transverse sections of seed 1, baffles drawn, random draw order, colour key
     nr, nc = len(sweep.cohesion), len(sweep.baffle_ratio)
     fig, axes = plt.subplots(nr, nc, figsize=(2.2 * nc, 2.2 * nr), squeeze=False)
-    palette = np.array([[0.1, 0.1, 0.1], [1.0, 0.85, 0.0]])
+    handles = {}
     for i, k in enumerate(sweep.cohesion):
         for j, r in enumerate(sweep.baffle_ratio):
             ax = axes[i][j]
@@ -612,16 +611,12 @@ def figures(sweep: Sweep, where: dict[str, Path], results: Path, rows: list[dict
                 continue
             params = json.loads((where[row["case"]] / "params.json").read_text())
             R = params["preset"]["drum_radius"]
-            order = np.random.default_rng(0).permutation(len(d["x"]))
-            ax.scatter(d["x"][order] * 1e3, d["z"][order] * 1e3, s=0.3, c=palette[d["color"][order] % 2])
+            handles.update((h.get_label(), h) for h in plots.draw_particles(ax, d["x"], d["z"], d["color"], 0.3))
             n_b = params["preset"]["baffle_count"] if r > 0 else 0
             plots.draw_drum(ax, R, [2 * math.pi * a / n_b for a in range(n_b)], r, -float(d["angle"]))
             ax.set_aspect("equal")
             ax.set_title(f"k={k:g}, $L_b/R$={r:g}\nt={float(d['time']):.1f} s", fontsize=6)
-    from matplotlib.lines import Line2D
-    fig.legend(handles=[Line2D([], [], ls="", marker="o", color=palette[0], label="lower layer at start"),
-                        Line2D([], [], ls="", marker="o", color=palette[1], label="upper layer at start")],
-               loc="lower center", ncol=2, fontsize=7)
+    fig.legend(handles=list(handles.values()), loc="lower center", ncol=2, fontsize=7)
     plots.save(fig, results / "final_snapshots.png")
 
 

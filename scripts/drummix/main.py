@@ -7,6 +7,7 @@ like the long options with '_' for '-', values as Python literals) override the 
 from __future__ import annotations
 
 import argparse
+import functools
 import io
 import json
 import math
@@ -17,7 +18,6 @@ from pathlib import Path
 
 import numpy as np
 
-from .geometry import DrumGeometry
 from .mixing import Grid, IndexSettings, bed_metrics
 from .presets import ROLLING_MODELS, DrumPreset, ParameterError, ParticleMaterial, check_range
 from .recorder import CsvSeries, atomic_write_bytes, atomic_write_json, provenance, read_rows
@@ -35,6 +35,12 @@ def finite(text: str) -> float:
     if not math.isfinite(v):
         raise argparse.ArgumentTypeError(f"{text!r} is not a finite number")
     return v
+
+
+@functools.lru_cache(maxsize=1)
+def option_actions() -> dict[str, argparse.Action]:
+    """run_drum.py's options by argparse dest (help left out), built once: campaigns ask per case."""
+    return {a.dest: a for a in parser()._actions if a.dest != "help"}
 
 
 def parser() -> argparse.ArgumentParser:
@@ -220,7 +226,7 @@ def load_checkpoint(out: Path, preset):
 
 def run(args: argparse.Namespace) -> dict:
     from yade import O
-    from . import plots, scene
+    from . import scene
     check_args(args)
     preset = preset_from(args)
     scene.validate(preset, measured_dt_limit=not args.dt_unchecked)  # before anything is built or written
@@ -267,7 +273,6 @@ def run(args: argparse.Namespace) -> dict:
         loop = dict(next_record=0, next_snap=0.0, next_checkpoint=args.checkpoint_interval, wall=0.0, steps=0,
                     build_wall=time.time() - t_build, mixed_since=None)
     series = CsvSeries(out / "timeseries.csv", COLUMNS)
-    geom: DrumGeometry = ds.geometry
     progress = Progress(args.duration, args.quiet, len(ds.particle_ids))
     steps_per_record = max(1, int(round(args.record_interval / ds.dt)))
     n_records = int(math.floor(args.duration / args.record_interval + 1e-9))
@@ -289,10 +294,7 @@ def run(args: argparse.Namespace) -> dict:
             # float64: a recomputation must put every particle in the same cell as the run did
             np.savez_compressed(out / "states" / f"state_{rec:05d}.npz", time=t, angle=ds.angle(), **s)
         if t >= loop["next_snap"] - 1e-9:
-            plots.snapshot(out / "snapshots" / f"snap_{t:06.2f}s.png", s["x"], s["z"], s["color"], preset.drum_radius,
-                           preset.particle_diameter, geom.baffle_angles() if geom.baffle_ratio > 0 else (),
-                           geom.baffle_ratio, ds.angle(),
-                           title=f"t = {t:.1f} s, k = {args.cohesion:g} J/m$^3$, $L_b/R$ = {args.baffle_ratio:g}")
+            section_picture(out / "snapshots" / f"snap_{t:06.2f}s.png", ds, s, t, args)
             loop["next_snap"] += args.snapshot_interval
         progress(t, O.iter)
         if args.vtk_interval > 0:
@@ -321,8 +323,16 @@ def run(args: argparse.Namespace) -> dict:
     return summary
 
 
-def finish(out: Path, args, meta: dict, wall: float, rate: float, build_wall: float, ds) -> dict:
+def section_picture(path: Path, ds, s: dict, t: float, args) -> None:
+    """The transverse section of state ``s`` at rotation time t, baffles at the drum's angle."""
     from . import plots
+    g = ds.geometry
+    plots.snapshot(path, s["x"], s["z"], s["color"], ds.radius, ds.preset.particle_diameter,
+                   g.baffle_angles() if g.baffle_ratio > 0 else (), g.baffle_ratio, ds.angle(),
+                   title=f"t = {t:.1f} s, k = {args.cohesion:g} J/m$^3$, $L_b/R$ = {args.baffle_ratio:g}")
+
+
+def finish(out: Path, args, meta: dict, wall: float, rate: float, build_wall: float, ds) -> dict:
     from .postprocess import summarise, write_figures
     rows = read_rows(out / "timeseries.csv")
     summary = dict(meta, wall_time_rotation=wall, wall_time_build_and_settle=build_wall, particle_steps_per_second=rate,
@@ -330,11 +340,8 @@ def finish(out: Path, args, meta: dict, wall: float, rate: float, build_wall: fl
     s = ds.state()
     write_figures(out, rows, summary, args.threshold, ds.preset.rpm / 60.0, s, ds.radius, args.diameter)
     # The final section, as a picture and as a compact state (kilobytes: what a campaign commits).
-    g = ds.geometry
     t_end = float(rows[-1]["time"]) if rows else 0.0
-    plots.snapshot(out / "final_snapshot.png", s["x"], s["z"], s["color"], ds.radius, args.diameter,
-                   g.baffle_angles() if g.baffle_ratio > 0 else (), g.baffle_ratio, ds.angle(),
-                   title=f"t = {t_end:.1f} s, k = {args.cohesion:g} J/m$^3$, $L_b/R$ = {args.baffle_ratio:g}")
+    section_picture(out / "final_snapshot.png", ds, s, t_end, args)
     buf = io.BytesIO()
     np.savez_compressed(buf, time=t_end, angle=ds.angle(), x=s["x"].astype(np.float32), z=s["z"].astype(np.float32),
                         color=s["color"].astype(np.int8))

@@ -38,6 +38,22 @@ def draw_drum(ax, radius: float, baffle_angles: Sequence[float], baffle_ratio: f
                 color="tab:red", lw=3, solid_capstyle="butt")
 
 
+LAYER_PALETTE = np.array([[0.1, 0.1, 0.1], [1.0, 0.85, 0.0], [0.2, 0.5, 0.9], [0.9, 0.3, 0.3]])
+LAYER_NAMES = {0: "lower layer at start", 1: "upper layer at start"}
+
+
+def draw_particles(ax, x, z, colors, size: float) -> list:
+    """Particles [m, drawn in mm] coloured by layer, in a random (fixed) order: in id order, which
+    follows the starting height, one layer would be painted over the other through the drum's
+    depth and look like it dominates. Returns legend handles for the colours present."""
+    from matplotlib.lines import Line2D
+    x, z, colors = np.asarray(x), np.asarray(z), np.asarray(colors)
+    order = np.random.default_rng(0).permutation(len(x))
+    ax.scatter(x[order] * 1e3, z[order] * 1e3, s=size, c=LAYER_PALETTE[colors[order] % 4], edgecolors="none")
+    return [Line2D([], [], ls="", marker="o", color=LAYER_PALETTE[c], label=LAYER_NAMES.get(c, f"colour {c}"))
+            for c in sorted(set(int(c) % 4 for c in colors))]
+
+
 def snapshot(path, x, z, colors, radius: float, particle_diameter: float, baffle_angles=(), baffle_ratio=0.0,
              angle: float = 0.0, title: str = "") -> None:
     """Transverse section: particles (projected along the axis) coloured by layer, with the
@@ -45,19 +61,9 @@ def snapshot(path, x, z, colors, radius: float, particle_diameter: float, baffle
     ``angle`` is the drum's rotation about +y; in the (x, z) view that turns points clockwise."""
     plt = pyplot()
     fig, ax = plt.subplots(figsize=(5, 5))
-    palette = np.array([[0.1, 0.1, 0.1], [1.0, 0.85, 0.0], [0.2, 0.5, 0.9], [0.9, 0.3, 0.3]])
     # marker area in points^2 matching the particle diameter at this figure scale
     size_pt = particle_diameter / (2.4 * radius) * 5 * 72
-    # Drawn in a random (fixed) order: in id order, which follows the starting height, one layer
-    # would be painted over the other through the drum's depth and look like it dominates.
-    x, z, colors = np.asarray(x), np.asarray(z), np.asarray(colors)
-    order = np.random.default_rng(0).permutation(len(x))
-    ax.scatter(x[order] * 1e3, z[order] * 1e3, s=size_pt**2, c=palette[colors[order] % 4], edgecolors="none")
-    from matplotlib.lines import Line2D
-    present = sorted(set(int(c) % 4 for c in colors))
-    names = {0: "lower layer at start", 1: "upper layer at start"}
-    ax.legend(handles=[Line2D([], [], ls="", marker="o", color=palette[c], label=names.get(c, f"colour {c}")) for c in present],
-              loc="upper right", fontsize=7, framealpha=0.8)
+    ax.legend(handles=draw_particles(ax, x, z, colors, size_pt**2), loc="upper right", fontsize=7, framealpha=0.8)
     draw_drum(ax, radius, baffle_angles, baffle_ratio, -angle)
     lim = 1.08 * radius * 1e3
     ax.set_xlim(-lim, lim)

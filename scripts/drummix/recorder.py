@@ -110,3 +110,15 @@ def provenance(argv: Sequence[str]) -> dict[str, Any]:
 
     return dict(command=" ".join(rel(a) for a in argv), commit=git("rev-parse", "HEAD") or "unknown",
                 dirty=bool(git("status", "--porcelain", "--untracked-files=no")))
+
+
+def cpu_model() -> str:
+    """The machine's CPU as /proc/cpuinfo names it (benchmarks print it beside their figures)."""
+    import platform
+    try:
+        for line in Path("/proc/cpuinfo").read_text().splitlines():
+            if line.startswith("model name"):
+                return line.split(":", 1)[1].strip()
+    except OSError:
+        pass
+    return platform.processor() or "unknown"

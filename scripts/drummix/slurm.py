@@ -61,8 +61,8 @@ class SlurmOptions:
 
 def option_flags(values: dict[str, Any]) -> list[str]:
     """run_drum.py's command line for option values keyed by argparse dest."""
-    from .main import parser
-    actions = {a.dest: a for a in parser()._actions}
+    from .main import option_actions
+    actions = option_actions()
     out: list[str] = []
     for dest, value in values.items():
         act = actions.get(dest)
