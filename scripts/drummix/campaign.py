@@ -267,11 +267,32 @@ def publish(sweep: Sweep, root: Path, dest: Path, git_commit: bool = False) -> l
             git = ["git", "-C", top.stdout.strip()]
             for cmd in ([*git, "add", "--", str(out.resolve())],
                         [*git, "commit", "-q", "-m", f"study: case {c['description']} (run at {commit})", "--", str(out.resolve())]):
-                proc = subprocess.run(cmd, capture_output=True, text=True)
+                proc = _git_waiting_for_lock(cmd)
                 if proc.returncode != 0:
                     raise ParameterError(f"publishing {c['description']}: {' '.join(cmd[3:5])} failed: "
                                          f"{(proc.stderr or proc.stdout).strip()}")
     return new
+
+
+def _git_waiting_for_lock(cmd: list[str], wait: float = 60.0) -> subprocess.CompletedProcess:
+    """Run a git command; while another git holds the repository's index lock (a user committing
+    in the clone the study publishes to), try again for up to `wait` seconds."""
+    t_end = time.time() + wait
+    while True:
+        proc = subprocess.run(cmd, capture_output=True, text=True)
+        if proc.returncode == 0 or "index.lock" not in proc.stderr or time.time() > t_end:
+            return proc
+        time.sleep(0.5)
+
+
+def publish_while_running(sweep: Sweep, root: Path, dest: Path, git_commit: bool) -> list[str]:
+    """publish() for a running campaign: a failure is reported and left for the next poll to try
+    again, never a reason to stop the jobs."""
+    try:
+        return publish(sweep, root, dest, git_commit)
+    except ParameterError as e:
+        print(f"warning: {e} (tried again at the next poll)", file=sys.stderr, flush=True)
+        return []
 
 
 def _committed(path: Path) -> bool:
@@ -375,7 +396,7 @@ def run(sweep: Sweep, root: Path, jobs: int, poll: float = 30.0, job_threads: in
             while proc.poll() is None:
                 time.sleep(poll)
                 if published is not None:
-                    for d in publish(sweep, root, published, git_commit):
+                    for d in publish_while_running(sweep, root, published, git_commit):
                         print(f"published {d} to {published}", flush=True)
                 print(status_line(sweep, root, t0, done0, published), flush=True)
         finally:

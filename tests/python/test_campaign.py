@@ -233,6 +233,46 @@ def test_publish_commits_each_case_and_a_fresh_folder_skips_published_cases(tmp_
     assert all(r["t_half_lacey"] == 0.3 for r in rows)  # the first record at M >= 0.5 that stays there
 
 
+def test_publish_waits_for_a_held_index_lock_and_a_running_campaign_survives_a_failed_one(tmp_path, capsys):
+    """A user committing in the clone a study publishes to holds .git/index.lock for a moment: the
+    publish waits for it; while the campaign runs, a publish that still fails is a warning for the
+    next poll, not an exception that would stop the jobs."""
+    import threading
+    from drummix import campaign as cp
+    sweep = tmp_path / "micro.toml"
+    sweep.write_text(MICRO)
+    s = cp.load_sweep(sweep)
+    root = tmp_path / "c"
+    for c in s.cases():
+        d = root / "cases" / c["description"]
+        d.mkdir(parents=True)
+        (d / "params.json").write_text(json.dumps({"parameters": cp.expected_parameters(s, c)}))
+        (d / "summary.json").write_text(json.dumps(dict(t_mix_lacey=None, commit="abc1234")))
+    repo = tmp_path / "repo"
+    subprocess.run(["git", "init", "-q", str(repo)], check=True)
+    for k, v in (("user.email", "t@example.org"), ("user.name", "t")):
+        subprocess.run(["git", "-C", str(repo), "config", k, v], check=True)
+    lock = repo / ".git" / "index.lock"
+    lock.write_text("")
+    threading.Timer(1.5, lock.unlink).start()  # the other git finishes after 1.5 s
+    assert len(cp.publish(s, root, repo / "results" / "study", git_commit=True)) == 2
+    log = subprocess.run(["git", "-C", str(repo), "log", "--format=%s"], capture_output=True, text=True).stdout
+    assert log.count("study: case ") == 2
+    # a lock that is never released: the running campaign's publish warns and returns nothing
+    d = root / "cases" / s.cases()[0]["description"]
+    (d / "summary.json").write_text(json.dumps(dict(t_mix_lacey=1.0, commit="abc1234")))
+    lock.write_text("")
+    orig = cp._git_waiting_for_lock
+    cp._git_waiting_for_lock = lambda cmd, wait=60.0: orig(cmd, wait=0.2)
+    try:
+        assert cp.publish_while_running(s, root, repo / "results" / "study", True) == []
+    finally:
+        cp._git_waiting_for_lock = orig
+        lock.unlink()
+    assert "index.lock" in capsys.readouterr().err
+    assert cp.publish(s, root, repo / "results" / "study", git_commit=True) == [s.cases()[0]["description"]]
+
+
 def test_aggregate_does_not_overwrite_committed_results(tmp_path):
     """results/summary.csv is committed: an aggregate that would change it is refused unless
     --overwrite, and the file is left as it was."""
