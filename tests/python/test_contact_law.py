@@ -250,10 +250,15 @@ def test_energy_ledger_closes(yade_case, mode, tol):
     assert b[names[mode]] > 0.5 * booked  # and by the term that should
 
 
-# Of the input kinetic energy, for a bounce that ends at rest. Measured 5.2e-6 (dt = 0.02 T_R),
-# 4.2e-6 (0.01), 1.4e-6 (0.005), 1.1e-6 (0.0025): not first order in dt any more (the sliding
-# and spring terms are split as the leapfrog applies the forces), and not yet 1e-6.
-COHESIVE_BOUNCE_RESIDUAL = 1e-5
+# Of the input kinetic energy, for the spinning cohesive bounce that ends at rest. What stays
+# is not a booking error but the leapfrog's own energy error on the conservative forces (the
+# test below shows it to the last digits for the normal force): Hertz's and cohesion's work at
+# the step-mean velocity, sum f(d_n) (d_n+1 - d_n-1)/2, against the potential's change. It is
+# second order in dt, from two parts of opposite sign (the step in which contact starts, whose
+# error depends on where in that step the sphere arrives, and the rest of the contact), so
+# its value jumps about with dt: measured 5.2e-6 (0.02 T_R), 4.2e-6 (0.01), 1.4e-6 (0.005),
+# 1.1e-6 (0.0025), 3.8e-7 (0.00125).
+COHESIVE_BOUNCE_RESIDUAL = {0.02: 1e-5, 0.00125: 1e-6}
 
 
 def _ledger_residual(r):
@@ -265,17 +270,41 @@ def _ledger_residual(r):
 def test_cohesive_rolling_bounce_ledger_closes(yade_case):
     """A spinning sphere thrown at a cohesive facet (impact, sticking, rolling to rest): the
     booked terms (damping, friction, rolling, shearStiffnessWork) account for the mechanical
-    energy lost to COHESIVE_BOUNCE_RESIDUAL of the input at dt = 0.02 and 0.01 T_R. Before the
-    tangential work was split by the trapezoid (and the test compared an on-step kinetic energy
-    with half-step bookings) it was 1.7e-4 and 8.3e-5; without the shearStiffnessWork term it
-    would be 1e-2."""
-    for f in (0.02, 0.01):
-        r = yade_case("contact_cases", "energy", mode="cohesive_rolling", duration=0.3, dt_fraction=f)
+    energy lost to COHESIVE_BOUNCE_RESIDUAL of the input: 1e-6 at dt = 0.00125 T_R, 1e-5 at the
+    0.02 T_R of the other tests. Before the tangential work was split by the trapezoid (and the
+    test compared an on-step kinetic energy with half-step bookings) it was 1.7e-4 at 0.02 T_R;
+    without the shearStiffnessWork term it would be 1e-2."""
+    for f, tol in COHESIVE_BOUNCE_RESIDUAL.items():
+        r = yade_case("contact_cases", "energy", mode="cohesive_rolling", duration=0.04, dt_fraction=f, series_every=0)
         res, lost = _ledger_residual(r)
         assert r["last"]["kinetic_half"] < 1e-6 * r["first"]["kinetic_half"]  # it came to rest
         assert r["last"]["rollingDissip"] > 0 and r["last"]["normDampDissip"] > 0 and r["last"]["shearStiffnessWork"] < 0
         assert lost > 1.0  # the cohesive well holds more than the input
-        assert abs(res) < COHESIVE_BOUNCE_RESIDUAL, (f, res)
+        assert abs(res) < tol, (f, res)
+
+
+def test_cohesive_bounce_ledger_residual_is_the_leapfrogs_own_error(yade_case):
+    """Without friction the cohesive bounce's residual must be exactly the integrator's error on
+    the conservative normal force: f(d) = K d^1.5 - C d (K = 4/3 E* sqrt(R), C = 2 pi R k), its
+    work at the step-mean velocity along the recorded trajectory, sum f(d_n) (z_n+1 - z_n-1)/2,
+    plus the change of 0.4 K d^2.5 - C d^2/2. Both sides are computed independently (here from
+    positions, there from the law's booked terms); measured agreement 2e-14 of the input, the
+    bound 1e-9 is roundoff's margin. Any wrong damping, gravity or potential booking breaks it:
+    the residual itself is 3.5e-6."""
+    k = 4500.0
+    r = yade_case("contact_cases", "energy", mode="cohesive_rolling", mu_s=0.0, mu_r=0.0, k=k, angVel=(0, 0, 0),
+                  duration=0.03, dt_fraction=0.02)
+    res, _ = _ledger_residual(r)
+    K, C = K_of(E_PG, R), 2 * math.pi * R * k
+    z = [r["first"]["z"]] + [x["z"] for x in r["series"]]  # z[j]: after step j + 2
+    f = lambda d: K * d**1.5 - C * d if d > 0 else 0.0  # noqa: E731
+    U = lambda d: 0.4 * K * d**2.5 - C * d**2 / 2 if d > 0 else 0.0  # noqa: E731
+    assert f(R - z[0]) == 0.0 and z[-1] == r["last"]["z"]  # starts in flight
+    # step j + 2 (j >= 1) sees the overlap R - z[j - 1] and moves from z[j - 2]... to z[j]
+    work = sum(f(R - z[j - 1]) * (z[j] - z[j - 2]) / 2 for j in range(2, len(z)))
+    expected = (work + U(R - z[-2]) - U(R - z[0])) / r["first"]["kinetic_half"]
+    assert abs(res) > 1e-7  # there is an error to explain
+    assert res == pytest.approx(expected, abs=1e-9), (res, expected)
 
 
 def test_cohesive_well_conserves_energy_without_damping(yade_case):

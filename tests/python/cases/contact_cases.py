@@ -279,14 +279,19 @@ def case_energy(p):
             prev[i] = (Vector3(st.vel), Vector3(st.angVel))
         terms = {k_: O.energy[k_] for k_ in O.energy.keys()}
         grav_half += terms.get("gravWork", 0.0)
-        return dict(kinetic_exact=kin, kinetic_half=kin_half, grav_half=grav_half, **terms)
+        return dict(kinetic_exact=kin, kinetic_half=kin_half, grav_half=grav_half, z=O.bodies[b].state.pos[2], **terms)
 
     O.step()
     ledger()  # the first call only records the half-step velocities the on-step mean needs
     O.step()
     first = ledger()
-    series = _track(1, lambda: ledger())
-    O.run(int(p["duration"] / O.dt), True)
+    # the ledger every `series_every` steps (0: only the first and the last, for long runs)
+    every = int(p.get("series_every", 1))
+    series = _track(every, lambda: ledger()) if every > 0 else []
+    O.run(int(p["duration"] / O.dt) - 1, True)
+    if every == 0:
+        ledger()  # the half-step velocities the last record's on-step mean needs
+    O.step()
     return dict(first=first, last=ledger(), series=series, mass=O.bodies[b].state.mass)
 
 
