@@ -98,13 +98,14 @@ if(YADE_BUILD_DIR)
   endforeach()
 
   add_library(drummix SHARED
-    yade_plugins/CohHertzMindlin.cpp
-    yade_plugins/FacetPatches.cpp
-    yade_plugins/DrumRotationEngine.cpp
-    yade_plugins/VerletInteractionLoop.cpp
-    yade_plugins/LeanNewtonIntegrator.cpp
-    yade_plugins/StepWatch.cpp
-    yade_plugins/GridCollider.cpp)
+    yade_plugins/physics/CohHertzMindlin.cpp
+    yade_plugins/physics/FacetPatches.cpp
+    yade_plugins/drum/DrumRotationEngine.cpp
+    yade_plugins/fastpath/VerletInteractionLoop.cpp
+    yade_plugins/fastpath/LeanNewtonIntegrator.cpp
+    yade_plugins/fastpath/StepWatch.cpp
+    yade_plugins/fastpath/KnownEngines.cpp
+    yade_plugins/fastpath/GridCollider.cpp)
   target_link_libraries(drummix PRIVATE drummix_kernels ${YADE_LIB_yade} ${YADE_LIB_pkg_common} ${YADE_LIB_pkg_dem})
   target_include_directories(drummix SYSTEM PRIVATE ${YADE_INCLUDE_DIRS})
   # -fno-math-errno: sqrt inlined without its errno branch, so repeated roots can be shared;

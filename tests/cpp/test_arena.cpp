@@ -2,7 +2,7 @@
 // side by side in allocation order, each aligned as asked, blocks of 2 MiB on 2 MiB boundaries
 // (what a huge page needs), a request larger than a block in a block of its own, and objects
 // alive through their shared_ptr after the last handle on the arena itself is gone.
-#include "Arena.hpp"
+#include "common/Arena.hpp"
 #include <gtest/gtest.h>
 #include <boost/smart_ptr/make_shared.hpp>
 #include <cstdint>

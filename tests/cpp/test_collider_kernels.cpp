@@ -1,5 +1,5 @@
 // Unit tests of the collider's overlap kernels against brute force over periodic images.
-#include "kernels/aabb_overlap.hpp"
+#include "fastpath/kernels/aabb_overlap.hpp"
 #include <gtest/gtest.h>
 #include <cmath>
 #include <random>

@@ -1,14 +1,14 @@
 // Unit tests of the contact kernels against closed forms. Tolerances: "to rounding" means a
 // relative 1e-12 (a handful of double operations); quadrature and numeric integrals state theirs.
-#include "kernels/cohesion.hpp"
-#include "kernels/contact_kinematics.hpp"
-#include "kernels/effective.hpp"
-#include "kernels/hertz_normal.hpp"
-#include "kernels/leapfrog.hpp"
-#include "kernels/mindlin_tangential.hpp"
-#include "kernels/rigid_rotation.hpp"
-#include "kernels/facet_patch.hpp"
-#include "kernels/rolling_friction.hpp"
+#include "physics/kernels/cohesion.hpp"
+#include "physics/kernels/contact_kinematics.hpp"
+#include "physics/kernels/effective.hpp"
+#include "physics/kernels/hertz_normal.hpp"
+#include "fastpath/kernels/leapfrog.hpp"
+#include "physics/kernels/mindlin_tangential.hpp"
+#include "drum/kernels/rigid_rotation.hpp"
+#include "physics/kernels/facet_patch.hpp"
+#include "physics/kernels/rolling_friction.hpp"
 #include <Eigen/Core>
 #include <Eigen/Geometry>
 #include <gtest/gtest.h>

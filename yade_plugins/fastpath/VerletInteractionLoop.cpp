@@ -1,11 +1,9 @@
-#include "VerletInteractionLoop.hpp"
-#include "ForceArrays.hpp"
-#include "CohHertzMindlin.hpp"
-#include "DrumRotationEngine.hpp"
-#include "Arena.hpp"
-#include "LeanNewtonIntegrator.hpp"
+#include "fastpath/VerletInteractionLoop.hpp"
+#include "common/ForceArrays.hpp"
+#include "common/Arena.hpp"
+#include "fastpath/LeanNewtonIntegrator.hpp"
 #include <core/Scene.hpp>
-#include "Colliders.hpp"
+#include "fastpath/KnownEngines.hpp"
 #include <pkg/common/Facet.hpp>
 #include <pkg/common/Sphere.hpp>
 #include <pkg/dem/Ig2_Facet_Sphere_ScGeom.hpp>
@@ -56,7 +54,7 @@ void VerletInteractionLoop::compactFused()
 		// members: construct, then assign (its operator= copies every value).
 		auto g = boost::allocate_shared<ScGeom>(drummix::ArenaAllocator<ScGeom>(arena));
 		*g     = *static_cast<const ScGeom*>(e.geom);
-		auto p = boost::allocate_shared<CohHertzMindlinPhys>(drummix::ArenaAllocator<CohHertzMindlinPhys>(arena), *static_cast<const CohHertzMindlinPhys*>(e.phys));
+		auto p = fusedFunctors_[e.fusedFunctors].law->copyPhys(*e.phys, arena);
 		I->geom = g;
 		I->phys = p;
 		e.geom  = g.get();
@@ -109,8 +107,8 @@ bool VerletInteractionLoop::takeMotion(bool quiet)
 		if (e.get() == this) after = true;
 		if (!e || e->dead || !dynamic_cast<const NewtonIntegrator*>(e.get())) continue;
 		integrators++;
-		if (typeid(*e) == typeid(LeanNewtonIntegrator)) {
-			lean      = static_cast<LeanNewtonIntegrator*>(e.get());
+		if (auto* l = leanIntegrator(*e)) {
+			lean      = l;
 			leanAfter = after;
 		}
 	}
@@ -119,9 +117,10 @@ bool VerletInteractionLoop::takeMotion(bool quiet)
 	// Outside a quiet step the cached states may be gone (bodies erased from Python).
 	if (!quiet || !lean->takeMotion(scene, scene->iter - 1, motion_) || motion_.size() != scene->bodies->size()) return false;
 	for (const auto& e : scene->engines) {
-		if (!e || e->dead || typeid(*e) != typeid(DrumRotationEngine)) continue;
-		for (const Body::id_t id : static_cast<const DrumRotationEngine*>(e.get())->ids)
-			if (id >= 0 && static_cast<size_t>(id) < state_.size() && state_[id]) motion_[id] = Law2_ScGeom_CohHertzMindlinPhys_CohHertzMindlin::motion(*state_[id]);
+		const std::vector<Body::id_t>* ids = e && !e->dead ? drivenBodies(*e) : nullptr;
+		if (!ids) continue;
+		for (const Body::id_t id : *ids)
+			if (id >= 0 && static_cast<size_t>(id) < state_.size() && state_[id]) motion_[id] = FusedLaw::motion(*state_[id]);
 	}
 	return true;
 }
@@ -165,6 +164,7 @@ void VerletInteractionLoop::rebuild(bool skipFar)
 	entries_.clear();
 	shifts_.clear();
 	fusedFunctors_.clear();
+	fusedLaws_.clear(); // (a freed law's address may be reused by another functor)
 	detectionFactors_.clear();
 	nSkipped                  = 0;
 	const Matrix3r cellHsize  = scene->isPeriodic ? scene->cell->hSize : Matrix3r::Zero();
@@ -200,12 +200,12 @@ void VerletInteractionLoop::rebuild(bool skipFar)
 		if (fuse && I->isReal() && b1.shaped && b2.shaped) {
 			const auto* ss  = exactly<const Ig2_Sphere_Sphere_ScGeom>(I->functorCache.geom.get());
 			const auto* fs  = exactly<const Ig2_Facet_Sphere_ScGeom>(I->functorCache.geom.get());
-			auto*       law = exactly<Law2_ScGeom_CohHertzMindlinPhys_CohHertzMindlin>(I->functorCache.constLaw.get());
+			FusedLaw*   law = fusedLaw(I->functorCache.constLaw.get());
 			// A facet contact's interaction has the facet first (swapped when it was made real);
 			// the Hertzian variant's radius factor is private to the functor: left to it.
 			const bool facetPair = fs && !fs->hertzian && b1.facet && b2.sphere;
-			if ((ss || facetPair) && law && exactly<Ip2_CohHertzMindlinMat_CohHertzMindlinMat_CohHertzMindlinPhys>(I->functorCache.phys.get())
-			    && exactly<ScGeom>(I->geom.get()) && exactly<CohHertzMindlinPhys>(I->phys.get())) {
+			if ((ss || facetPair) && law && I->functorCache.phys && I->phys && exactly<ScGeom>(I->geom.get())
+			    && law->fuses(*I->phys, *I->functorCache.phys)) {
 				e.fusedFunctors = functorsIndex({ ss, ss ? nullptr : fs, law });
 				e.kind          = ss ? Kind::Fused : Kind::FusedFacet;
 				e.readsI        = true;
@@ -281,6 +281,17 @@ void VerletInteractionLoop::gatherRebuildBodies()
 			r.sweepLength = b->bound->sweepLength;
 		}
 	}
+}
+
+// The law functors are few: one cross-cast each per rebuild, not one per interaction.
+FusedLaw* VerletInteractionLoop::fusedLaw(LawFunctor* f)
+{
+	if (!f) return nullptr;
+	for (const auto& [functor, law] : fusedLaws_)
+		if (functor == f) return law;
+	FusedLaw* law = dynamic_cast<FusedLaw*>(f);
+	fusedLaws_.emplace_back(f, law);
+	return law;
 }
 
 unsigned short VerletInteractionLoop::functorsIndex(const FusedFunctors& f)
@@ -401,7 +412,7 @@ VerletInteractionLoop::Gathered VerletInteractionLoop::gatherBodies(bool rebuild
 		// A State replaced (from Python, or moved by LeanNewtonIntegrator into its block) changes
 		// nothing in the list: only this pointer is kept, and its values are read below.
 		state_[id] = b->state.get();
-		motion_[id]  = Law2_ScGeom_CohHertzMindlinPhys_CohHertzMindlin::motion(*b->state);
+		motion_[id]  = FusedLaw::motion(*b->state);
 		dynamic_[id] = b->isDynamic();
 		if (sphere_[id]) {
 			// Radii grown or shrunk since the rebuild (utils.growParticles does not run the collider).
@@ -457,10 +468,10 @@ DRUMMIX_HOT_INLINE void VerletInteractionLoop::frameAndLaw(Entry& e, ScGeom* g, 
 	const auto   u  = drummix::kernels::tangentUpdate(g->normal, normal, m1.angVel, m2.angVel, relVel, scene->dt);
 	g->normal       = normal;
 	g->shearInc     = u.shearIncrement;
-	const Law2_ScGeom_CohHertzMindlinPhys_CohHertzMindlin::Pair pair {
+	const FusedLaw::Pair pair {
 		e.id1, e.id2, &m1, &m2, dynamic_[e.id1] != 0, dynamic_[e.id2] != 0, sh.shift2, sh.shiftVel, forces, torques, &u
 	};
-	if (!fusedFunctors_[e.fusedFunctors].law->contact(g, static_cast<CohHertzMindlinPhys*>(e.phys), pair)) {
+	if (!fusedFunctors_[e.fusedFunctors].law->contact(g, e.phys, pair)) {
 		scene->interactions->requestErase(e.I);
 		e.kind = Kind::Full; // a potential contact again: the dispatchers take it from here
 	}
@@ -522,7 +533,7 @@ void VerletInteractionLoop::addThreadForces(int threads, int first)
 }
 
 // The laws' per-body terms that need every contact of the step (rolling friction).
-void VerletInteractionLoop::finishLaws() { Law2_ScGeom_CohHertzMindlinPhys_CohHertzMindlin::finishSteps(scene, *lawDispatcher); }
+void VerletInteractionLoop::finishLaws() { FusedLaw::finishSteps(scene, *lawDispatcher); }
 
 // One interaction, exactly as InteractionLoop::action treats it.
 void VerletInteractionLoop::visit(const shared_ptr<Interaction>& I, const Matrix3r& cellHsize)
@@ -641,7 +652,6 @@ void VerletInteractionLoop::action()
 		threadForces_[t].resize(size, Vector3r::Zero()); // zeroed by addThreadForces()
 		threadTorques_[t].resize(size, Vector3r::Zero());
 	}
-	using Law = Law2_ScGeom_CohHertzMindlinPhys_CohHertzMindlin;
 #ifdef YADE_OPENMP
 #pragma omp parallel num_threads(threads)
 #endif
@@ -655,8 +665,7 @@ void VerletInteractionLoop::action()
 		Vector3r* const torques = t < firstArray ? directTorques : threadTorques_[t].data();
 		// The law's own go() (contacts visited in full) adds to the same arrays, on this thread,
 		// for the duration of the loop only.
-		Law::sinkForces  = forces;
-		Law::sinkTorques = torques;
+		FusedLaw::sink = { forces, torques };
 #ifdef YADE_OPENMP
 		// chunks of 512 entries: contiguous runs of the compacted block per thread (static, guided and
 		// chunks of 64 measured alike within this machine's noise)
@@ -704,8 +713,7 @@ void VerletInteractionLoop::action()
 			visited++;
 			visit(snapshot_[e.at], cellHsize);
 		}
-		Law::sinkForces  = nullptr;
-		Law::sinkTorques = nullptr;
+		FusedLaw::sink = {};
 	}
 	if (threads > firstArray) addThreadForces(threads, firstArray);
 	finishLaws();

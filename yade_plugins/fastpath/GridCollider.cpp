@@ -1,5 +1,5 @@
-#include "GridCollider.hpp"
-#include "kernels/aabb_overlap.hpp"
+#include "fastpath/GridCollider.hpp"
+#include "fastpath/kernels/aabb_overlap.hpp"
 #include <core/BodyContainer.hpp>
 #include <core/InteractionContainer.hpp>
 #include <core/Scene.hpp>

@@ -1,7 +1,7 @@
 // InteractionLoop with a Verlet list for sphere-sphere pairs that are only potential contacts.
 #pragma once
-#include "CohHertzMindlin.hpp"
-#include "StepWatch.hpp"
+#include "physics/FusedLaw.hpp"
+#include "fastpath/StepWatch.hpp"
 #include <core/InteractionLoop.hpp>
 #include <memory>
 #include <vector>
@@ -13,7 +13,6 @@ class Facet;
 class Shape;
 class Ig2_Sphere_Sphere_ScGeom;
 class Ig2_Facet_Sphere_ScGeom;
-class Law2_ScGeom_CohHertzMindlinPhys_CohHertzMindlin;
 class LeanNewtonIntegrator;
 
 class VerletInteractionLoop : public InteractionLoop {
@@ -27,8 +26,8 @@ private:
 		Full,      // through the dispatchers, as InteractionLoop
 		Candidate, // sphere-sphere potential contact, checked against the position array first
 		Facet,     // facet-sphere potential contact, checked with the functor's geometry first
-		Fused,     // real sphere-sphere contact of the cohesive Hertz-Mindlin law, in one pass
-		FusedFacet // real facet-sphere contact of that law, in one pass
+		Fused,     // real sphere-sphere contact of a FusedLaw, in one pass
+		FusedFacet // real facet-sphere contact of a FusedLaw, in one pass
 	};
 	struct Entry {
 		Interaction*         I;                // owned by snapshot_
@@ -51,9 +50,11 @@ private:
 	struct FusedFunctors {
 		const Ig2_Sphere_Sphere_ScGeom*                  ss; // one of these two
 		const Ig2_Facet_Sphere_ScGeom*                   fs;
-		Law2_ScGeom_CohHertzMindlinPhys_CohHertzMindlin* law; // null for a potential contact's entry
+		FusedLaw*                       law; // null for a potential contact's entry
 	};
 	unsigned short functorsIndex(const FusedFunctors& f);
+	FusedLaw*      fusedLaw(LawFunctor* f); // f as a FusedLaw, or null (cached for one rebuild)
+	std::vector<std::pair<const LawFunctor*, FusedLaw*>> fusedLaws_;
 	std::vector<Entry>         entries_;
 	std::vector<Shift>         shifts_;
 	std::vector<FusedFunctors> fusedFunctors_;
@@ -72,7 +73,7 @@ private:
 	// The bodies' rigid motions as the candidates and fused contacts read them: side by side, a
 	// fraction of the states' size, so they stay in cache while the contacts stream past (NaN
 	// positions for erased bodies).
-	std::vector<Law2_ScGeom_CohHertzMindlinPhys_CohHertzMindlin::Motion> motion_;
+	std::vector<FusedLaw::Motion> motion_;
 	std::vector<State*>   state_;
 	std::vector<const Shape*>  shape_;
 	std::vector<const Sphere*> sphere_;
@@ -109,7 +110,7 @@ private:
 	bool fusedFacet(Entry& e, Vector3r* forces, Vector3r* torques);
 	void frameAndLaw(Entry& e, ScGeom* g, const Vector3r& normal, const Vector3r& relVel, Vector3r* forces, Vector3r* torques);
 	// With more than one thread, the fused pass sums forces and torques per thread here and adds
-	// them to scene->forces after the loop (see Law2_ScGeom_CohHertzMindlinPhys_CohHertzMindlin::Pair).
+	// them to scene->forces after the loop (see FusedLaw::Pair).
 	std::vector<std::vector<Vector3r>> threadForces_, threadTorques_;
 	void addThreadForces(int threads, int first); // the arrays of threads first.. (thread 0's may be O.forces' own)
 	enum class FacetTest { Apart, Contact, Defer };
@@ -126,8 +127,8 @@ private:
 		"step against a compact array of positions with the same test as the functor; a potential facet-sphere contact "
 		"is first put through the geometry of :yref:`Ig2_Facet_Sphere_ScGeom` (its arithmetic, in its order), which is "
 		"only called for an overlap; every other interaction is visited exactly as by InteractionLoop, in the container's "
-		"order (real sphere-sphere and facet-sphere contacts of the cohesive Hertz-Mindlin law in a fused pass, see "
-		":yref:`fuse<VerletInteractionLoop.fuse>` and :yref:`compact<VerletInteractionLoop.compact>`). Contacts of that "
+		"order (real sphere-sphere and facet-sphere contacts of a fusable law in a fused pass, see "
+		":yref:`fuse<VerletInteractionLoop.fuse>` and :yref:`compact<VerletInteractionLoop.compact>`). Contacts of such a "
 		"law sum their forces and torques per thread and add them to :yref:`O.forces<Omega.forces>` after the loop (on "
 		"one thread straight into O.forces' summed arrays (with more, the first thread's), in the container's order; a body that also gets forces from other laws or engines in the same step "
 		"may then differ from InteractionLoop's sum in the last bit). Real contacts, geometry, physics, laws, "
@@ -136,7 +137,7 @@ private:
 		":yref:`loopOnSortedInteractions<InteractionLoop.loopOnSortedInteractions>` are used, when the collider is not an "
 		"InsertionSortCollider placed before this engine, or when :yref:`verlet<VerletInteractionLoop.verlet>` is False.",
 		((bool, verlet, true, , "Use the Verlet list; False makes this engine exactly InteractionLoop [bool]."))
-		((bool, fuse, true, , "Compute real sphere-sphere and facet-sphere contacts of :yref:`Law2_ScGeom_CohHertzMindlinPhys_CohHertzMindlin` (with :yref:`Ig2_Sphere_Sphere_ScGeom` or :yref:`Ig2_Facet_Sphere_ScGeom` (not hertzian), and :yref:`Ip2_CohHertzMindlinMat_CohHertzMindlinMat_CohHertzMindlinPhys`) in one pass: the functors' own arithmetic, without dispatch, reading the bodies' motions from an array gathered once a step. ScGeom's private frame-rotation cache, read only by ScGeom.rotate within the law, is not updated [bool]."))
+		((bool, fuse, true, , "Compute real sphere-sphere and facet-sphere contacts of every law that offers a fused contact (the C++ interface FusedLaw: :yref:`Law2_ScGeom_CohHertzMindlinPhys_CohHertzMindlin` with its own Ip2 and physics), with :yref:`Ig2_Sphere_Sphere_ScGeom` or :yref:`Ig2_Facet_Sphere_ScGeom` (not hertzian), in one pass: the functors' own arithmetic, without dispatch, reading the bodies' motions from an array gathered once a step. ScGeom's private frame-rotation cache, read only by ScGeom.rotate within the law, is not updated [bool]."))
 		((bool, compact, true, , "At a rebuild, move the geometry and physics of the contacts of the fused pass into one contiguous block, in the order the pass visits them (the objects are otherwise scattered on the heap and the pass waits on memory); done again at a later rebuild once more than an eighth of the fused contacts' objects are outside the block (new contacts). The values are copied exactly; the interactions get the new objects, so a Python reference to ``i.geom`` or ``i.phys`` kept across a collider run may point to a stale copy: read them through the interaction [bool]."))
 		((long, nFused, 0, (Attr::readonly | Attr::noSave), "Real contacts computed in the fused pass in the last step (sphere-sphere and facet-sphere) [count]."))
 		((long, nFusedFacets, 0, (Attr::readonly | Attr::noSave), "Of :yref:`nFused<VerletInteractionLoop.nFused>`, the facet-sphere contacts [count]."))

@@ -3,7 +3,7 @@
 // order of operations are those of YADE's ScGeom (getIncidentVel, precompute), so a fused loop
 // calling these gives bit-identical results to YADE's functor path.
 #pragma once
-#include "hot_inline.hpp"
+#include "common/hot_inline.hpp"
 
 namespace drummix::kernels {
 

@@ -1,7 +1,7 @@
 // Leapfrog steps of a rigid body as YADE's NewtonIntegrator takes them for a spherical body
 // (same expressions, same order, so an integrator calling these moves bodies bit-identically).
 #pragma once
-#include "hot_inline.hpp"
+#include "common/hot_inline.hpp"
 #include <Eigen/Geometry>
 #include <cmath>
 

@@ -1,33 +1,11 @@
-#include "StepWatch.hpp"
-#include "CohHertzMindlin.hpp"
-#include "DrumRotationEngine.hpp"
-#include "LeanNewtonIntegrator.hpp"
-#include "VerletInteractionLoop.hpp"
-#include <core/InteractionLoop.hpp>
+#include "fastpath/StepWatch.hpp"
+#include "fastpath/KnownEngines.hpp"
 #include <core/Omega.hpp>
-#include <pkg/common/ForceResetter.hpp>
-#include "Colliders.hpp"
+#include <core/Scene.hpp>
 #include <pkg/common/PeriodicEngines.hpp>
-#include <pkg/dem/NewtonIntegrator.hpp>
 #include <atomic>
-#include <typeinfo>
 
 namespace yade {
-
-namespace {
-	// Engines (exactly these classes) that change no body object, flag or shape and no
-	// interaction outside the collider's runs: what quiet() lets run in between.
-	bool known(const Engine& e)
-	{
-		const std::type_info& t = typeid(e);
-		if (t == typeid(ForceResetter) || colliderRuns(e) >= 0 || t == typeid(DrumRotationEngine) || t == typeid(BoundedRollingFriction) || t == typeid(NewtonIntegrator)
-		    || t == typeid(LeanNewtonIntegrator))
-			return true;
-		// Interaction callbacks are arbitrary code.
-		if (t == typeid(InteractionLoop) || t == typeid(VerletInteractionLoop)) return static_cast<const InteractionLoop&>(e).callbacks.empty();
-		return false;
-	}
-}
 
 uint64_t StepWatch::runToken()
 {
@@ -45,7 +23,7 @@ bool StepWatch::quiet(const Scene* scene, const Engine* self) const
 	if (t == 0 || t != token_) return false;
 	size_t p = 0;
 	for (const auto& e : scene->engines) {
-		if (!e || e.get() == self || e->dead || known(*e)) continue;
+		if (!e || e.get() == self || e->dead || quietSafe(*e)) continue;
 		const auto* pe = dynamic_cast<const PeriodicEngine*>(e.get());
 		if (!pe || p >= periodic_.size() || periodic_[p].first != pe || periodic_[p].second != pe->nDone) return false;
 		p++;
@@ -61,7 +39,7 @@ void StepWatch::mark(const Scene* scene, const Engine* self)
 	engines_ = scene->engines.size();
 	periodic_.clear();
 	for (const auto& e : scene->engines) {
-		if (!e || e.get() == self || e->dead || known(*e)) continue;
+		if (!e || e.get() == self || e->dead || quietSafe(*e)) continue;
 		if (const auto* pe = dynamic_cast<const PeriodicEngine*>(e.get())) periodic_.emplace_back(pe, pe->nDone);
 	}
 }

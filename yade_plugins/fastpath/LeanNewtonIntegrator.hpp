@@ -1,9 +1,9 @@
 // NewtonIntegrator with a lean loop for the common case: standalone bodies integrated with the
 // spherical rotation rule, no energy tracing, no density scaling.
 #pragma once
-#include "Arena.hpp"
-#include "StepWatch.hpp"
-#include "kernels/contact_kinematics.hpp"
+#include "common/Arena.hpp"
+#include "fastpath/StepWatch.hpp"
+#include "physics/kernels/contact_kinematics.hpp"
 #include <pkg/dem/NewtonIntegrator.hpp>
 #include <vector>
 

@@ -1,18 +1,20 @@
-#include "CohHertzMindlin.hpp"
-#include "kernels/effective.hpp"
-#include "kernels/hertz_normal.hpp"
-#include "kernels/mindlin_tangential.hpp"
-#include "kernels/rolling_friction.hpp"
-#include "ForceArrays.hpp"
+#include "physics/CohHertzMindlin.hpp"
+#include "physics/kernels/effective.hpp"
+#include "physics/kernels/hertz_normal.hpp"
+#include "physics/kernels/mindlin_tangential.hpp"
+#include "physics/kernels/rolling_friction.hpp"
+#include "common/ForceArrays.hpp"
 #include <core/InteractionLoop.hpp>
 #include <core/Omega.hpp>
 #include <core/Scene.hpp>
 #include <pkg/common/Sphere.hpp>
+#include <boost/smart_ptr/make_shared.hpp>
 #include <cmath>
 #include <cstdlib>
 #include <iostream>
 #include <sstream>
 #include <stdexcept>
+#include <typeinfo>
 #ifdef YADE_OPENMP
 #include <omp.h>
 #endif
@@ -24,8 +26,6 @@ YADE_PLUGIN((CohHertzMindlinMat)(CohHertzMindlinPhys)(Ip2_CohHertzMindlinMat_Coh
 
 namespace k = drummix::kernels;
 
-thread_local Vector3r* Law2_ScGeom_CohHertzMindlinPhys_CohHertzMindlin::sinkForces  = nullptr;
-thread_local Vector3r* Law2_ScGeom_CohHertzMindlinPhys_CohHertzMindlin::sinkTorques = nullptr;
 
 namespace {
 	// "name=value (allowed)" when !ok; one message format for every range check.
@@ -163,9 +163,20 @@ bool Law2_ScGeom_CohHertzMindlinPhys_CohHertzMindlin::go(shared_ptr<IGeom>& ig, 
                           b2->isDynamic(),
                           scene->isPeriodic ? scene->cell->intrShiftPos(I->cellDist) : Vector3r::Zero(),
                           scene->isPeriodic ? scene->cell->intrShiftVel(I->cellDist) : Vector3r::Zero(),
-                          sinkForces,
-                          sinkTorques };
-	return contact(static_cast<ScGeom*>(ig.get()), static_cast<CohHertzMindlinPhys*>(ip.get()), pair);
+                          sink.forces,
+                          sink.torques };
+	return Law2_ScGeom_CohHertzMindlinPhys_CohHertzMindlin::contact(static_cast<ScGeom*>(ig.get()), ip.get(), pair);
+}
+
+bool Law2_ScGeom_CohHertzMindlinPhys_CohHertzMindlin::fuses(const IPhys& phys, const IPhysFunctor& ip2) const
+{
+	// Exactly these classes: a subclass may add to what contact() does not know of.
+	return typeid(phys) == typeid(CohHertzMindlinPhys) && typeid(ip2) == typeid(Ip2_CohHertzMindlinMat_CohHertzMindlinMat_CohHertzMindlinPhys);
+}
+
+shared_ptr<IPhys> Law2_ScGeom_CohHertzMindlinPhys_CohHertzMindlin::copyPhys(const IPhys& p, const std::shared_ptr<drummix::Arena>& arena) const
+{
+	return boost::allocate_shared<CohHertzMindlinPhys>(drummix::ArenaAllocator<CohHertzMindlinPhys>(arena), static_cast<const CohHertzMindlinPhys&>(p));
 }
 
 namespace {
@@ -179,8 +190,9 @@ namespace {
 	}
 }
 
-bool Law2_ScGeom_CohHertzMindlinPhys_CohHertzMindlin::contact(ScGeom* g, CohHertzMindlinPhys* p, const Pair& b)
+bool Law2_ScGeom_CohHertzMindlinPhys_CohHertzMindlin::contact(ScGeom* g, IPhys* ip, const Pair& b)
 {
+	auto* p = static_cast<CohHertzMindlinPhys*>(ip); // fuses() / the dispatcher saw to that
 	const Real delta = g->penetrationDepth;
 	if (!(delta > 0)) {
 		if (!neverErase) return false;
@@ -376,17 +388,11 @@ void Law2_ScGeom_CohHertzMindlinPhys_CohHertzMindlin::finishStep(Scene* s)
 	if (s->trackEnergy) s->energy->add(-work, "rollingDissip", rollingIx, false);
 }
 
-void Law2_ScGeom_CohHertzMindlinPhys_CohHertzMindlin::finishSteps(Scene* scene, const LawDispatcher& laws)
-{
-	for (const auto& functor : laws.functors)
-		if (auto* law = dynamic_cast<Law2_ScGeom_CohHertzMindlinPhys_CohHertzMindlin*>(functor.get())) law->finishStep(scene);
-}
-
 void BoundedRollingFriction::action()
 {
 	for (const auto& e : scene->engines)
 		if (const auto* loop = dynamic_cast<const InteractionLoop*>(e.get()); loop && !e->dead)
-			Law2_ScGeom_CohHertzMindlinPhys_CohHertzMindlin::finishSteps(scene, *loop->lawDispatcher);
+			FusedLaw::finishSteps(scene, *loop->lawDispatcher);
 }
 
 } // namespace yade

@@ -2,9 +2,10 @@
 // Linear Cohesion (F = k A) + rolling friction. The classes are thin YADE adapters; every
 // force term lives in kernels/ (one term, one header), which the C++ unit tests exercise.
 #pragma once
-#include "FacetPatches.hpp"
-#include "kernels/cohesion.hpp"
-#include "kernels/contact_kinematics.hpp"
+#include "physics/FacetPatches.hpp"
+#include "physics/FusedLaw.hpp"
+#include "physics/kernels/cohesion.hpp"
+#include "physics/kernels/contact_kinematics.hpp"
 #include <core/Dispatching.hpp>
 #include <core/GlobalEngine.hpp>
 #include <core/State.hpp>
@@ -106,41 +107,16 @@ public:
 };
 REGISTER_SERIALIZABLE(Ip2_CohHertzMindlinMat_CohHertzMindlinMat_CohHertzMindlinPhys);
 
-class Law2_ScGeom_CohHertzMindlinPhys_CohHertzMindlin : public LawFunctor {
+class Law2_ScGeom_CohHertzMindlinPhys_CohHertzMindlin : public LawFunctor, public FusedLaw {
 public:
 	enum class Rolling { Standard, Relative };
 	enum class RollingForce { ElasticDamping, Elastic, Net };
-	using Motion = drummix::kernels::BodyMotion<Vector3r, Real>;
-	// What the law reads of the two bodies, gathered by go() or by a fused interaction loop.
-	struct Pair {
-		Body::id_t    id1, id2;
-		const Motion *m1, *m2;
-		bool          dyn1, dyn2;
-		Vector3r      shift2, shiftVel;
-		// Where forces and torques go: scene->forces, or (both set) per-thread arrays indexed by
-		// body id that the caller adds to scene->forces itself. ForceContainer::addForce writes
-		// shared flags on every call, which threads then fight over.
-		Vector3r* forces  = nullptr;
-		Vector3r* torques = nullptr;
-		// The step's frame change when the caller computed it instead of ScGeom::precompute (whose
-		// copy, private to ScGeom, is then left as it was: only ScGeom::rotate reads it).
-		const drummix::kernels::TangentUpdate<Vector3r>* frame = nullptr;
-	};
-	static Motion motion(const State& s) { return { s.pos, s.vel, s.angVel, s.inertia.minCoeff() }; }
-	// Where go() sends forces and torques on this thread: null (scene->forces), or arrays set by an
-	// interaction loop for the duration of one visit (see VerletInteractionLoop), so that every
-	// contact of this law sums in one place, in the loop's order.
-	static thread_local Vector3r* sinkForces;
-	static thread_local Vector3r* sinkTorques;
 	bool go(shared_ptr<IGeom>& ig, shared_ptr<IPhys>& ip, Interaction* I) override;
-	// The law itself, on an up-to-date ScGeom; false: the contact is over (erase it).
-	bool contact(ScGeom* g, CohHertzMindlinPhys* p, const Pair& b);
-	// The step's rolling torques, per body, once every contact of the step has been computed (see
-	// kernels/rolling_friction.hpp): called by VerletInteractionLoop at the end of its step and by
-	// BoundedRollingFriction; a second call in the same step does nothing.
-	void finishStep(Scene* scene);
-	// finishStep() of every law of this class among a loop's law functors.
-	static void finishSteps(Scene* scene, const LawDispatcher& laws);
+	// FusedLaw: what an interaction loop needs to compute this law's contacts without dispatch.
+	bool              fuses(const IPhys& phys, const IPhysFunctor& ip2) const override;
+	bool              contact(ScGeom* g, IPhys* p, const Pair& b) override; // the law itself, on an up-to-date ScGeom
+	void              finishStep(Scene* scene) override; // rolling torques per body (kernels/rolling_friction.hpp)
+	shared_ptr<IPhys> copyPhys(const IPhys& p, const std::shared_ptr<drummix::Arena>& arena) const override;
 	void postLoad(Law2_ScGeom_CohHertzMindlinPhys_CohHertzMindlin&);
 	FUNCTOR2D(ScGeom, CohHertzMindlinPhys);
 	drummix::kernels::AreaLaw area_ = drummix::kernels::AreaLaw::EdemV1;

@@ -1,5 +1,5 @@
-#include "DrumRotationEngine.hpp"
-#include "kernels/rigid_rotation.hpp"
+#include "drum/DrumRotationEngine.hpp"
+#include "drum/kernels/rigid_rotation.hpp"
 #include <core/Scene.hpp>
 #include <cmath>
 #include <stdexcept>

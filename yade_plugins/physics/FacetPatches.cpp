@@ -1,5 +1,5 @@
-#include "FacetPatches.hpp"
-#include "kernels/facet_patch.hpp"
+#include "physics/FacetPatches.hpp"
+#include "physics/kernels/facet_patch.hpp"
 #include <core/Scene.hpp>
 #include <pkg/common/Facet.hpp>
 #include <algorithm>

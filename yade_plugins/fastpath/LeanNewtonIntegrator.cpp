@@ -1,10 +1,9 @@
-#include "LeanNewtonIntegrator.hpp"
-#include "ForceArrays.hpp"
-#include "CohHertzMindlin.hpp"
-#include "kernels/leapfrog.hpp"
+#include "fastpath/LeanNewtonIntegrator.hpp"
+#include "common/ForceArrays.hpp"
+#include "fastpath/kernels/leapfrog.hpp"
 #include <core/Scene.hpp>
 #include <lib/pyutil/gil.hpp>
-#include "Colliders.hpp"
+#include "fastpath/KnownEngines.hpp"
 #include <boost/python/converter/shared_ptr_deleter.hpp>
 #include <boost/python/extract.hpp>
 #include <boost/smart_ptr/make_shared.hpp>

@@ -1,0 +1,70 @@
+// What a contact law offers an interaction loop that computes the law's real contacts itself,
+// without YADE's dispatch, in one "fused" pass (fastpath/VerletInteractionLoop). The loop fuses
+// every law functor that derives from FusedLaw; this header is all the two share: the law knows
+// nothing of the loop, the loop nothing of the law (docs/fast-path.md, "Adding a law").
+#pragma once
+#include "common/Arena.hpp"
+#include "physics/kernels/contact_kinematics.hpp"
+#include <core/Dispatching.hpp>
+#include <core/State.hpp>
+#include <pkg/dem/ScGeom.hpp>
+#include <memory>
+
+namespace yade {
+
+class FusedLaw {
+public:
+	using Motion = drummix::kernels::BodyMotion<Vector3r, Real>;
+	// A body's rigid motion as contact() reads it (the smallest principal inertia: spheres).
+	static Motion motion(const State& s) { return { s.pos, s.vel, s.angVel, s.inertia.minCoeff() }; }
+
+	// What contact() reads of the two bodies, and where its forces go.
+	struct Pair {
+		Body::id_t    id1, id2;
+		const Motion *m1, *m2;
+		bool          dyn1, dyn2;
+		Vector3r      shift2, shiftVel; // periodic image of body 2: position and velocity offsets
+		// scene->forces if null, else (both set) per-thread arrays indexed by body id that the
+		// caller adds to scene->forces itself (ForceContainer::addForce writes shared flags on
+		// every call, which threads then fight over).
+		Vector3r* forces  = nullptr;
+		Vector3r* torques = nullptr;
+		// The step's frame change when the caller computed it instead of ScGeom::precompute
+		// (whose private copy is then left as it was: only ScGeom::rotate reads it).
+		const drummix::kernels::TangentUpdate<Vector3r>* frame = nullptr;
+	};
+
+	// Where the law's own go() sends forces on this thread (contacts a fused loop visits through
+	// the dispatchers): {null, null} is scene->forces; a loop sets its arrays for its pass only,
+	// so every contact of the law sums in one place, in the loop's order.
+	struct Sink {
+		Vector3r* forces  = nullptr;
+		Vector3r* torques = nullptr;
+	};
+	static thread_local Sink sink;
+
+	virtual ~FusedLaw() = default;
+	// Whether contact() takes an interaction with this physics, made by this Ip2 functor (the
+	// loop asks once per interaction at each of its rebuilds; the geometry is always a ScGeom).
+	virtual bool fuses(const IPhys& phys, const IPhysFunctor& ip2) const = 0;
+	// The law on an up-to-date ScGeom, exactly as go() computes it; false: the contact is over
+	// (the loop erases it).
+	virtual bool contact(ScGeom* g, IPhys* p, const Pair& b) = 0;
+	// Per-body terms that need every contact of the step (rolling friction), once after the
+	// loop; a second call in the same step does nothing.
+	virtual void finishStep(Scene* scene) = 0;
+	// An exact copy of a physics object contact() takes, allocated in the arena (the loop keeps
+	// its contacts' objects side by side, in the order it visits them).
+	virtual shared_ptr<IPhys> copyPhys(const IPhys& p, const std::shared_ptr<drummix::Arena>& arena) const = 0;
+
+	// finishStep() of every FusedLaw among a dispatcher's law functors.
+	static void finishSteps(Scene* scene, const LawDispatcher& laws)
+	{
+		for (const auto& functor : laws.functors)
+			if (auto* law = dynamic_cast<FusedLaw*>(functor.get())) law->finishStep(scene);
+	}
+};
+
+inline thread_local FusedLaw::Sink FusedLaw::sink {};
+
+} // namespace yade
