@@ -248,6 +248,7 @@ def publish(sweep: Sweep, root: Path, dest: Path, git_commit: bool = False) -> l
         out = dest / "cases" / c["description"]
         copied = (out / "summary.json").exists() and (out / "summary.json").read_bytes() == (src / "summary.json").read_bytes()
         if not copied:
+            _COMMITTED.discard(out.resolve())  # a new copy is not committed until it is
             out.mkdir(parents=True, exist_ok=True)
             # summary.json last: a copy cut short is not taken for a finished one.
             for f in [x for x in LIGHT_FILES if x != "summary.json"] + ["summary.json"]:
@@ -255,7 +256,11 @@ def publish(sweep: Sweep, root: Path, dest: Path, git_commit: bool = False) -> l
                     tmp = out / f".{f}.tmp"
                     shutil.copyfile(src / f, tmp)
                     tmp.replace(out / f)
-        needs_commit = git_commit and not _committed(out)  # (also a copy whose commit failed before)
+        # (also a copy whose commit failed before; once seen committed, git is not asked again:
+        # a running campaign publishes at every poll)
+        needs_commit = git_commit and not (copied and out.resolve() in _COMMITTED) and not _committed(out)
+        if git_commit and not needs_commit:
+            _COMMITTED.add(out.resolve())
         if needs_commit or (not git_commit and not copied):
             new.append(c["description"])
         if needs_commit:
@@ -271,6 +276,7 @@ def publish(sweep: Sweep, root: Path, dest: Path, git_commit: bool = False) -> l
                 if proc.returncode != 0:
                     raise ParameterError(f"publishing {c['description']}: {' '.join(cmd[3:5])} failed: "
                                          f"{(proc.stderr or proc.stdout).strip()}")
+            _COMMITTED.add(out.resolve())
     return new
 
 
@@ -293,6 +299,9 @@ def publish_while_running(sweep: Sweep, root: Path, dest: Path, git_commit: bool
     except ParameterError as e:
         print(f"warning: {e} (tried again at the next poll)", file=sys.stderr, flush=True)
         return []
+
+
+_COMMITTED: set[Path] = set()  # published case folders seen committed by this process
 
 
 def _committed(path: Path) -> bool:

@@ -223,7 +223,14 @@ def test_publish_commits_each_case_and_a_fresh_folder_skips_published_cases(tmp_
     assert sorted(new) == sorted(c["description"] for c in s.cases())
     log = subprocess.run(["git", "-C", str(repo), "log", "--format=%s"], capture_output=True, text=True).stdout.split("\n")
     assert sum(x.startswith("study: case ") for x in log) == 2
-    assert cp.publish(s, root, repo / "results" / "study", git_commit=True) == []  # nothing new
+    calls = []
+    real_run = cp.subprocess.run
+    cp.subprocess.run = lambda *a, **k: calls.append(a) or real_run(*a, **k)
+    try:
+        assert cp.publish(s, root, repo / "results" / "study", git_commit=True) == []  # nothing new
+    finally:
+        cp.subprocess.run = real_run
+    assert calls == []  # and git is not asked again about cases it has seen committed (every poll)
     fresh = tmp_path / "fresh"
     for c in s.cases():
         assert cp.finished_case(s, fresh, c, repo / "results" / "study") is not None
