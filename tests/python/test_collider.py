@@ -104,6 +104,29 @@ def test_strides_run_the_collider_only_when_needed(yade_case):
     assert r["no_stride_runs"] == 20 and not r["no_stride_active"], r
 
 
+def test_a_raised_sweep_cap_runs_the_collider_less_and_finds_the_same_contacts(yade_case):
+    """maxSweepFactor lets the fastest bodies keep the sweep targetInterv asks for instead of
+    verletDist: in the drum while its cloud lands (800 steps in: fast bodies) the collider runs at
+    least a third less often with a cap of 4 than with 1 (YADE's), the sweeps in use go beyond
+    verletDist but never past 4 verletDist nor below minSweepDistFactor (0.1) of it, and the
+    trajectory is the same to rounding (bound 1e-6 as in the collider comparison above: other
+    potential pairs, so another summation order; a missed contact would move a particle by far
+    more) with the same real contacts. Measured: 29 runs against 12, sweeps up to 3.6 verletDist,
+    bodies to 7e-10. A factor below 1 is refused, naming it."""
+    r = yade_case("collider_cases", "sweep_cap", scene="drum_periodic", warm=800, steps=600, factors=[1, 4])
+    one, four = r["1"], r["4"]
+    vd = one["verletDist"]
+    assert one["targetInterv"] > 0
+    assert one["sweep_max"] <= vd * (1 + 1e-12)
+    assert vd < four["sweep_max"] <= 4 * vd * (1 + 1e-12), (four["sweep_max"], vd)
+    assert four["sweep_min"] >= 0.1 * vd * (1 - 1e-12)
+    assert four["runs"] <= 2 / 3 * one["runs"] and one["runs"] >= 6, (one["runs"], four["runs"])
+    d = float(np.abs(np.array(one["bodies"]) - np.array(four["bodies"])).max())
+    assert d < 1e-6, d
+    assert one["pairs"] == four["pairs"]
+    assert "maxSweepFactor=0.5" in r["error"] and "allowed" in r["error"], r["error"]
+
+
 def test_sheared_cell_is_refused(yade_case):
     """A sheared periodic cell is refused at the first run with a message naming what is allowed."""
     r = yade_case("collider_cases", "sheared", n=50)

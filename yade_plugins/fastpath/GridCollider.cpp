@@ -440,9 +440,16 @@ void GridCollider::action()
 		if (std::isinf(minR)) LOG_WARN("verletDist is set to 0 because no spheres were found; set a positive verletDist for strides.");
 		verletDist = std::isinf(minR) ? 0 : std::abs(verletDist) * minR;
 	}
+	if (!(maxSweepFactor >= 1) || !std::isfinite(maxSweepFactor)) {
+		std::ostringstream msg;
+		msg << "GridCollider: maxSweepFactor=" << maxSweepFactor << " (allowed: >= 1, finite)";
+		throw std::invalid_argument(msg.str());
+	}
+	// The dispatcher caps each sweep at sweepDist and floors it at minSweepDistFactor x sweepDist:
+	// the cap raised, the floor kept where it was (both exact for a factor of 1).
 	boundDispatcher->scene              = scene;
-	boundDispatcher->sweepDist          = verletDist;
-	boundDispatcher->minSweepDistFactor = minSweepDistFactor;
+	boundDispatcher->sweepDist          = maxSweepFactor * verletDist;
+	boundDispatcher->minSweepDistFactor = minSweepDistFactor / maxSweepFactor;
 	boundDispatcher->targetInterv       = targetInterv;
 	boundDispatcher->updatingDispFactor = updatingDispFactor;
 	boundDispatcher->action();

@@ -125,6 +125,33 @@ def case_strides(p):
     return out
 
 
+def case_sweep_cap(p):
+    """From one saved flowing state, p["steps"] steps with the scene's GridCollider at each
+    maxSweepFactor of p["factors"]: collider runs, the sweep lengths in use, bodies and real
+    contacts at the end; then the error for a factor below 1."""
+    out = {}
+    with tempfile.TemporaryDirectory() as d:
+        path = saved(p, d)
+        for f in p["factors"]:
+            O.load(path)
+            c = collider()
+            c.maxSweepFactor = f
+            runs0 = c.numAction
+            O.run(p["steps"], True)
+            sweeps = [b.bound.sweepLength for b in O.bodies if b and b.bound and type(b.shape).__name__ == "Sphere"]
+            out[str(f)] = dict(runs=c.numAction - runs0, bodies=verlet_cases.body_state(), verletDist=c.verletDist,
+                               sweep_max=max(sweeps), sweep_min=min(sweeps), targetInterv=c.targetInterv,
+                               pairs=sorted((i.id1, i.id2) for i in O.interactions if i.isReal))
+        c.maxSweepFactor = 0.5
+        c.doSort = True
+        try:
+            O.step()
+            out["error"] = None
+        except Exception as e:  # noqa: BLE001 (the message is what is tested)
+            out["error"] = str(e)
+    return out
+
+
 def case_sheared(p):
     """A tiny periodic drum whose cell is then sheared: the first run's error."""
     verlet_cases.build_drum(dict(p, periodic=True))
