@@ -28,8 +28,10 @@ import itertools
 import json
 import math
 import os
+import signal
 import subprocess
 import sys
+import threading
 import time
 import tomllib
 from dataclasses import dataclass, field
@@ -346,6 +348,66 @@ def status_line(sweep: Sweep, root: Path, t_start: float, done_at_start: int, pu
     return f"campaign {root}: {done} done, {started} running or interrupted, {left} left of {len(st)}; ETA {eta}"
 
 
+class stopped_by_signals:
+    """While a driver runs, SIGTERM and SIGHUP (a kill, a closed terminal, a scheduler's limit)
+    end it as an exception does, so that it stops its jobs on the way out; Python's default
+    would end it on the spot and leave yade-batch and its jobs running, unwatched, in a folder a
+    new driver would then run the same cases in."""
+
+    SIGNALS = (signal.SIGTERM, signal.SIGHUP)
+
+    def __enter__(self):
+        self.old = {}
+        if threading.current_thread() is threading.main_thread():  # (handlers: main thread only)
+            for sig in self.SIGNALS:
+                self.old[sig] = signal.signal(sig, self._exit)
+        return self
+
+    @staticmethod
+    def _exit(signum, frame):
+        raise SystemExit(128 + signum)
+
+    def __exit__(self, *exc):
+        for sig, handler in self.old.items():
+            signal.signal(sig, handler)
+        return False
+
+
+def _descendants(pid: int) -> list[int]:
+    """Every process below pid (from /proc), parents before their children."""
+    children: dict[int, list[int]] = {}
+    for d in Path("/proc").iterdir():
+        if not d.name.isdigit():
+            continue
+        try:
+            ppid = int((d / "stat").read_text().rsplit(")", 1)[1].split()[1])
+        except (OSError, IndexError, ValueError):
+            continue  # gone meanwhile
+        children.setdefault(ppid, []).append(int(d.name))
+    out, todo = [], [pid]
+    while todo:
+        for c in children.get(todo.pop(0), []):
+            out.append(c)
+            todo.append(c)
+    return out
+
+
+def stop_tree(proc: subprocess.Popen, wait: float = 60.0) -> None:
+    """Stop yade-batch and its jobs: yade-batch does not pass a SIGTERM on to the jobs it
+    started, so each is sent one (a job's run then continues from its checkpoint next time)."""
+    below = _descendants(proc.pid)
+    proc.terminate()
+    for pid in below:
+        try:
+            os.kill(pid, signal.SIGTERM)
+        except ProcessLookupError:
+            pass
+    try:
+        proc.wait(timeout=wait)
+    except subprocess.TimeoutExpired:
+        proc.kill()
+
+
 class folder_lock:
     """One local driver per campaign folder: a second one is refused (its cases would be run twice)."""
 
@@ -399,7 +461,7 @@ def run(sweep: Sweep, root: Path, jobs: int, poll: float = 30.0, job_threads: in
            "--log", str(root / "logs" / "@.log"), str(table), str(REPO / "scripts" / "run_drum.py")]
     (root / "logs").mkdir(exist_ok=True)
     t0 = time.time()
-    with open(root / "logs" / "yade-batch.out", "ab") as log, folder_lock(root):
+    with open(root / "logs" / "yade-batch.out", "ab") as log, folder_lock(root), stopped_by_signals():
         proc = subprocess.Popen(cmd, stdout=log, stderr=subprocess.STDOUT, cwd=root, stdin=subprocess.DEVNULL)
         try:
             while proc.poll() is None:
@@ -410,11 +472,7 @@ def run(sweep: Sweep, root: Path, jobs: int, poll: float = 30.0, job_threads: in
                 print(status_line(sweep, root, t0, done0, published), flush=True)
         finally:
             if proc.poll() is None:  # this driver failed or was interrupted: stop its jobs too
-                proc.terminate()
-                try:
-                    proc.wait(timeout=60)
-                except subprocess.TimeoutExpired:
-                    proc.kill()
+                stop_tree(proc)
     if published is not None:
         for d in publish(sweep, root, published, git_commit):
             print(f"published {d} to {published}", flush=True)

@@ -126,6 +126,42 @@ def test_micro_campaign_kill_resume_equals_uninterrupted(tmp_path):
     assert p.returncode == 0 and "2 done" in out
 
 
+def _processes_mentioning(text: str) -> list[int]:
+    out = []
+    for d in Path("/proc").iterdir():
+        if d.name.isdigit() and int(d.name) != os.getpid():
+            try:
+                if text in (d / "cmdline").read_bytes().replace(b"\0", b" ").decode(errors="replace"):
+                    out.append(int(d.name))
+            except OSError:
+                pass
+    return out
+
+
+def test_a_driver_sent_sigterm_stops_its_jobs(tmp_path):
+    """A SIGTERM to the driver alone (kill, a closed terminal's SIGHUP alike, a scheduler's
+    limit) must not leave yade-batch and its jobs running unwatched: a new driver would run the
+    same cases beside them. The driver exits with 128 + 15 and, within a few seconds, no process
+    mentions the campaign folder any more (yade-batch itself does not stop its jobs: without the
+    driver's handler one was seen running on)."""
+    sweep = micro_sweep(tmp_path)
+    root = tmp_path / "c"
+    p = campaign("run", str(sweep), "--dir", str(root), "--poll", "1")
+    deadline = time.time() + 300
+    while not list((root / "cases").glob("*/params.json")):  # a job is running
+        assert time.time() < deadline and p.poll() is None, "no job started"
+        time.sleep(0.2)
+    assert len(_processes_mentioning(str(root))) >= 2  # the driver's yade-batch and a job
+    p.send_signal(signal.SIGTERM)
+    p.communicate(timeout=120)
+    assert p.returncode == 128 + signal.SIGTERM
+    deadline = time.time() + 30
+    while _processes_mentioning(str(root)) and time.time() < deadline:
+        time.sleep(0.5)
+    assert _processes_mentioning(str(root)) == []
+    assert not (root / "campaign.lock").exists()
+
+
 def test_slurm_task_script_runs_each_case_with_its_options(tmp_path):
     """The array script names every case once, with run_drum.py flags for the sweep's values
     (store_true options as bare flags, others with their values), its own output folder, and
