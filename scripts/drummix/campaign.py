@@ -649,12 +649,18 @@ def figures(sweep: Sweep, where: dict[str, Path], results: Path, rows: list[dict
                 continue
             xs.append(r)
             ys.append(t.mean)
-            lo.append(t.mean - t.low if np.isfinite(t.low) else 0.0)
-            hi.append(t.high - t.mean if np.isfinite(t.high) else 0.0)
+            bar = t.n >= 2 and np.isfinite(t.high)  # one run has no interval: a bare marker
+            lo.append(t.mean - t.low if bar else 0.0)
+            hi.append(t.high - t.mean if bar else 0.0)
+        if not xs and not cens_x:
+            continue  # no run of this cohesion yet (a partial study): no key entry either
         line = ax.errorbar(xs, ys, yerr=[lo, hi], marker="o", capsize=3, label=f"k = {k:g} J/m$^3$")
         if cens_x:
             ax.scatter(cens_x, cens_y, marker="^", s=60, color=line[0].get_color())
     ax.axhline(sweep.max_time, color="0.6", ls=":", lw=1)
+    pad = 0.05 * (max(sweep.baffle_ratio) - min(sweep.baffle_ratio) or 1)
+    ax.set_xlim(min(sweep.baffle_ratio) - pad, max(sweep.baffle_ratio) + pad)  # the sweep's range, also when partial
+    ax.set_ylim(0, 1.05 * sweep.max_time)
     ax.set_xlabel("baffle length $L_b/R$ [-]")
     ax.set_ylabel("mixing time $t_R$ (Lacey $\\geq$ %g) [s]" % sweep.threshold)
     ax.grid(alpha=0.3)
@@ -679,8 +685,10 @@ def figures(sweep: Sweep, where: dict[str, Path], results: Path, rows: list[dict
         ax.set_title(f"k = {k:g} J/m$^3$")
         ax.set_xlabel("time [s]")
         ax.grid(alpha=0.3)
-    axes[0][0].set_ylabel("Lacey index M [-] (mean; band: range over seeds)")
-    axes[0][-1].legend(fontsize=7)
+    axes[0][0].set_ylabel("Lacey index M [-]")
+    for ax in axes[0]:  # each panel its own key: a partial study has other cases in each
+        if ax.get_legend_handles_labels()[0]:
+            ax.legend(fontsize=7, title="mean over seeds; band: their range", title_fontsize=6)
     plots.save(fig, results / "mixing_curves.png")
     # final transverse sections of seed 1, baffles drawn, random draw order, colour key
     nr, nc = len(sweep.cohesion), len(sweep.baffle_ratio)
