@@ -238,48 +238,60 @@ def finished_case(sweep: Sweep, root: Path, case: dict, published: Path | None) 
     return None
 
 
-def publish(sweep: Sweep, root: Path, dest: Path, git_commit: bool = False) -> list[str]:
+def publish(sweep: Sweep, root: Path, dest: Path, git_commit: bool = False, keep_going: bool = False) -> list[str]:
     """Copy each finished case's light results (LIGHT_FILES: kilobytes) to dest/cases/<case>/;
-    with git_commit, commit each new case on its own (only those paths). Returns the new cases."""
-    import shutil
+    with git_commit, commit each new case on its own (only those paths). Returns the new cases.
+    keep_going: a case that fails is reported and skipped (tried again at the next call)."""
     new = []
     for c in sweep.cases():
-        src = root / "cases" / c["description"]
-        if case_status(src, expected_parameters(sweep, c)) != "done":
-            continue
-        out = dest / "cases" / c["description"]
-        copied = (out / "summary.json").exists() and (out / "summary.json").read_bytes() == (src / "summary.json").read_bytes()
-        if not copied:
-            _COMMITTED.discard(out.resolve())  # a new copy is not committed until it is
-            out.mkdir(parents=True, exist_ok=True)
-            # summary.json last: a copy cut short is not taken for a finished one.
-            for f in [x for x in LIGHT_FILES if x != "summary.json"] + ["summary.json"]:
-                if (src / f).exists():
-                    tmp = out / f".{f}.tmp"
-                    shutil.copyfile(src / f, tmp)
-                    tmp.replace(out / f)
-        # (also a copy whose commit failed before; once seen committed, git is not asked again:
-        # a running campaign publishes at every poll)
-        needs_commit = git_commit and not (copied and out.resolve() in _COMMITTED) and not _committed(out)
-        if git_commit and not needs_commit:
-            _COMMITTED.add(out.resolve())
-        if needs_commit or (not git_commit and not copied):
-            new.append(c["description"])
-        if needs_commit:
-            # In the repository that holds dest (this clone for results/...); only these paths.
-            top = subprocess.run(["git", "-C", str(out), "rev-parse", "--show-toplevel"], capture_output=True, text=True)
-            if top.returncode != 0:
-                raise ParameterError(f"--git-commit: {dest} is not inside a git repository")
-            commit = json.loads((src / "summary.json").read_text()).get("commit", "unknown")[:7]
-            git = ["git", "-C", top.stdout.strip()]
-            for cmd in ([*git, "add", "--", str(out.resolve())],
-                        [*git, "commit", "-q", "-m", f"study: case {c['description']} (run at {commit})", "--", str(out.resolve())]):
-                proc = _git_waiting_for_lock(cmd)
-                if proc.returncode != 0:
-                    raise ParameterError(f"publishing {c['description']}: {' '.join(cmd[3:5])} failed: "
-                                         f"{(proc.stderr or proc.stdout).strip()}")
-            _COMMITTED.add(out.resolve())
+        try:
+            if _publish_case(sweep, root, dest, c, git_commit):
+                new.append(c["description"])
+        except Exception as e:  # noqa: BLE001 (keep_going: any failure of one case)
+            if not keep_going:
+                raise
+            print(f"warning: {c['description']} not published ({e}); tried again at the next poll", file=sys.stderr, flush=True)
     return new
+
+
+def _publish_case(sweep: Sweep, root: Path, dest: Path, c: dict, git_commit: bool) -> bool:
+    """publish() of one case; whether it is new (copied, or committed with git_commit)."""
+    import shutil
+    src = root / "cases" / c["description"]
+    if case_status(src, expected_parameters(sweep, c)) != "done":
+        return False
+    out = dest / "cases" / c["description"]
+    copied = (out / "summary.json").exists() and (out / "summary.json").read_bytes() == (src / "summary.json").read_bytes()
+    if not copied:
+        _COMMITTED.discard(out.resolve())  # a new copy is not committed until it is
+        out.mkdir(parents=True, exist_ok=True)
+        # summary.json last: a copy cut short is not taken for a finished one.
+        for f in [x for x in LIGHT_FILES if x != "summary.json"] + ["summary.json"]:
+            if (src / f).exists():
+                tmp = out / f".{f}.tmp"
+                shutil.copyfile(src / f, tmp)
+                tmp.replace(out / f)
+    # (also a copy whose commit failed before; once seen committed, git is not asked again:
+    # a running campaign publishes at every poll)
+    needs_commit = git_commit and not (copied and out.resolve() in _COMMITTED) and not _committed(out)
+    if git_commit and not needs_commit:
+        _COMMITTED.add(out.resolve())
+    if not needs_commit:
+        return not git_commit and not copied
+    # In the repository that holds dest (this clone for results/...); only these paths.
+    top = subprocess.run(["git", "-C", str(out), "rev-parse", "--show-toplevel"], capture_output=True, text=True)
+    if top.returncode != 0:
+        raise ParameterError(f"--git-commit: {dest} is not inside a git repository")
+    commit = json.loads((src / "summary.json").read_text()).get("commit", "unknown")[:7]
+    git = ["git", "-C", top.stdout.strip()]
+    for cmd in ([*git, "add", "--", str(out.resolve())],
+                [*git, "commit", "-q", "-m", f"study: case {c['description']} (run at {commit})", "--", str(out.resolve())]):
+        proc = _git_waiting_for_lock(cmd)
+        if proc.returncode != 0:
+            raise ParameterError(f"publishing {c['description']}: {' '.join(cmd[3:5])} failed: "
+                                 f"{(proc.stderr or proc.stdout).strip()}")
+    _COMMITTED.add(out.resolve())
+    return True
 
 
 def _git_waiting_for_lock(cmd: list[str], wait: float = 60.0) -> subprocess.CompletedProcess:
@@ -287,20 +299,17 @@ def _git_waiting_for_lock(cmd: list[str], wait: float = 60.0) -> subprocess.Comp
     in the clone the study publishes to), try again for up to `wait` seconds."""
     t_end = time.time() + wait
     while True:
-        proc = subprocess.run(cmd, capture_output=True, text=True)
+        with deferred():
+            proc = subprocess.run(cmd, capture_output=True, text=True)
         if proc.returncode == 0 or "index.lock" not in proc.stderr or time.time() > t_end:
             return proc
         time.sleep(0.5)
 
 
 def publish_while_running(sweep: Sweep, root: Path, dest: Path, git_commit: bool) -> list[str]:
-    """publish() for a running campaign: a failure is reported and left for the next poll to try
-    again, never a reason to stop the jobs."""
-    try:
-        return publish(sweep, root, dest, git_commit)
-    except ParameterError as e:
-        print(f"warning: {e} (tried again at the next poll)", file=sys.stderr, flush=True)
-        return []
+    """publish() for a running campaign: a case that fails is reported and left for the next
+    poll to try again, never a reason to stop the jobs, nor to hold back the other cases."""
+    return publish(sweep, root, dest, git_commit, keep_going=True)
 
 
 _COMMITTED: set[Path] = set()  # published case folders seen committed by this process
@@ -352,9 +361,13 @@ class stopped_by_signals:
     """While a driver runs, SIGTERM and SIGHUP (a kill, a closed terminal, a scheduler's limit)
     end it as an exception does, so that it stops its jobs on the way out; Python's default
     would end it on the spot and leave yade-batch and its jobs running, unwatched, in a folder a
-    new driver would then run the same cases in."""
+    new driver would then run the same cases in. Inside `deferred()` (a git command: killed
+    half-way it may leave the repository locked) a signal waits until the block ends; once the
+    driver is stopping (`hold()`) further ones are ignored, so that the stop is not cut short."""
 
     SIGNALS = (signal.SIGTERM, signal.SIGHUP)
+    _depth = 0
+    _pending: list[int] = []
 
     def __enter__(self):
         self.old = {}
@@ -363,13 +376,34 @@ class stopped_by_signals:
                 self.old[sig] = signal.signal(sig, self._exit)
         return self
 
-    @staticmethod
-    def _exit(signum, frame):
+    @classmethod
+    def _exit(cls, signum, frame):
+        if cls._depth > 0:
+            cls._pending.append(signum)
+            return
         raise SystemExit(128 + signum)
+
+    def hold(self) -> None:
+        for sig in self.old:
+            signal.signal(sig, signal.SIG_IGN)
 
     def __exit__(self, *exc):
         for sig, handler in self.old.items():
             signal.signal(sig, handler)
+        type(self)._pending.clear()
+        return False
+
+
+class deferred:
+    """A block a SIGTERM or SIGHUP (see stopped_by_signals) does not interrupt: it takes effect after."""
+
+    def __enter__(self):
+        stopped_by_signals._depth += 1
+
+    def __exit__(self, *exc):
+        stopped_by_signals._depth -= 1
+        if stopped_by_signals._depth == 0 and stopped_by_signals._pending:
+            raise SystemExit(128 + stopped_by_signals._pending.pop(0))
         return False
 
 
@@ -392,20 +426,50 @@ def _descendants(pid: int) -> list[int]:
     return out
 
 
-def stop_tree(proc: subprocess.Popen, wait: float = 60.0) -> None:
-    """Stop yade-batch and its jobs: yade-batch does not pass a SIGTERM on to the jobs it
-    started, so each is sent one (a job's run then continues from its checkpoint next time)."""
-    below = _descendants(proc.pid)
-    proc.terminate()
-    for pid in below:
+def campaign_jobs(root: Path) -> list[int]:
+    """The running jobs of the campaign in root: processes whose environment names its yade-batch
+    table (yade-batch sets YADE_BATCH=<table>:<line> for each job), whoever their parent now is."""
+    key = f"YADE_BATCH={root / 'cases.table'}:".encode()
+    out = []
+    for d in Path("/proc").iterdir():
+        if d.name.isdigit():
+            try:
+                if key in (d / "environ").read_bytes():
+                    out.append(int(d.name))
+            except OSError:
+                pass  # gone, or not ours to read
+    return out
+
+
+def _signal(pids, sig) -> None:
+    for pid in pids:
         try:
-            os.kill(pid, signal.SIGTERM)
+            os.kill(pid, sig)
         except ProcessLookupError:
             pass
-    try:
-        proc.wait(timeout=wait)
-    except subprocess.TimeoutExpired:
+
+
+def stop_jobs(proc: subprocess.Popen, root: Path, wait: float = 60.0) -> None:
+    """Stop yade-batch and every job of the campaign (a job's run continues from its checkpoint
+    next time). yade-batch does not pass a SIGTERM on and starts the next job as one ends: it is
+    frozen first, then its descendants and every process running one of the campaign's lines
+    (also ones it left behind if it died) are sent SIGTERM, then it is; what is left after
+    `wait` seconds is killed. Returns once none is left, so the folder lock outlives them."""
+    alive = proc.poll() is None
+    if alive:
+        _signal([proc.pid], signal.SIGSTOP)
+    targets = set(campaign_jobs(root)) | (set(_descendants(proc.pid)) if alive else set())
+    _signal(targets, signal.SIGTERM)
+    if alive:
+        _signal([proc.pid], signal.SIGTERM)
+        _signal([proc.pid], signal.SIGCONT)
+    deadline = time.time() + wait
+    while (proc.poll() is None or campaign_jobs(root)) and time.time() < deadline:
+        time.sleep(0.2)
+    if proc.poll() is None:
         proc.kill()
+    _signal(campaign_jobs(root), signal.SIGKILL)
+    proc.wait()
 
 
 class folder_lock:
@@ -452,8 +516,8 @@ def run(sweep: Sweep, root: Path, jobs: int, poll: float = 30.0, job_threads: in
         case_status(root / "cases" / c["description"], expected_parameters(sweep, c))
     done0 = len(sweep.cases()) - len(todo)
     print(status_line(sweep, root, time.time(), done0, published), flush=True)
-    if published is not None:
-        publish(sweep, root, published, git_commit)
+    if published is not None:  # (a case that cannot be published now does not keep the others from running)
+        publish_while_running(sweep, root, published, git_commit)
     if not todo:
         return 0
     table = write_table(sweep, todo, root)
@@ -461,7 +525,7 @@ def run(sweep: Sweep, root: Path, jobs: int, poll: float = 30.0, job_threads: in
            "--log", str(root / "logs" / "@.log"), str(table), str(REPO / "scripts" / "run_drum.py")]
     (root / "logs").mkdir(exist_ok=True)
     t0 = time.time()
-    with open(root / "logs" / "yade-batch.out", "ab") as log, folder_lock(root), stopped_by_signals():
+    with open(root / "logs" / "yade-batch.out", "ab") as log, folder_lock(root), stopped_by_signals() as signals:
         proc = subprocess.Popen(cmd, stdout=log, stderr=subprocess.STDOUT, cwd=root, stdin=subprocess.DEVNULL)
         try:
             while proc.poll() is None:
@@ -471,10 +535,11 @@ def run(sweep: Sweep, root: Path, jobs: int, poll: float = 30.0, job_threads: in
                         print(f"published {d} to {published}", flush=True)
                 print(status_line(sweep, root, t0, done0, published), flush=True)
         finally:
-            if proc.poll() is None:  # this driver failed or was interrupted: stop its jobs too
-                stop_tree(proc)
+            signals.hold()
+            if proc.poll() is None or campaign_jobs(root):  # this driver failed or was stopped: its jobs too
+                stop_jobs(proc, root)
     if published is not None:
-        for d in publish(sweep, root, published, git_commit):
+        for d in publish_while_running(sweep, root, published, git_commit):
             print(f"published {d} to {published}", flush=True)
     print(status_line(sweep, root, t0, done0, published), flush=True)
     failed = [c["description"] for c in todo if finished_case(sweep, root, c, published) is None]

@@ -127,39 +127,71 @@ def test_micro_campaign_kill_resume_equals_uninterrupted(tmp_path):
 
 
 def _processes_mentioning(text: str) -> list[int]:
+    """Processes (not this one) whose command line or environment contains text: yade-batch names
+    the campaign folder in its arguments, each job in its environment (YADE_BATCH=<table>:<line>)."""
     out = []
     for d in Path("/proc").iterdir():
         if d.name.isdigit() and int(d.name) != os.getpid():
             try:
-                if text in (d / "cmdline").read_bytes().replace(b"\0", b" ").decode(errors="replace"):
+                if text.encode() in (d / "cmdline").read_bytes() + (d / "environ").read_bytes():
                     out.append(int(d.name))
             except OSError:
                 pass
     return out
 
 
+def _jobs_of(root: Path) -> list[int]:
+    out = []
+    for pid in _processes_mentioning(str(root)):
+        try:
+            if b"YADE_BATCH=" in Path(f"/proc/{pid}/environ").read_bytes():
+                out.append(pid)
+        except OSError:
+            pass
+    return out
+
+
 def test_a_driver_sent_sigterm_stops_its_jobs(tmp_path):
     """A SIGTERM to the driver alone (kill, a closed terminal's SIGHUP alike, a scheduler's
     limit) must not leave yade-batch and its jobs running unwatched: a new driver would run the
-    same cases beside them. The driver exits with 128 + 15 and, within a few seconds, no process
-    mentions the campaign folder any more (yade-batch itself does not stop its jobs: without the
-    driver's handler one was seen running on)."""
+    same cases beside them. Once a job runs (a process with the campaign's YADE_BATCH in its
+    environment), the driver is sent SIGTERM: it exits with 128 + 15, and no process names the
+    campaign folder any more, in its arguments or its environment (yade-batch itself does not
+    stop its jobs: without the driver's handler one was seen running on), and the lock is gone."""
     sweep = micro_sweep(tmp_path)
     root = tmp_path / "c"
     p = campaign("run", str(sweep), "--dir", str(root), "--poll", "1")
     deadline = time.time() + 300
-    while not list((root / "cases").glob("*/params.json")):  # a job is running
+    while not _jobs_of(root):
         assert time.time() < deadline and p.poll() is None, "no job started"
         time.sleep(0.2)
-    assert len(_processes_mentioning(str(root))) >= 2  # the driver's yade-batch and a job
     p.send_signal(signal.SIGTERM)
     p.communicate(timeout=120)
     assert p.returncode == 128 + signal.SIGTERM
-    deadline = time.time() + 30
-    while _processes_mentioning(str(root)) and time.time() < deadline:
-        time.sleep(0.5)
-    assert _processes_mentioning(str(root)) == []
+    assert [q for q in _processes_mentioning(str(root)) if q != p.pid] == []
     assert not (root / "campaign.lock").exists()
+
+
+def test_a_signal_waits_for_a_deferred_block_and_is_ignored_while_stopping():
+    """Inside deferred() (the publish's git commands) a SIGTERM takes effect when the block ends,
+    not in the middle (a killed git can leave the repository locked); after hold() (the driver
+    stopping its jobs) one is ignored; outside both it ends the driver as SystemExit(143)."""
+    from drummix.campaign import deferred, stopped_by_signals
+    with stopped_by_signals() as signals:
+        reached = False
+        with pytest.raises(SystemExit) as e:
+            with deferred():
+                os.kill(os.getpid(), signal.SIGTERM)
+                time.sleep(0.1)
+                reached = True
+        assert reached and e.value.code == 128 + signal.SIGTERM
+        with pytest.raises(SystemExit):
+            os.kill(os.getpid(), signal.SIGTERM)
+            time.sleep(1)
+        signals.hold()
+        os.kill(os.getpid(), signal.SIGTERM)
+        time.sleep(0.1)  # ignored
+    assert signal.getsignal(signal.SIGTERM) == signal.SIG_DFL
 
 
 def test_slurm_task_script_runs_each_case_with_its_options(tmp_path):

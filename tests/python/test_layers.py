@@ -46,9 +46,10 @@ def test_the_loop_knows_no_law_by_name():
 
 
 def test_engines_are_known_by_class_in_one_place():
-    """typeid comparisons with an engine class appear only in fastpath/KnownEngines.cpp."""
+    """Exact-class tests of an engine (typeid, or the loop's exactly<>) appear only in
+    fastpath/KnownEngines.cpp."""
     engines = ("ForceResetter", "InsertionSortCollider", "GridCollider", "DrumRotationEngine", "BoundedRollingFriction",
                "NewtonIntegrator", "LeanNewtonIntegrator", "InteractionLoop", "VerletInteractionLoop")
-    pattern = re.compile(r"typeid\((%s)\)" % "|".join(engines))
+    pattern = re.compile(r"(typeid\(|exactly<(const )?)(%s)\b" % "|".join(engines))
     found = {p.relative_to(PLUGINS).as_posix() for p in sources() if pattern.search(code(p))}
     assert found == {"fastpath/KnownEngines.cpp"}, found

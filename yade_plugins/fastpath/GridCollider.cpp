@@ -446,10 +446,15 @@ void GridCollider::action()
 		throw std::invalid_argument(msg.str());
 	}
 	// The dispatcher caps each sweep at sweepDist and floors it at minSweepDistFactor x sweepDist:
-	// the cap raised, the floor kept where it was (both exact for a factor of 1).
+	// the cap raised, the floor kept where it was (both exact for a factor of 1). Where it gives
+	// every body sweepDist (no run of ours before, a second in one step, no targetInterv) the cap
+	// stays verletDist: else all bounds would start large and shrink slowly.
+	const bool sized                    = lastRunIter_ >= 0 && scene->iter > lastRunIter_ && targetInterv > 0;
+	const Real factor                   = sized ? maxSweepFactor : Real(1);
+	lastRunIter_                        = scene->iter;
 	boundDispatcher->scene              = scene;
-	boundDispatcher->sweepDist          = maxSweepFactor * verletDist;
-	boundDispatcher->minSweepDistFactor = minSweepDistFactor / maxSweepFactor;
+	boundDispatcher->sweepDist          = factor * verletDist;
+	boundDispatcher->minSweepDistFactor = minSweepDistFactor / factor;
 	boundDispatcher->targetInterv       = targetInterv;
 	boundDispatcher->updatingDispFactor = updatingDispFactor;
 	boundDispatcher->action();

@@ -49,6 +49,7 @@ private:
 	// The grid is gridSize cells of cellSize (attributes) from lo_.
 	Vector3r lo_ = Vector3r::Zero(), invWidth_ = Vector3r::Ones(), size_ = Vector3r::Ones(), invSize_ = Vector3r::Ones();
 	bool     strideActive_ = false;
+	long     lastRunIter_  = -1; // iteration of this object's last run (-1: none yet)
 
 	bool overlap(Body::id_t id1, Body::id_t id2, Vector3i& cellDist) const;
 	void gatherBounds();
@@ -85,7 +86,7 @@ private:
 		((int, targetInterv, 100, , "As :yref:`InsertionSortCollider.targetInterv`: target number of steps between runs, used to give slower bodies a smaller sweep length if > 0; else every body is swept by verletDist [steps]."))
 		((Real, updatingDispFactor, -1, , "As :yref:`InsertionSortCollider.updatingDispFactor`: a bound is updated only if updatingDispFactor x displacement > sweep length, when > 0 [-]."))
 		((Real, minSweepDistFactor, 0.1, , "As :yref:`InsertionSortCollider.minSweepDistFactor`: the smallest sweep length, as a fraction of verletDist [-]."))
-		((Real, maxSweepFactor, 1, , "Largest sweep length as a multiple of verletDist, >= 1 [-]. YADE's bound dispatcher gives each body the sweep it would cross in targetInterv steps at its speed since the last run, capped at verletDist (1, the default, as InsertionSortCollider): the fastest bodies (particles thrown off a baffle) then leave their bounds within a few steps and make the collider run far more often than targetInterv. A larger cap lets them keep targetInterv's sweep too; only bodies that move that fast get the larger bounds, and the smallest sweep (minSweepDistFactor x verletDist) is kept. Needs targetInterv > 0 (else every body gets the cap)."))
+		((Real, maxSweepFactor, 1, , "Largest sweep length as a multiple of verletDist, >= 1 [-]. YADE's bound dispatcher gives each body the sweep it would cross in targetInterv steps at its speed since the last run, capped at verletDist (1, the default, as InsertionSortCollider): the fastest bodies (particles thrown off a baffle) then leave their bounds within a few steps and make the collider run far more often than targetInterv. A larger cap lets them keep targetInterv's sweep too; only bodies that move that fast get the larger bounds, and the smallest sweep (minSweepDistFactor x verletDist) is kept. The first run of this collider (after a load too), a second run in the same step and targetInterv <= 0 use the cap 1: YADE's dispatcher gives every body the cap there, and sweeps shrink by at most a tenth a run. A body added later is swept by the cap at its first run."))
 		((Real, overlapTolerance, 1e-7, , "As :yref:`InsertionSortCollider.overlapTolerance`: bounds closer than this fraction of the period on a periodic axis count as overlapping [-]."))
 		((bool, allowBiggerThanPeriod, false, , "As :yref:`InsertionSortCollider.allowBiggerThanPeriod`: accept bodies whose bounds span more than half the periodic cell (they then overlap every body along that axis, without a period) [bool]."))
 		((bool, doSort, false, , "Run at the next step even if no body has left its bounds (all pairs are found anew at every run anyway) [bool]."))

@@ -170,8 +170,10 @@ bool Law2_ScGeom_CohHertzMindlinPhys_CohHertzMindlin::go(shared_ptr<IGeom>& ig, 
 
 bool Law2_ScGeom_CohHertzMindlinPhys_CohHertzMindlin::fuses(const IPhys& phys, const IPhysFunctor& ip2) const
 {
-	// Exactly these classes: a subclass may add to what contact() does not know of.
-	return typeid(phys) == typeid(CohHertzMindlinPhys) && typeid(ip2) == typeid(Ip2_CohHertzMindlinMat_CohHertzMindlinMat_CohHertzMindlinPhys);
+	// Exactly these classes, the law's own included: a subclass may add to what contact() does not
+	// know of (an overridden go() would otherwise be skipped).
+	return typeid(*this) == typeid(Law2_ScGeom_CohHertzMindlinPhys_CohHertzMindlin) && typeid(phys) == typeid(CohHertzMindlinPhys)
+	        && typeid(ip2) == typeid(Ip2_CohHertzMindlinMat_CohHertzMindlinMat_CohHertzMindlinPhys);
 }
 
 shared_ptr<IPhys> Law2_ScGeom_CohHertzMindlinPhys_CohHertzMindlin::copyPhys(const IPhys& p, const std::shared_ptr<drummix::Arena>& arena) const
