@@ -356,12 +356,14 @@ def test_every_attribute_documents_its_unit(yade_case):
     classes = {"CohHertzMindlinMat": "FrictMat", "CohHertzMindlinPhys": "FrictPhys",
                "Law2_ScGeom_CohHertzMindlinPhys_CohHertzMindlin": "LawFunctor",
                "Ip2_CohHertzMindlinMat_CohHertzMindlinMat_CohHertzMindlinPhys": "IPhysFunctor",
-               "DrumRotationEngine": "PartialEngine"}
+               "DrumRotationEngine": "PartialEngine", "GridCollider": "Collider",
+               "VerletInteractionLoop": "InteractionLoop", "LeanNewtonIntegrator": "NewtonIntegrator"}
+    references = {("GridCollider", "newton")}  # another engine, not a quantity
     r = yade_case("contact_cases", "docs", classes=list(classes), bases=classes)
     for cls, attrs in r.items():
         assert attrs, cls
         for name, doc in attrs.items():
             assert doc and len(doc) > 20, (cls, name)
-            if cls.startswith("Law2"):
+            if cls.startswith("Law2") or (cls, name) in references:
                 continue  # options are names or switches, not quantities
             assert "[" in doc and "]" in doc, f"{cls}.{name}: no unit in {doc!r}"
