@@ -346,15 +346,50 @@ def write_table(sweep: Sweep, cases: list[dict], root: Path) -> Path:
     return path
 
 
-def status_line(sweep: Sweep, root: Path, t_start: float, done_at_start: int, published: Path | None = None) -> str:
-    st = ["done" if finished_case(sweep, root, c, published) else case_status(root / "cases" / c["description"])
-          for c in sweep.cases()]
+def status_line(sweep: Sweep, root: Path, t_start: float, done_at_start: int, published: Path | None = None,
+                jobs: int | None = None) -> str:
+    """One line of progress. ETA: from this driver's own pace once it has finished a case, else
+    from the finished cases' recorded wall times, `jobs` (or the started cases) at a time."""
+    where = {c["description"]: finished_case(sweep, root, c, published) for c in sweep.cases()}
+    st = ["done" if where[c["description"]] else case_status(root / "cases" / c["description"]) for c in sweep.cases()]
     done, started = st.count("done"), st.count("started")
     left = len(st) - done - started
     new = done - done_at_start
-    elapsed = time.time() - t_start
-    eta = f"{elapsed / new * (len(st) - done):.0f} s" if new > 0 else "unknown"
+    if new > 0:
+        eta = duration_text((time.time() - t_start) / new * (len(st) - done))
+    else:
+        eta = eta_text(case_walls([d for d in where.values() if d]), len(st) - done, jobs or max(1, started))
     return f"campaign {root}: {done} done, {started} running or interrupted, {left} left of {len(st)}; ETA {eta}"
+
+
+def case_walls(folders: list[Path]) -> list[float]:
+    """Wall time [s] (build, settle and rotation) of each finished case folder that recorded it."""
+    walls = []
+    for d in folders:
+        try:
+            s = json.loads((d / "summary.json").read_text())
+            walls.append(float(s["wall_time_rotation"]) + float(s["wall_time_build_and_settle"]))
+        except (OSError, KeyError, TypeError, ValueError):
+            pass
+    return walls
+
+
+def duration_text(seconds: float) -> str:
+    if seconds < 120:
+        return f"{seconds:.0f} s"
+    if seconds < 2 * 3600:
+        return f"{seconds / 60:.0f} min"
+    return f"{seconds / 3600:.1f} h"
+
+
+def eta_text(walls: list[float], remaining: int, slots: int) -> str:
+    """Remaining cases at the finished ones' mean wall time, `slots` at a time, and how."""
+    if remaining == 0:
+        return "0 s"
+    if not walls:
+        return "unknown"
+    mean = sum(walls) / len(walls)
+    return f"{duration_text(mean * remaining / max(1, slots))} ({remaining} cases x {duration_text(mean)}, {max(1, slots)} at a time)"
 
 
 class stopped_by_signals:
@@ -515,7 +550,7 @@ def run(sweep: Sweep, root: Path, jobs: int, poll: float = 30.0, job_threads: in
     for c in todo:  # a started run with other options is refused before anything runs
         case_status(root / "cases" / c["description"], expected_parameters(sweep, c))
     done0 = len(sweep.cases()) - len(todo)
-    print(status_line(sweep, root, time.time(), done0, published), flush=True)
+    print(status_line(sweep, root, time.time(), done0, published, jobs), flush=True)
     if published is not None:  # (a case that cannot be published now does not keep the others from running)
         publish_while_running(sweep, root, published, git_commit)
     if not todo:
@@ -533,7 +568,7 @@ def run(sweep: Sweep, root: Path, jobs: int, poll: float = 30.0, job_threads: in
                 if published is not None:
                     for d in publish_while_running(sweep, root, published, git_commit):
                         print(f"published {d} to {published}", flush=True)
-                print(status_line(sweep, root, t0, done0, published), flush=True)
+                print(status_line(sweep, root, t0, done0, published, jobs), flush=True)
         finally:
             signals.hold()
             if proc.poll() is None or campaign_jobs(root):  # this driver failed or was stopped: its jobs too
@@ -541,7 +576,7 @@ def run(sweep: Sweep, root: Path, jobs: int, poll: float = 30.0, job_threads: in
     if published is not None:
         for d in publish_while_running(sweep, root, published, git_commit):
             print(f"published {d} to {published}", flush=True)
-    print(status_line(sweep, root, t0, done0, published), flush=True)
+    print(status_line(sweep, root, t0, done0, published, jobs), flush=True)
     failed = [c["description"] for c in todo if finished_case(sweep, root, c, published) is None]
     if failed:
         print(f"not finished: {', '.join(failed)} (logs in {root / 'logs'}; run again to resume)", file=sys.stderr)
@@ -585,15 +620,10 @@ def slurm_status_line(sweep: Sweep, root: Path, published: Path | None = None) -
     descs = [c["description"] for c in sweep.cases()]
     st = slurm.case_states(root, descs, published_done(sweep, root, published))
     counts = {k: list(st.values()).count(k) for k in ("done", "running", "pending", "interrupted", "failed", "left")}
-    walls = []
-    for d in descs:
-        p = root / "cases" / d / "summary.json"
-        if st[d] == "done" and p.exists():  # (published cases: their wall time is not this campaign's)
-            s = json.loads(p.read_text())
-            walls.append(s["wall_time_rotation"] + s["wall_time_build_and_settle"])
+    # (published cases: their wall time is not this campaign's)
+    walls = case_walls([root / "cases" / d for d in descs if st[d] == "done"])
     remaining = counts["running"] + counts["pending"] + counts["interrupted"] + counts["left"]
-    slots = max(1, counts["running"])
-    eta = f"{sum(walls) / len(walls) * remaining / slots:.0f} s" if walls and remaining else ("0 s" if not remaining else "unknown")
+    eta = eta_text(walls, remaining, max(1, counts["running"]))
     line = (f"campaign {root} (slurm): {counts['done']} done, {counts['running']} running, {counts['pending']} pending, "
             f"{counts['interrupted']} interrupted, {counts['failed']} failed, {counts['left']} left of {len(descs)}; ETA {eta}")
     for d in descs:

@@ -348,6 +348,26 @@ def test_publish_waits_for_a_held_index_lock_and_a_running_campaign_survives_a_f
     assert cp.publish(s, root, repo / "results" / "study", git_commit=True) == [s.cases()[0]["description"]]
 
 
+def test_status_eta_from_the_finished_cases_wall_times(tmp_path):
+    """Before a driver has finished a case of its own, the ETA comes from the finished cases'
+    recorded wall times: remaining cases x their mean, `jobs` at a time (hand-computed here)."""
+    from drummix import campaign as cp
+    sweep = tmp_path / "micro.toml"
+    sweep.write_text(MICRO)
+    s = cp.load_sweep(sweep)
+    root = tmp_path / "c"
+    first = s.cases()[0]
+    d = root / "cases" / first["description"]
+    d.mkdir(parents=True)
+    (d / "params.json").write_text(json.dumps({"parameters": cp.expected_parameters(s, first)}))
+    (d / "summary.json").write_text(json.dumps(dict(wall_time_rotation=4300.0, wall_time_build_and_settle=20.0)))
+    assert len(s.cases()) == 2
+    line = cp.status_line(s, root, 0.0, 1, None, jobs=1)
+    assert "1 done" in line and "ETA 72 min (1 cases x 72 min, 1 at a time)" in line, line
+    assert cp.eta_text([3600.0, 7200.0], 62, 2) == "46.5 h (62 cases x 90 min, 2 at a time)"
+    assert cp.eta_text([], 3, 2) == "unknown" and cp.eta_text([10.0], 0, 2) == "0 s"
+
+
 def test_aggregate_does_not_overwrite_committed_results(tmp_path):
     """results/summary.csv is committed: an aggregate that would change it is refused unless
     --overwrite, and the file is left as it was."""
