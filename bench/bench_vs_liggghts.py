@@ -51,11 +51,13 @@ def ensure_liggghts() -> None:
                    env=dict(os.environ, DEBIAN_FRONTEND="noninteractive"))
 
 
-def run_ours(work: Path, threads: int, duration: float) -> dict:
+def run_ours(work: Path, threads: int, duration: float, collider_options: list[str] | None = None) -> dict:
     out = work / "ours"
     shutil.rmtree(out, ignore_errors=True)
     cmd = [str(REPO / "bin" / "drummix"), "run", "--out", str(out), "--duration", str(duration), "--mesh", str(MESH),
            "--rolling-model", "relative", "--no-resume", "--quiet", "--vtk-interval", "0"]
+    for o in collider_options or []:
+        cmd += ["--collider-option", o]
     print("+", " ".join(cmd), f"(DRUMMIX_THREADS={threads})", flush=True)
     t0 = time.time()
     subprocess.run(cmd, check=True, env=dict(os.environ, DRUMMIX_THREADS=str(threads), OMP_NUM_THREADS=str(threads)),
@@ -96,12 +98,21 @@ def summarise(rows: list[dict]) -> dict:
     return out
 
 
+def options_text(options: dict) -> str:
+    return ", ".join(f"{k}={v:g}" for k, v in sorted(options.items())) or "default"
+
+
+def result_name(threads: int, options: dict) -> str:
+    """The JSON of one thread count and collider setting (the default's keeps its old name)."""
+    return f"liggghts-{threads}" + "".join(f"-{k}{v:g}" for k, v in sorted(options.items())) + ".json"
+
+
 def render(results: list[dict]) -> str:
-    lines = [BEGIN, "", "| threads / ranks | drummix best (median) [p-steps/s] | LIGGGHTS best (median) | ratio median (best/best) | rounds | rotation | commit |",
-             "|---|---|---|---|---|---|---|"]
+    lines = [BEGIN, "", "| threads / ranks | drummix collider | drummix best (median) [p-steps/s] | LIGGGHTS best (median) | ratio median (best/best) | rounds | rotation | commit |",
+             "|---|---|---|---|---|---|---|---|"]
     for r in results:
         s = r["summary"]
-        lines.append(f"| {r['threads']} | {s['drummix']['best']:.3g} ({s['drummix']['median']:.3g}) | "
+        lines.append(f"| {r['threads']} | {options_text(r.get('collider_options', {}))} | {s['drummix']['best']:.3g} ({s['drummix']['median']:.3g}) | "
                      f"{s['liggghts']['best']:.3g} ({s['liggghts']['median']:.3g}) | {s['ratio']['median']:.2f} "
                      f"({s['ratio']['best_over_best']:.2f}) | {s['drummix']['rounds']} | {r['duration']} s | "
                      f"{r['provenance']['commit'][:7]}{' (dirty)' if r['provenance'].get('dirty') else ''} |")
@@ -119,6 +130,8 @@ def main(argv: list[str] | None = None) -> int:
     ap.add_argument("--threads", default="1,2", help="comma-separated thread / rank counts (default 1,2)")
     ap.add_argument("--work", default=str(Path(os.environ.get("DRUMMIX_CACHE", Path.home() / ".cache" / "drummix")) / "bench-liggghts"),
                     help="folder for the runs' files (outside the repository)")
+    ap.add_argument("--collider-option", action="append", default=None, metavar="NAME=VALUE",
+                    help="passed to our runs (bin/drummix run --collider-option); verletDist also sets LIGGGHTS' skin (2x)")
     ap.add_argument("--no-render", action="store_true", help="do not rewrite results/benchmarks.md")
     a = ap.parse_args(argv)
     if not (a.duration > 0) or a.duration == float("inf"):
@@ -131,12 +144,17 @@ def main(argv: list[str] | None = None) -> int:
         ap.error(f"--threads {a.threads!r} (allowed: comma-separated positive integers)")
     if not counts or min(counts) < 1:
         ap.error(f"--threads {a.threads!r} (allowed: comma-separated positive integers)")
+    from drummix.main import collider_options
+    try:
+        chosen = collider_options(a.collider_option)
+    except ValueError as e:
+        ap.error(str(e))
     ensure_liggghts()
     # Taken now: the commit and state of the tree that is measured, not the one at the end.
     prov = dict(provenance([sys.argv[0], *(argv if argv is not None else sys.argv[1:])]), parameters=vars(a))
     work = Path(a.work)
     work.mkdir(parents=True, exist_ok=True)
-    verlet_dist = 0.25 * 0.5 * paper_preset().particle_diameter  # scene.build's verletDist
+    verlet_dist = chosen.get("verletDist", 0.25 * 0.5 * paper_preset().particle_diameter)  # scene.build's verletDist
     results = []
     for n in counts:
         rows: list[dict] = []
@@ -147,7 +165,7 @@ def main(argv: list[str] | None = None) -> int:
                 order = ("ours", "liggghts")  # the first round settles the bed both codes turn
             for code in order:
                 if code == "ours":
-                    r = run_ours(work / f"t{n}", n, a.duration)
+                    r = run_ours(work / f"t{n}", n, a.duration, a.collider_option)
                     if bed is None:
                         bed = work / f"bed-t{n}.npz"
                         shutil.copy(r["bed"], bed)
@@ -158,14 +176,15 @@ def main(argv: list[str] | None = None) -> int:
                 rows.append(r)
                 print(json.dumps(r), flush=True)
         res = dict(threads=n, duration=a.duration, rows=rows, summary=summarise(rows), cpu=cpu_model(),
-                   provenance=prov)
-        atomic_write_json(OUT / f"liggghts-{n}.json", res)
+                   provenance=prov, collider_options=chosen)
+        atomic_write_json(OUT / result_name(n, chosen), res)
         results.append(res)
         print(json.dumps(res["summary"]), flush=True)
     if not a.no_render:
         # Every thread count measured so far (each row names its own commit and command).
-        saved = {r["threads"]: r for r in (json.loads(f.read_text()) for f in sorted(OUT.glob("liggghts-*.json")))}
-        saved.update({r["threads"]: r for r in results})
+        key = lambda r: (r["threads"], options_text(r.get("collider_options", {})) != "default", options_text(r.get("collider_options", {})))  # noqa: E731
+        saved = {key(r): r for r in (json.loads(f.read_text()) for f in sorted(OUT.glob("liggghts-*.json")))}
+        saved.update({key(r): r for r in results})
         md = REPO / "results" / "benchmarks.md"
         text = md.read_text()
         table = render([saved[k] for k in sorted(saved)])

@@ -87,8 +87,37 @@ def parser() -> argparse.ArgumentParser:
            "continues from its last checkpoint")
     a("--no-resume", dest="resume", action="store_false",
       help="start afresh even if --out holds a checkpoint or a finished run (by default a run resumes)")
+    a("--collider-option", action="append", default=None, metavar="NAME=VALUE",
+      help="a GridCollider setting for this run, repeatable: " + ", ".join(f"{k} [{u}]" for k, u in COLLIDER_OPTIONS.items())
+           + " (default: the scene's; e.g. maxSweepFactor=3 targetInterv=60). Changes which potential pairs exist, "
+             "so results differ from the default's by rounding")
     a("--quiet", action="store_true", help="no progress lines")
     return p
+
+
+# What --collider-option may set, with units; all numbers (targetInterv an integer).
+COLLIDER_OPTIONS = {"verletDist": "m", "targetInterv": "steps", "updatingDispFactor": "-", "minSweepDistFactor": "-",
+                    "maxSweepFactor": "-", "overlapTolerance": "-"}
+
+
+def collider_options(values: list[str] | None) -> dict[str, float | int]:
+    """--collider-option NAME=VALUE items as GridCollider attributes; a bad one is refused by name."""
+    out: dict[str, float | int] = {}
+    for item in values or []:
+        name, sep, text = str(item).partition("=")
+        if not sep or name not in COLLIDER_OPTIONS:
+            raise ParameterError(f"collider_option={item!r} (allowed: NAME=VALUE with NAME one of {', '.join(COLLIDER_OPTIONS)})")
+        try:
+            value = int(text) if name == "targetInterv" else float(text)
+        except ValueError:
+            raise ParameterError(f"collider_option={item!r} (allowed: a {'whole ' if name == 'targetInterv' else ''}number after '=')") from None
+        check_range(f"collider_option {name}", value, math.isfinite(value), "a finite number")
+        if name == "maxSweepFactor":
+            check_range("collider_option maxSweepFactor", value, value >= 1, ">= 1")
+        if name == "verletDist":
+            check_range("collider_option verletDist", value, value >= 0, ">= 0 m")
+        out[name] = value
+    return out
 
 
 def preset_from(args: argparse.Namespace) -> DrumPreset:
@@ -118,6 +147,7 @@ def check_args(args: argparse.Namespace) -> None:
         check_range("cell_size", args.cell_size, args.cell_size > 0, "> 0 m")
     check_range("stop_when_mixed", args.stop_when_mixed, args.stop_when_mixed >= 0, ">= 0 s")
     check_range("checkpoint_interval", args.checkpoint_interval, args.checkpoint_interval >= 0, ">= 0 s")
+    collider_options(args.collider_option)
 
 
 def batch_args(args: argparse.Namespace) -> argparse.Namespace:
@@ -254,13 +284,13 @@ def run(args: argparse.Namespace) -> dict:
             stale.unlink()
         (out / "snapshots").mkdir(parents=True, exist_ok=True)
         ds = scene.build(preset, progress=log, mesh_file=args.mesh, mesh_scale=args.mesh_scale,
-                         measured_dt_limit=not args.dt_unchecked)
+                         measured_dt_limit=not args.dt_unchecked, collider_options=collider_options(args.collider_option))
         meta = dict(provenance(sys.argv), parameters=vars(args), preset=preset.to_dict(), dt=ds.dt,
                     particles=len(ds.particle_ids), facets=len(ds.facet_ids), fill_fraction=ds.fill_fraction,
                     settle_time=ds.settle_time, settle_ke_per_particle=ds.settle_ke, settled=ds.settled,
                     settle_ke_total_per_particle=ds.settle_ke_total,
                     index_settings=settings.as_dict(), area_law="EdemV1", rolling_model=preset.rolling_model,
-                    threads=O.numThreads, columns=COLUMNS)
+                    threads=O.numThreads, columns=COLUMNS, collider=scene.collider_settings(COLLIDER_OPTIONS))
         atomic_write_json(out / "params.json", meta)
         if (out / "timeseries.csv").exists():
             (out / "timeseries.csv").unlink()

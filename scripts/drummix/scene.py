@@ -349,6 +349,13 @@ COLLIDER_ATTRIBUTES = ("verletDist", "avoidSelfInteractionMask", "allowBiggerTha
                        "updatingDispFactor", "minSweepDistFactor", "overlapTolerance", "newton", "label")
 
 
+def collider_settings(names) -> dict:
+    """The scene's collider: its class and the named attributes it has (for a run's params.json)."""
+    from yade import O
+    c = next(e for e in O.engines if e.__class__.__name__ in COLLIDER_CLASSES.values())
+    return {"class": c.__class__.__name__, **{n: getattr(c, n) for n in names if hasattr(c, n)}}
+
+
 def swap_collider(kind: str):
     """Replace the scene's collider by a new one of ``kind`` (one of ``COLLIDERS``) with the same
     bound functors and settings (``COLLIDER_ATTRIBUTES``); return it. It finds every pair anew at

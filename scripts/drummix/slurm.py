@@ -14,6 +14,8 @@ so that ``campaign status`` can read the queue.
 """
 from __future__ import annotations
 
+import argparse
+
 import json
 import shlex
 import subprocess
@@ -72,6 +74,9 @@ def option_flags(values: dict[str, Any]) -> list[str]:
         if act.nargs == 0:  # store_true / store_false
             if bool(value) != bool(act.default):
                 out.append(flag)
+        elif isinstance(act, argparse._AppendAction):  # repeatable: the flag once a value
+            for v in value or []:
+                out += [flag, str(v)]
         elif value is not None:
             out += [flag, str(value)]
     return out

@@ -113,13 +113,42 @@ def test_main_job_writes_every_output(tmp_path):
                                        # beyond the limit measured for k = 4500 (results/timestep.md), named with it
                                        (["--dt-fraction", "0.25"], "limit measured for cohesion k = 4500"),
                                        (["--duration", "inf"], "not a finite number"), (["--cell-size", "0"], "cell_size"),
-                                       (["--wall-cohesion", "nan"], "not a finite number")])
+                                       (["--wall-cohesion", "nan"], "not a finite number"),
+                                       (["--collider-option", "sweep=2"], "collider_option='sweep=2'"),
+                                       (["--collider-option", "maxSweepFactor=0.5"], "maxSweepFactor=0.5")])
 def test_bad_parameters_stop_before_running(tmp_path, args, name):
     out = tmp_path / "bad"
     p = run_yade_script(SCRIPT, *TINY, "--out", str(out), *args)
     assert p.returncode != 0
     assert name in p.stderr, p.stderr[-2000:]
     assert not out.exists()  # refused before anything was written
+
+
+def test_collider_options_reach_the_collider(tmp_path):
+    """--collider-option NAME=VALUE sets the scene's GridCollider, and params.json records the
+    collider's settings (here two changed from the scene's defaults)."""
+    out = tmp_path / "run"
+    p = run_yade_script(SCRIPT, *TINY, "--duration", "0.1", "--record-interval", "0.1", "--out", str(out),
+                        "--collider-option", "maxSweepFactor=2.5", "--collider-option", "targetInterv=40")
+    assert p.returncode == 0, p.stderr[-3000:]
+    c = json.loads((out / "params.json").read_text())["collider"]
+    assert c["class"] == "GridCollider" and c["maxSweepFactor"] == 2.5 and c["targetInterv"] == 40, c
+    assert c["verletDist"] > 0
+
+
+def test_collider_option_parsing_and_its_flags():
+    from drummix.main import collider_options
+    from drummix.presets import ParameterError
+    from drummix.slurm import option_flags
+    assert collider_options(["maxSweepFactor=3", "targetInterv=60"]) == {"maxSweepFactor": 3.0, "targetInterv": 60}
+    assert collider_options(None) == {}
+    for bad in ("targetInterv=6.5", "verletDist=-1", "maxSweepFactor", "overlapTolerance=inf"):
+        with pytest.raises(ParameterError, match="collider_option"):
+            collider_options([bad])
+    # a sweep file's value (a list) becomes the flag once a value on a SLURM task's command line
+    assert option_flags({"collider_option": ["maxSweepFactor=3", "targetInterv=60"]}) == [
+        "--collider-option", "maxSweepFactor=3", "--collider-option", "targetInterv=60"]
+    assert option_flags({"collider_option": None}) == []
 
 
 def test_main_job_runs_an_stl_mesh(tmp_path):
