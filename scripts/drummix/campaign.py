@@ -346,16 +346,17 @@ def write_table(sweep: Sweep, cases: list[dict], root: Path) -> Path:
     return path
 
 
-def status_line(sweep: Sweep, root: Path, t_start: float, done_at_start: int, published: Path | None = None,
+def status_line(sweep: Sweep, root: Path, t_start: float | None, done_at_start: int, published: Path | None = None,
                 jobs: int | None = None) -> str:
-    """One line of progress. ETA: from this driver's own pace once it has finished a case, else
-    from the finished cases' recorded wall times, `jobs` (or the started cases) at a time."""
+    """One line of progress. ETA: from a driver's own pace (it started at t_start with
+    done_at_start cases done) once it has finished a case, else (or with t_start None: a status
+    query) from the finished cases' recorded wall times, `jobs` (or the started cases) at a time."""
     where = {c["description"]: finished_case(sweep, root, c, published) for c in sweep.cases()}
     st = ["done" if where[c["description"]] else case_status(root / "cases" / c["description"]) for c in sweep.cases()]
     done, started = st.count("done"), st.count("started")
     left = len(st) - done - started
     new = done - done_at_start
-    if new > 0:
+    if t_start is not None and new > 0:
         eta = duration_text((time.time() - t_start) / new * (len(st) - done))
     else:
         eta = eta_text(case_walls([d for d in where.values() if d]), len(st) - done, jobs or max(1, started))
@@ -878,7 +879,7 @@ def main(argv: list[str] | None = None) -> int:
         if args.cmd == "status":
             uses_slurm = (args.dir / "slurm" / "submissions.json").exists()
             print(slurm_status_line(sweep, args.dir, args.published) if uses_slurm
-                  else status_line(sweep, args.dir, time.time(), 0, args.published))
+                  else status_line(sweep, args.dir, None, 0, args.published))
             return 0
         if args.cmd == "publish":
             new = publish(sweep, args.dir, args.to, args.git_commit)

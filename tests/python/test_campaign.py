@@ -364,6 +364,8 @@ def test_status_eta_from_the_finished_cases_wall_times(tmp_path):
     assert len(s.cases()) == 2
     line = cp.status_line(s, root, 0.0, 1, None, jobs=1)
     assert "1 done" in line and "ETA 72 min (1 cases x 72 min, 1 at a time)" in line, line
+    # a status query (no driver, so no pace of its own: it once said "0 s" here)
+    assert "ETA 72 min (1 cases x 72 min, 1 at a time)" in cp.status_line(s, root, None, 0, None)
     assert cp.eta_text([3600.0, 7200.0], 62, 2) == "46.5 h (62 cases x 90 min, 2 at a time)"
     assert cp.eta_text([], 3, 2) == "unknown" and cp.eta_text([10.0], 0, 2) == "0 s"
 
