@@ -151,6 +151,47 @@ def _jobs_of(root: Path) -> list[int]:
     return out
 
 
+def test_a_study_killed_mid_way_resumes_on_a_fresh_clone_from_its_committed_results(tmp_path):
+    """The machine is lost mid-study: the campaign publishing into a git repository is killed
+    (with all its processes) once its first case is committed; a fresh clone of that repository
+    and a fresh campaign folder (a new machine) then finish the study, running only the case
+    that was not committed, and the aggregated summary equals an uninterrupted run's."""
+    sweep = micro_sweep(tmp_path)
+    assert "2 done" in run_uninterrupted(sweep, tmp_path / "a")
+    repo = tmp_path / "repo"
+    subprocess.run(["git", "init", "-q", str(repo)], check=True)
+    for k, v in (("user.email", "t@example.org"), ("user.name", "t")):
+        subprocess.run(["git", "-C", str(repo), "config", k, v], check=True)
+    (repo / "README").write_text("study\n")
+    subprocess.run(["git", "-C", str(repo), "add", "README"], check=True)
+    subprocess.run(["git", "-C", str(repo), "commit", "-qm", "start"], check=True)
+    p = campaign("run", str(sweep), "--dir", str(tmp_path / "b"), "--poll", "0.5", "--publish", str(repo / "results" / "study"),
+                 "--git-commit", start_new_session=True)
+    log = lambda r: subprocess.run(["git", "-C", str(r), "log", "--format=%s"], capture_output=True, text=True).stdout  # noqa: E731
+    deadline = time.time() + 600
+    while "study: case " not in log(repo):
+        assert time.time() < deadline and p.poll() is None, "no case was committed"
+        time.sleep(0.2)
+    os.killpg(p.pid, signal.SIGKILL)
+    p.wait()
+    assert log(repo).count("study: case ") == 1  # killed with the second case unfinished
+    clone = tmp_path / "clone"
+    subprocess.run(["git", "clone", "-q", str(repo), str(clone)], check=True)
+    for k, v in (("user.email", "t@example.org"), ("user.name", "t")):
+        subprocess.run(["git", "-C", str(clone), "config", k, v], check=True)
+    p = campaign("run", str(sweep), "--dir", str(tmp_path / "c"), "--poll", "0.5", "--publish", str(clone / "results" / "study"),
+                 "--git-commit")
+    out, _ = p.communicate(timeout=900)
+    assert p.returncode == 0, out[-3000:]
+    assert len(list((tmp_path / "c" / "cases").iterdir())) == 1  # only the uncommitted case ran here
+    assert log(clone).count("study: case ") == 2
+    q = campaign("aggregate", str(sweep), "--dir", str(tmp_path / "c"), "--published", str(clone / "results" / "study"),
+                 "--results", str(tmp_path / "results-c"))
+    o, _ = q.communicate(timeout=300)
+    assert q.returncode == 0, o[-3000:]
+    assert summary(tmp_path / "results-c") == aggregated(sweep, tmp_path / "a", tmp_path / "results-a")
+
+
 def test_a_driver_sent_sigterm_stops_its_jobs(tmp_path):
     """A SIGTERM to the driver alone (kill, a closed terminal's SIGHUP alike, a scheduler's
     limit) must not leave yade-batch and its jobs running unwatched: a new driver would run the
