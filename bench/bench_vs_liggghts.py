@@ -144,7 +144,7 @@ def main(argv: list[str] | None = None) -> int:
         ap.error(f"--threads {a.threads!r} (allowed: comma-separated positive integers)")
     if not counts or min(counts) < 1:
         ap.error(f"--threads {a.threads!r} (allowed: comma-separated positive integers)")
-    from drummix.main import collider_options
+    from drummix.scene import collider_options
     try:
         chosen = collider_options(a.collider_option)
     except ValueError as e:

@@ -20,6 +20,7 @@ import numpy as np
 
 from .mixing import Grid, IndexSettings, bed_metrics
 from .presets import ROLLING_MODELS, DrumPreset, ParameterError, ParticleMaterial, check_range
+from .scene import COLLIDER_OPTIONS, collider_options
 from .recorder import CsvSeries, atomic_write_bytes, atomic_write_json, provenance, read_rows
 
 COLUMNS = ["record", "time", "revolutions", "kinetic_energy", "particles", "escaped", "lacey", "entropy", "cells_used",
@@ -93,31 +94,6 @@ def parser() -> argparse.ArgumentParser:
              "so results differ from the default's by rounding")
     a("--quiet", action="store_true", help="no progress lines")
     return p
-
-
-# What --collider-option may set, with units; all numbers (targetInterv an integer).
-COLLIDER_OPTIONS = {"verletDist": "m", "targetInterv": "steps", "updatingDispFactor": "-", "minSweepDistFactor": "-",
-                    "maxSweepFactor": "-", "overlapTolerance": "-"}
-
-
-def collider_options(values: list[str] | None) -> dict[str, float | int]:
-    """--collider-option NAME=VALUE items as GridCollider attributes; a bad one is refused by name."""
-    out: dict[str, float | int] = {}
-    for item in values or []:
-        name, sep, text = str(item).partition("=")
-        if not sep or name not in COLLIDER_OPTIONS:
-            raise ParameterError(f"collider_option={item!r} (allowed: NAME=VALUE with NAME one of {', '.join(COLLIDER_OPTIONS)})")
-        try:
-            value = int(text) if name == "targetInterv" else float(text)
-        except ValueError:
-            raise ParameterError(f"collider_option={item!r} (allowed: a {'whole ' if name == 'targetInterv' else ''}number after '=')") from None
-        check_range(f"collider_option {name}", value, math.isfinite(value), "a finite number")
-        if name == "maxSweepFactor":
-            check_range("collider_option maxSweepFactor", value, value >= 1, ">= 1")
-        if name == "verletDist":
-            check_range("collider_option verletDist", value, value >= 0, ">= 0 m")
-        out[name] = value
-    return out
 
 
 def preset_from(args: argparse.Namespace) -> DrumPreset:

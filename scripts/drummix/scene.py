@@ -349,10 +349,39 @@ COLLIDER_ATTRIBUTES = ("verletDist", "avoidSelfInteractionMask", "allowBiggerTha
                        "updatingDispFactor", "minSweepDistFactor", "overlapTolerance", "newton", "label")
 
 
+# What --collider-option may set, with units; all numbers (targetInterv an integer).
+COLLIDER_OPTIONS = {"verletDist": "m", "targetInterv": "steps", "updatingDispFactor": "-", "minSweepDistFactor": "-",
+                    "maxSweepFactor": "-", "overlapTolerance": "-"}
+
+
+def collider_options(values: list[str] | None) -> dict[str, float | int]:
+    """--collider-option NAME=VALUE items as GridCollider attributes; a bad one is refused by name."""
+    out: dict[str, float | int] = {}
+    for item in values or []:
+        name, sep, text = str(item).partition("=")
+        if not sep or name not in COLLIDER_OPTIONS:
+            raise ParameterError(f"collider_option={item!r} (allowed: NAME=VALUE with NAME one of {', '.join(COLLIDER_OPTIONS)})")
+        try:
+            value = int(text) if name == "targetInterv" else float(text)
+        except ValueError:
+            raise ParameterError(f"collider_option={item!r} (allowed: a {'whole ' if name == 'targetInterv' else ''}number after '=')") from None
+        check_range(f"collider_option {name}", value, math.isfinite(value), "a finite number")
+        if name == "maxSweepFactor":
+            check_range("collider_option maxSweepFactor", value, value >= 1, ">= 1")
+        if name == "verletDist":
+            check_range("collider_option verletDist", value, value >= 0, ">= 0 m")
+        out[name] = value
+    return out
+
+
+def _collider_index(engines) -> int:
+    return next(k for k, e in enumerate(engines) if e.__class__.__name__ in COLLIDER_CLASSES.values())
+
+
 def collider_settings(names) -> dict:
     """The scene's collider: its class and the named attributes it has (for a run's params.json)."""
     from yade import O
-    c = next(e for e in O.engines if e.__class__.__name__ in COLLIDER_CLASSES.values())
+    c = O.engines[_collider_index(O.engines)]
     return {"class": c.__class__.__name__, **{n: getattr(c, n) for n in names if hasattr(c, n)}}
 
 
@@ -364,7 +393,7 @@ def swap_collider(kind: str):
     from yade import O
     import yade.wrapper
     engines = O.engines
-    i = next(k for k, e in enumerate(engines) if e.__class__.__name__ in COLLIDER_CLASSES.values())
+    i = _collider_index(engines)
     old = engines[i]
     new = getattr(yade.wrapper, COLLIDER_CLASSES[kind])(list(old.boundDispatcher.functors),
                                                         **{a: getattr(old, a) for a in COLLIDER_ATTRIBUTES})

@@ -381,7 +381,7 @@ def test_publish_waits_for_a_held_index_lock_and_a_running_campaign_survives_a_f
     orig = cp._git_waiting_for_lock
     cp._git_waiting_for_lock = lambda cmd, wait=60.0: orig(cmd, wait=0.2)
     try:
-        assert cp.publish_while_running(s, root, repo / "results" / "study", True) == []
+        assert cp.publish(s, root, repo / "results" / "study", True, keep_going=True) == []
     finally:
         cp._git_waiting_for_lock = orig
         lock.unlink()

@@ -113,7 +113,7 @@ def test_a_raised_sweep_cap_runs_the_collider_less_and_finds_the_same_contacts(y
     trajectory is the same to rounding (bound 1e-6 as in the collider comparison above: other
     potential pairs, so another summation order; a missed contact would move a particle by far
     more) with the same real contacts. Measured: 29 runs against 12, sweeps up to 3.6 verletDist,
-    bodies to 7e-10. A factor below 1 is refused, naming it."""
+    bodies to 3e-10. A factor below 1 is refused, naming it."""
     r = yade_case("collider_cases", "sweep_cap", scene="drum_periodic", warm=800, steps=600, factors=[1, 4])
     one, four = r["1"], r["4"]
     vd = one["verletDist"]
