@@ -77,12 +77,15 @@ def test_trajectory_is_bitwise_that_of_interaction_loop(yade_case, scene):
     each rebuild (compact, the default) and left where they are (compact=False). Where the build
     has the pass, the default run computed contacts in it, and the fuse=False run none. In the drums no facet-facet pair ever exists
     (masks 3/1, avoidSelfInteractionMask 2). The box has no masks, so it has some, which neither
-    loop can handle."""
+    loop can handle. Contacts that began or ended between rebuilds were taken again by the lists
+    (fused, or checked as candidates, from the next step on) in every Verlet run: the identity
+    covers that path too."""
     r = runs(yade_case, scene, ["plain", "verlet", "verlet+nofuse", "verlet+nocompact"])
     plain, v, nofuse = r["plain"], r["verlet"], r["verlet+nofuse"]
     for run in (v, nofuse, r["verlet+nocompact"]):
         assert_identical(plain, run)
         assert_verlet_path_used(run, plain)
+        assert run["nReclassified"] > 0, run["nReclassified"]
     if v["fuse"] is not None:
         assert v["fuse"] is True and nofuse["fuse"] is False
         assert v["counters"]["fused"] > 0 and nofuse["counters"]["fused"] == 0, (v["counters"], nofuse["counters"])

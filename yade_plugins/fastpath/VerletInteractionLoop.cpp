@@ -169,7 +169,6 @@ void VerletInteractionLoop::rebuild(bool skipFar)
 	nSkipped                  = 0;
 	const Matrix3r cellHsize  = scene->isPeriodic ? scene->cell->hSize : Matrix3r::Zero();
 	const size_t   size       = scene->interactions->size();
-	const Real     sqrt3      = std::sqrt(Real(3));
 	shiftIndex(Vector3i::Zero(), cellHsize); // index 0: no shift
 	entries_.reserve(size);
 	snapshot_.resize(size);
@@ -178,11 +177,14 @@ void VerletInteractionLoop::rebuild(bool skipFar)
 	const auto known = [&](Body::id_t id) { return id >= 0 && static_cast<size_t>(id) < rebuildBodies_.size() ? rebuildBodies_[id] : RebuildBody(); };
 	for (size_t i = 0; i < size; i++) {
 		const shared_ptr<Interaction>& I = (*scene->interactions)[i];
-		// Each interaction object is a cache miss of its own: ask for one well ahead.
+		// Each interaction object is a cache miss of its own: ask for one well ahead (every line
+		// read here: cellDist lies beyond the first two, and was the wait of shiftIndex).
 		if (i + 16 < size) {
 			const Interaction* ahead = (*scene->interactions)[i + 16].get();
 			__builtin_prefetch(ahead);
 			__builtin_prefetch(reinterpret_cast<const char*>(ahead) + 64);
+			__builtin_prefetch(&ahead->cellDist);
+			__builtin_prefetch(&ahead->functorCache);
 		}
 		const bool sameAsLast = i < lastSnapshot.size() && lastSnapshot[i].get() == I.get();
 		if (sameAsLast) snapshot_[i] = std::move(lastSnapshot[i]);
@@ -194,58 +196,15 @@ void VerletInteractionLoop::rebuild(bool skipFar)
 		e.id1   = I->getId1();
 		e.id2   = I->getId2();
 		e.shift = shiftIndex(I->cellDist, cellHsize);
-		const Vector3r&   shift2 = shifts_[e.shift].shift2;
-		const RebuildBody b1     = known(e.id1);
-		const RebuildBody b2     = known(e.id2);
-		if (fuse && I->isReal() && b1.shaped && b2.shaped) {
-			const auto* ss  = exactly<const Ig2_Sphere_Sphere_ScGeom>(I->functorCache.geom.get());
-			const auto* fs  = exactly<const Ig2_Facet_Sphere_ScGeom>(I->functorCache.geom.get());
-			FusedLaw*   law = fusedLaw(I->functorCache.constLaw.get());
-			// A facet contact's interaction has the facet first (swapped when it was made real);
-			// the Hertzian variant's radius factor is private to the functor: left to it.
-			const bool facetPair = fs && !fs->hertzian && b1.facet && b2.sphere;
-			if ((ss || facetPair) && law && I->functorCache.phys && I->phys && exactly<ScGeom>(I->geom.get())
-			    && law->fuses(*I->phys, *I->functorCache.phys)) {
-				e.fusedFunctors = functorsIndex({ ss, ss ? nullptr : fs, law });
-				e.kind          = ss ? Kind::Fused : Kind::FusedFacet;
-				e.readsI        = true;
-				e.geom          = I->geom.get();
-				e.phys          = I->phys.get();
-				if (sameAsLast && i < lastHeld.size() && lastHeld[i].first.get() == e.geom && lastHeld[i].second.get() == e.phys)
-					held_[i] = std::move(lastHeld[i]);
-				else
-					held_[i] = { I->geom, I->phys };
-			}
-		} else if (!I->isReal() && b1.shaped && b2.shaped && b1.bounded && b2.bounded && I->functorCache.geomExists) {
-			bool swap = false;
-			if (!I->functorCache.geom) { // resolved as InteractionLoop would on the first visit
-				I->functorCache.geom = geomDispatcher->getFunctor2D(Body::byId(e.id1, scene)->shape, Body::byId(e.id2, scene)->shape, swap);
-				if (!I->functorCache.geom) I->functorCache.geomExists = false;
-			}
-			const auto* ss = swap ? nullptr : exactly<const Ig2_Sphere_Sphere_ScGeom>(I->functorCache.geom.get());
-			if (ss) {
-				const Real r1 = b1.radius, r2 = b2.radius;
-				// The functor squares factor * (r1 + r2): a negative factor (YADE scripts use -1) acts as its magnitude.
-				const Real reach = std::abs(ss->interactionDetectionFactor) * (r1 + r2);
-				if (std::none_of(detectionFactors_.begin(), detectionFactors_.end(), [ss](const auto& f) { return f.first == ss; }))
-					detectionFactors_.emplace_back(ss, ss->interactionDetectionFactor);
-				// Until the collider runs again each centre stays within sweepLength of refPos per axis.
-				const Real nearest = (b2.refPos + shift2 - b1.refPos).norm() - sqrt3 * (b1.sweepLength + b2.sweepLength);
-				if (skipFar && nearest > reach * (1 + 1e-9)) {
-					nSkipped++;
-					continue;
-				}
-				// A hair wider than the functor's test: borderline pairs go to the functor, which decides.
-				e.reach2 = std::pow(ss->interactionDetectionFactor * (r1 + r2), 2) * (1 + 1e-12);
-				e.kind   = Kind::Candidate;
-			} else if (const auto* fs = swap ? nullptr : exactly<const Ig2_Facet_Sphere_ScGeom>(I->functorCache.geom.get());
-			           fs && b1.facet && b2.sphere) {
-				e.kind          = Kind::Facet; // body 1 is the facet (the functor was found without swapping)
-				e.readsI        = true;
-				e.fusedFunctors = functorsIndex({ nullptr, fs, nullptr });
-			} else if (swap) {
-				I->functorCache.geom.reset(); // leave the swap to the visit, as InteractionLoop does it
-			}
+		if (!classify(e, *I, known(e.id1), known(e.id2), skipFar)) {
+			nSkipped++;
+			continue;
+		}
+		if (e.kind == Kind::Fused || e.kind == Kind::FusedFacet) {
+			if (sameAsLast && i < lastHeld.size() && lastHeld[i].first.get() == e.geom && lastHeld[i].second.get() == e.phys)
+				held_[i] = std::move(lastHeld[i]);
+			else
+				held_[i] = { I->geom, I->phys };
 		}
 		entries_.push_back(e);
 	}
@@ -261,26 +220,112 @@ void VerletInteractionLoop::rebuild(bool skipFar)
 	nRebuilds++;
 }
 
+// How the list takes one interaction (e's identity fields set): fused, candidate, facet or full;
+// false: a potential sphere contact out of reach until the next collider run (skipFar only).
+bool VerletInteractionLoop::classify(Entry& e, Interaction& I, const RebuildBody& b1, const RebuildBody& b2, bool skipFar)
+{
+	const Vector3r& shift2 = shifts_[e.shift].shift2;
+	if (fuse && I.isReal() && b1.shaped && b2.shaped) {
+		const auto* ss  = exactly<const Ig2_Sphere_Sphere_ScGeom>(I.functorCache.geom.get());
+		const auto* fs  = exactly<const Ig2_Facet_Sphere_ScGeom>(I.functorCache.geom.get());
+		FusedLaw*   law = fusedLaw(I.functorCache.constLaw.get());
+		// A facet contact's interaction has the facet first (swapped when it was made real);
+		// the Hertzian variant's radius factor is private to the functor: left to it.
+		const bool facetPair = fs && !fs->hertzian && b1.facet && b2.sphere;
+		if ((ss || facetPair) && law && I.functorCache.phys && I.phys && exactly<ScGeom>(I.geom.get())
+		    && law->fuses(*I.phys, *I.functorCache.phys)) {
+			e.fusedFunctors = functorsIndex({ ss, ss ? nullptr : fs, law });
+			e.kind          = ss ? Kind::Fused : Kind::FusedFacet;
+			e.readsI        = true;
+			e.geom          = I.geom.get();
+			e.phys          = I.phys.get();
+		}
+	} else if (!I.isReal() && b1.shaped && b2.shaped && b1.bounded && b2.bounded && I.functorCache.geomExists) {
+		bool swap = false;
+		if (!I.functorCache.geom) { // resolved as InteractionLoop would on the first visit
+			I.functorCache.geom = geomDispatcher->getFunctor2D(Body::byId(e.id1, scene)->shape, Body::byId(e.id2, scene)->shape, swap);
+			if (!I.functorCache.geom) I.functorCache.geomExists = false;
+		}
+		const auto* ss = swap ? nullptr : exactly<const Ig2_Sphere_Sphere_ScGeom>(I.functorCache.geom.get());
+		if (ss) {
+			const Real r1 = b1.radius, r2 = b2.radius;
+			// The functor squares factor * (r1 + r2): a negative factor (YADE scripts use -1) acts as its magnitude.
+			const Real reach = std::abs(ss->interactionDetectionFactor) * (r1 + r2);
+			if (std::none_of(detectionFactors_.begin(), detectionFactors_.end(), [ss](const auto& f) { return f.first == ss; }))
+				detectionFactors_.emplace_back(ss, ss->interactionDetectionFactor);
+			// Until the collider runs again each centre stays within sweepLength of refPos per axis.
+			const Real nearest = (b2.refPos + shift2 - b1.refPos).norm() - std::sqrt(Real(3)) * (b1.sweepLength + b2.sweepLength);
+			if (skipFar && nearest > reach * (1 + 1e-9)) return false;
+			// A hair wider than the functor's test: borderline pairs go to the functor, which decides.
+			e.reach2 = std::pow(ss->interactionDetectionFactor * (r1 + r2), 2) * (1 + 1e-12);
+			e.kind   = Kind::Candidate;
+		} else if (const auto* fs = swap ? nullptr : exactly<const Ig2_Facet_Sphere_ScGeom>(I.functorCache.geom.get());
+		           fs && b1.facet && b2.sphere) {
+			e.kind          = Kind::Facet; // body 1 is the facet (the functor was found without swapping)
+			e.readsI        = true;
+			e.fusedFunctors = functorsIndex({ nullptr, fs, nullptr });
+		} else if (swap) {
+			I.functorCache.geom.reset(); // leave the swap to the visit, as InteractionLoop does it
+		}
+	}
+	return true;
+}
+
+// Entries whose contact began or ended in the step (see changed_), classified again as a rebuild
+// would take them now, in list order; a new fused contact's objects are held from here on.
+void VerletInteractionLoop::reclassify()
+{
+	std::vector<long> all;
+	for (auto& list : changed_) {
+		all.insert(all.end(), list.begin(), list.end());
+		list.clear();
+	}
+	if (all.empty()) return;
+	std::sort(all.begin(), all.end());
+	const auto& bodies = *scene->bodies;
+	const auto  known  = [&](Body::id_t id) {
+		return id >= 0 && static_cast<size_t>(id) < bodies.size() ? rebuildBody(bodies[id]) : RebuildBody();
+	};
+	const Matrix3r cellHsize = scene->isPeriodic ? scene->cell->hSize : Matrix3r::Zero();
+	for (const long i : all) {
+		Interaction& I = *snapshot_[entries_[i].at];
+		Entry        e;
+		e.I   = &I;
+		e.at  = entries_[i].at;
+		e.id1 = I.getId1(); // as a rebuild reads them: the visit may have swapped the bodies
+		e.id2 = I.getId2();
+		e.shift = shiftIndex(I.cellDist, cellHsize);
+		classify(e, I, known(e.id1), known(e.id2), /*skipFar*/ false);
+		if (e.kind == Kind::Fused || e.kind == Kind::FusedFacet) held_[e.at] = { I.geom, I.phys };
+		entries_[i] = e;
+		nReclassified++;
+	}
+}
+
 // What a rebuild reads of each body, read once per body rather than once per interaction.
+VerletInteractionLoop::RebuildBody VerletInteractionLoop::rebuildBody(const shared_ptr<Body>& b)
+{
+	RebuildBody r;
+	if (!b || !b->shape || b->isClump()) return r;
+	r.shaped = true;
+	r.facet  = exactly<Facet>(b->shape.get()) != nullptr;
+	r.sphere = exactly<Sphere>(b->shape.get()) != nullptr;
+	// Any Sphere, as the sphere-sphere functor takes subclasses too.
+	if (const Sphere* sp = dynamic_cast<const Sphere*>(b->shape.get())) r.radius = sp->radius;
+	if (b->bound) {
+		r.bounded     = true;
+		r.refPos      = b->bound->refPos;
+		r.sweepLength = b->bound->sweepLength;
+	}
+	return r;
+}
+
 void VerletInteractionLoop::gatherRebuildBodies()
 {
 	const auto& bodies = *scene->bodies;
-	rebuildBodies_.assign(bodies.size(), RebuildBody());
-	for (size_t id = 0; id < bodies.size(); id++) {
-		const shared_ptr<Body>& b = bodies[id];
-		if (!b || !b->shape || b->isClump()) continue;
-		RebuildBody& r = rebuildBodies_[id];
-		r.shaped       = true;
-		r.facet        = exactly<Facet>(b->shape.get()) != nullptr;
-		r.sphere       = exactly<Sphere>(b->shape.get()) != nullptr;
-		// Any Sphere, as the sphere-sphere functor takes subclasses too.
-		if (const Sphere* sp = dynamic_cast<const Sphere*>(b->shape.get())) r.radius = sp->radius;
-		if (b->bound) {
-			r.bounded     = true;
-			r.refPos      = b->bound->refPos;
-			r.sweepLength = b->bound->sweepLength;
-		}
-	}
+	rebuildBodies_.resize(bodies.size());
+	for (size_t id = 0; id < bodies.size(); id++)
+		rebuildBodies_[id] = rebuildBody(bodies[id]);
 }
 
 // The law functors are few: one cross-cast each per rebuild, not one per interaction.
@@ -647,6 +692,7 @@ void VerletInteractionLoop::action()
 	const int firstArray = directForces ? 1 : 0; // the per-thread arrays in use
 	threadForces_.resize(threads);
 	threadTorques_.resize(threads);
+	changed_.resize(threads);
 	for (int t = 0; t < threads; t++) {
 		const size_t size = t < firstArray ? 0 : nb;
 		threadForces_[t].resize(size, Vector3r::Zero()); // zeroed by addThreadForces()
@@ -666,6 +712,7 @@ void VerletInteractionLoop::action()
 		// The law's own go() (contacts visited in full) adds to the same arrays, on this thread,
 		// for the duration of the loop only.
 		FusedLaw::sink = { forces, torques };
+		std::vector<long>& changed = changed_[t];
 #ifdef YADE_OPENMP
 		// chunks of 512 entries: contiguous runs of the compacted block per thread (static, guided and
 		// chunks of 64 measured alike within this machine's noise)
@@ -675,12 +722,14 @@ void VerletInteractionLoop::action()
 			// Fused and facet entries read one field of the interaction (is it still this contact? is it
 			// real?): fetch it ahead, the objects are scattered on the heap.
 			if (i + 16 < n && entries_[i + 16].readsI && (guard || entries_[i + 16].kind == Kind::Facet)) __builtin_prefetch(&entries_[i + 16].I->geom);
-			Entry& e = entries_[i];
+			Entry&     e      = entries_[i];
+			const Kind before = e.kind;
 			switch (e.kind) {
 				case Kind::Fused:
 					if (!guard || (e.I->geom.get() == e.geom && e.I->phys.get() == e.phys)) {
 						nfused++;
 						fused(e, forces, torques);
+						if (e.kind != Kind::Fused) changed.push_back(i); // the contact ended
 						continue;
 					}
 					e.kind = Kind::Full;
@@ -695,6 +744,7 @@ void VerletInteractionLoop::action()
 					if ((!guard || (e.I->geom.get() == e.geom && e.I->phys.get() == e.phys)) && fusedFacet(e, forces, torques)) {
 						nfused++;
 						nfacets++;
+						if (e.kind != Kind::FusedFacet) changed.push_back(i);
 						continue;
 					}
 					e.kind = Kind::Full;
@@ -711,11 +761,15 @@ void VerletInteractionLoop::action()
 				case Kind::Full: break;
 			}
 			visited++;
-			visit(snapshot_[e.at], cellHsize);
+			const shared_ptr<Interaction>& I = snapshot_[e.at];
+			visit(I, cellHsize);
+			// A contact that began or ended: the fast path takes it from the next step on.
+			if (before != Kind::Full || I->iterMadeReal == scene->iter) changed.push_back(i);
 		}
 		FusedLaw::sink = {};
 	}
 	if (threads > firstArray) addThreadForces(threads, firstArray);
+	reclassify();
 	finishLaws();
 	nFused       = nfused;
 	nFusedFacets = nfacets;

@@ -66,7 +66,15 @@ private:
 		Vector3r refPos = Vector3r::Zero();
 	};
 	std::vector<RebuildBody> rebuildBodies_;
+	static RebuildBody       rebuildBody(const shared_ptr<Body>& b);
 	void                     gatherRebuildBodies();
+	bool classify(Entry& e, Interaction& I, const RebuildBody& b1, const RebuildBody& b2, bool skipFar);
+	// Per thread, the entries whose contact began or ended in the step (visited in full, or a
+	// fused contact that ended): after the loop they are classified again as a rebuild would, so
+	// from the next step on they are fused or candidates instead of visited in full until the
+	// next rebuild (bit-identical either way).
+	std::vector<std::vector<long>> changed_;
+	void                           reclassify();
 	void compactFused(); // see the compact attribute
 	std::shared_ptr<void> arena_; // the block of the last compaction (an Arena, in the .cpp)
 	// Per body, gathered once a step: what the candidates and fused contacts read.
@@ -145,6 +153,7 @@ private:
 		((long, nChecked, 0, (Attr::readonly | Attr::noSave), "Potential sphere-sphere contacts checked against the position array in the last step [count]."))
 		((long, nSkipped, 0, (Attr::readonly | Attr::noSave), "Potential contacts left out of the list at the last rebuild, as out of reach until the next collider run [count]."))
 		((long, nRebuilds, 0, (Attr::readonly | Attr::noSave), "Times the list was rebuilt [count]."))
+		((long, nReclassified, 0, (Attr::readonly | Attr::noSave), "Entries taken again between rebuilds because their contact began or ended (a new contact is fused from the next step on, an ended one checked as a candidate) [count, since the engine was made]."))
 		((long, nCompactions, 0, (Attr::readonly | Attr::noSave), "Times the fused contacts' objects were moved into a new block (see :yref:`compact<VerletInteractionLoop.compact>`) [count]."))
 		((long, quietSteps, 0, (Attr::readonly | Attr::noSave), "Steps on the Verlet path that followed the previous one with nothing but known engines in between (no Python, no unknown engine, no periodic engine such as PyRunner firing; see StepWatch): the container was not compared with the list, fused contacts were not checked for resets, and the bodies' flags, radii and objects were not read again [count]."))
 		((long, motionSteps, 0, (Attr::readonly | Attr::noSave), "Of :yref:`quietSteps<VerletInteractionLoop.quietSteps>`, those that took the bodies' motions as :yref:`LeanNewtonIntegrator` (the only integrator, after this engine) left them, instead of reading every body; the bodies of a :yref:`DrumRotationEngine` are read again [count]."))

@@ -360,6 +360,15 @@ void Law2_ScGeom_CohHertzMindlinPhys_CohHertzMindlin::finishStep(Scene* s)
 #pragma omp parallel for schedule(static) reduction(+ : work)
 #endif
 	for (long id = 0; id < nb; id++) {
+		// Each body's objects are apart on the heap (the first read of them in a quiet step): fetch
+		// them a few bodies ahead, the body first, its state once the body has arrived.
+		if (id + 8 < nb) __builtin_prefetch((*s->bodies)[id + 8].get());
+		if (id + 4 < nb)
+			if (const Body* ahead = (*s->bodies)[id + 4].get(); ahead && ahead->state) {
+				__builtin_prefetch(&ahead->state->blockedDOFs);
+				__builtin_prefetch(&ahead->state->angVel);
+				__builtin_prefetch(&ahead->state->inertia);
+			}
 		RollingShare sum;
 		for (int t = 0; t < threads; t++) {
 			ThreadShares& sh = shares_[t];
@@ -380,7 +389,7 @@ void Law2_ScGeom_CohHertzMindlinPhys_CohHertzMindlin::finishStep(Scene* s)
 		for (int a = 0; a < 3; a++)
 			if (st.blockedDOFs & (State::DOF_RX << a)) trial[a] = 0;
 		const Vector3r torque = k::boundedRollingTorque(trial, sum.limit);
-		work += k::rollingStepWork(torque, st.angVel, Vector3r(other + torque), st.inertia, dt);
+		if (s->trackEnergy) work += k::rollingStepWork(torque, st.angVel, Vector3r(other + torque), st.inertia, dt);
 		if (summed.torques) summed.torques[id] += torque;
 		else
 			fc.addTorqueUnsynced(i, torque);

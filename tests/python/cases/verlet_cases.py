@@ -308,7 +308,7 @@ def run_one(p, path, spec):
     if hasattr(loop, "nRebuilds"):
         out.update(nRebuilds=loop.nRebuilds, nSkipped=loop.nSkipped, nChecked=loop.nChecked, nVisited=loop.nVisited,
                    verlet=loop.verlet, fuse=getattr(loop, "fuse", None), quietSteps=loop.quietSteps,
-                   motionSteps=loop.motionSteps)
+                   motionSteps=loop.motionSteps, nReclassified=loop.nReclassified)
     integrator = next(e for e in O.engines if isinstance(e, NewtonIntegrator))
     out.update(integrator=type(integrator).__name__, integrator_quiet=getattr(integrator, "quietSteps", None),
                integrator_compactions=getattr(integrator, "nStateCompactions", None),
