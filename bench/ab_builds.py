@@ -1,0 +1,110 @@
+#!/usr/bin/python3
+"""Two builds of drummix side by side on windows of saved scenes: a change's speed measured
+against the build before it. Not a test. Each build is a set-up clone (its bin/yade); each
+window loads a saved scene (a campaign checkpoint, `O.save` output), takes --warmup steps, then
+times --steps steps on one thread. Rounds interleave the builds (A, B, A, B, ...) so that both see
+the same hours of a VM whose speed drifts; the figure that counts is the ratio B / A within a
+round, reported as the median over rounds (and its range). The two builds must agree on the
+trajectory to the last bit (a digest of every body's position and spin at the window's end)
+unless --allow-differences.
+
+    /usr/bin/python3 bench/ab_builds.py --a ../before --b . --state s1.yade.bz2 [--state ...]
+        [--steps 3000] [--warmup 200] [--rounds 6] [--out results/bench/ab-NAME.json]
+
+Run it on an idle machine (no campaign beside it).
+"""
+from __future__ import annotations
+
+import argparse
+import json
+import statistics
+import subprocess
+import sys
+from pathlib import Path
+
+REPO = Path(__file__).resolve().parents[1]
+sys.path.insert(0, str(REPO / "scripts"))
+
+from drummix.recorder import atomic_write_json, cpu_model, provenance  # noqa: E402
+
+
+def commit_of(clone: Path) -> str:
+    out = subprocess.run(["git", "-C", str(clone), "rev-parse", "HEAD"], capture_output=True, text=True)
+    return out.stdout.strip() or "unknown"
+
+
+def window(build: Path, state: Path, steps: int, warmup: int) -> dict:
+    cmd = [str(build / "bin" / "yade"), "-n", "-j", "1", "-x", str(REPO / "bench" / "window.py"), str(state), str(steps),
+           str(warmup)]
+    out = subprocess.run(cmd, capture_output=True, text=True)
+    lines = [ln for ln in out.stdout.splitlines() if ln.startswith("{")]
+    if out.returncode != 0 or not lines:
+        raise RuntimeError(f"{' '.join(cmd)} failed ({out.returncode}):\n{out.stderr[-2000:]}")
+    return json.loads(lines[-1])
+
+
+def summarize(rows: list[dict]) -> dict[str, dict]:
+    """Per state: each build's best and median particle-steps/s, the same-round ratios b / a
+    (median, min, max) and whether every window of the two builds ended on the same digest."""
+    out: dict[str, dict] = {}
+    for state in dict.fromkeys(r["state"] for r in rows):
+        mine = [r for r in rows if r["state"] == state]
+        rate = {b: [r["particle_steps_per_second"] for r in mine if r["build"] == b] for b in ("a", "b")}
+        by_round = {(r["round"], r["build"]): r["particle_steps_per_second"] for r in mine}
+        ratios = [by_round[(k, "b")] / by_round[(k, "a")] for k in sorted({r["round"] for r in mine})
+                  if (k, "a") in by_round and (k, "b") in by_round]
+        out[state] = dict(
+            a_best=max(rate["a"]), a_median=statistics.median(rate["a"]),
+            b_best=max(rate["b"]), b_median=statistics.median(rate["b"]),
+            ratio_median=statistics.median(ratios), ratio_min=min(ratios), ratio_max=max(ratios), rounds=len(ratios),
+            same_trajectory=len({r["digest"] for r in mine}) == 1)
+    return out
+
+
+def main(argv: list[str] | None = None) -> int:
+    ap = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
+    ap.add_argument("--a", type=Path, required=True, help="clone of the baseline build (with bin/yade)")
+    ap.add_argument("--b", type=Path, default=REPO, help="clone of the build under test (default: this one)")
+    ap.add_argument("--state", type=Path, action="append", required=True, help="saved scene (repeatable)")
+    ap.add_argument("--steps", type=int, default=3000, help="timed steps per window (default 3000)")
+    ap.add_argument("--warmup", type=int, default=200, help="steps before the timed window (default 200)")
+    ap.add_argument("--rounds", type=int, default=6, help="interleaved rounds (default 6)")
+    ap.add_argument("--out", type=Path, help="JSON of every window and the summary")
+    ap.add_argument("--allow-differences", action="store_true", help="do not fail when the trajectories differ")
+    args = ap.parse_args(argv)
+    for name, value, ok in (("--steps", args.steps, args.steps > 0), ("--warmup", args.warmup, args.warmup >= 0),
+                            ("--rounds", args.rounds, args.rounds > 0)):
+        if not ok:
+            ap.error(f"{name} = {value}: must be {'> 0' if name != '--warmup' else '>= 0'}")
+    for build in (args.a, args.b):
+        if not (build / "bin" / "yade").exists():
+            ap.error(f"{build}: no bin/yade (not a drummix clone)")
+    for s in args.state:
+        if not s.is_file():
+            ap.error(f"--state {s}: no such file")
+    rows = []
+    for k in range(args.rounds):
+        for state in args.state:
+            for label, build in (("a", args.a), ("b", args.b)):
+                r = window(build, state, args.steps, args.warmup)
+                r.update(round=k, build=label)
+                rows.append(r)
+                print(f"round {k + 1}/{args.rounds} {state.name} {label}: {r['particle_steps_per_second']:.3g} p-steps/s",
+                      flush=True)
+    summary = summarize(rows)
+    for state, s in summary.items():
+        print(f"{Path(state).name}: b / a same-round median {s['ratio_median']:.2f} (range {s['ratio_min']:.2f}-"
+              f"{s['ratio_max']:.2f}, {s['rounds']} rounds); a {s['a_median']:.3g}, b {s['b_median']:.3g} p-steps/s (median); "
+              f"same trajectory: {s['same_trajectory']}")
+    if args.out:
+        atomic_write_json(args.out, dict(provenance(sys.argv), machine=cpu_model(), a=str(args.a), b=str(args.b),
+                                         a_commit=commit_of(args.a), b_commit=commit_of(args.b),
+                                         steps=args.steps, warmup=args.warmup, windows=rows, summary=summary))
+    if not args.allow_differences and not all(s["same_trajectory"] for s in summary.values()):
+        print("the builds' trajectories differ", file=sys.stderr)
+        return 1
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())

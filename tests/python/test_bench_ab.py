@@ -1,0 +1,83 @@
+"""bench/ab_builds.py: the same-round ratios it reports, its trajectory check and its input errors
+(the benchmark itself is not a test; one tiny window runs end to end)."""
+from __future__ import annotations
+
+import importlib.util
+import json
+
+import pytest
+
+from conftest import REPO, run_yade_script
+
+spec = importlib.util.spec_from_file_location("ab_builds", REPO / "bench" / "ab_builds.py")
+ab = importlib.util.module_from_spec(spec)
+spec.loader.exec_module(ab)
+
+
+def rows(rates_a, rates_b, digest_b="x"):
+    out = []
+    for k, (a, b) in enumerate(zip(rates_a, rates_b)):
+        out.append(dict(state="s", round=k, build="a", particle_steps_per_second=a, digest="x"))
+        out.append(dict(state="s", round=k, build="b", particle_steps_per_second=b, digest=digest_b))
+    return out
+
+
+def test_ratios_are_taken_within_rounds():
+    """A VM that halves its speed in round 2 halves both builds: the same-round ratios are 1.2,
+    1.2 and 1.5 (median 1.2), although the best-of ratio would be 1.8 / 1.0 = 1.8 and the
+    median-of-rates one 1.2 / 1.0 (hand calculation)."""
+    s = ab.summarize(rows([1.0, 0.5, 1.0], [1.2, 0.6, 1.5]))["s"]
+    assert s["ratio_median"] == pytest.approx(1.2) and s["ratio_min"] == pytest.approx(1.2)
+    assert s["ratio_max"] == pytest.approx(1.5) and s["rounds"] == 3
+    assert s["a_best"] == 1.0 and s["b_best"] == 1.5 and s["b_median"] == 1.2
+    assert s["same_trajectory"]
+
+
+def test_a_different_trajectory_is_reported():
+    assert not ab.summarize(rows([1.0], [1.0], digest_b="y"))["s"]["same_trajectory"]
+
+
+@pytest.mark.parametrize("flag,value", [("--steps", "0"), ("--rounds", "0"), ("--warmup", "-1")])
+def test_bad_counts_are_refused_by_name(flag, value, capsys, tmp_path):
+    state = tmp_path / "s.yade"
+    state.write_text("")
+    with pytest.raises(SystemExit):
+        ab.main(["--a", str(REPO), "--state", str(state), flag, value])
+    assert f"{flag} = {value}" in capsys.readouterr().err
+
+
+def test_missing_state_and_build_are_refused(capsys, tmp_path):
+    with pytest.raises(SystemExit):
+        ab.main(["--a", str(REPO), "--state", str(tmp_path / "none.yade")])
+    assert "no such file" in capsys.readouterr().err
+    with pytest.raises(SystemExit):
+        ab.main(["--a", str(tmp_path), "--state", str(tmp_path / "none.yade")])
+    assert "not a drummix clone" in capsys.readouterr().err
+
+
+def test_one_build_against_itself_end_to_end(tmp_path):
+    """A saved scene of a few spheres on a facet, this clone against itself: one window each,
+    the same trajectory (same digest), a ratio near 1 is not asserted (timing noise)."""
+    make = tmp_path / "make.py"
+    state = tmp_path / "scene.yade"
+    make.write_text(f"""
+from yade import O, utils
+from yade.wrapper import *
+O.bodies.append([utils.sphere((0.01 * i, 0, 0.05 + 0.005 * i), 0.004) for i in range(5)])
+O.bodies.append(utils.facet([(-1, -1, 0), (1, -1, 0), (0, 1, 0)], fixed=True))
+O.engines = [ForceResetter(), InsertionSortCollider([Bo1_Sphere_Aabb(), Bo1_Facet_Aabb()]),
+             InteractionLoop([Ig2_Sphere_Sphere_ScGeom(), Ig2_Facet_Sphere_ScGeom()], [Ip2_FrictMat_FrictMat_FrictPhys()],
+                             [Law2_ScGeom_FrictPhys_CundallStrack()]), NewtonIntegrator(gravity=(0, 0, -9.81))]
+O.dt = 1e-5
+O.save({str(state)!r})
+""")
+    proc = run_yade_script(make)
+    assert proc.returncode == 0 and state.exists(), proc.stderr[-2000:]
+    out = tmp_path / "ab.json"
+    assert ab.main(["--a", str(REPO), "--b", str(REPO), "--state", str(state), "--steps", "50", "--warmup", "5",
+                    "--rounds", "1", "--out", str(out)]) == 0
+    data = json.loads(out.read_text())
+    s = data["summary"][str(state)]
+    assert s["same_trajectory"] and s["rounds"] == 1
+    assert {w["particles"] for w in data["windows"]} == {5}
+    assert data["a_commit"] == data["b_commit"] != "unknown"
