@@ -2,11 +2,11 @@
 """Two builds of drummix side by side on windows of saved scenes: a change's speed measured
 against the build before it. Not a test. Each build is a set-up clone (its bin/yade); each
 window loads a saved scene (a campaign checkpoint, `O.save` output), takes --warmup steps, then
-times --steps steps on one thread. Rounds interleave the builds (A, B, A, B, ...) so that both see
-the same hours of a VM whose speed drifts; the figure that counts is the ratio B / A within a
-round, reported as the median over rounds (and its range). The two builds must agree on the
-trajectory to the last bit (a digest of every body's position and spin at the window's end)
-unless --allow-differences.
+times --steps steps on one thread. Rounds interleave the builds (A B, B A, A B, ...) so that
+both see the same hours of a VM whose speed drifts; the figure that counts is the ratio B / A
+within a round, reported as the median over rounds (and its range). The two builds must agree
+on the trajectory to the last bit (a digest of every body's position, velocity, spin and
+orientation at the window's end) unless --allow-differences.
 
     /usr/bin/python3 bench/ab_builds.py --a ../before --b . --state s1.yade.bz2 [--state ...]
         [--steps 3000] [--warmup 200] [--rounds 6] [--out results/bench/ab-NAME.json]
@@ -85,7 +85,9 @@ def main(argv: list[str] | None = None) -> int:
     rows = []
     for k in range(args.rounds):
         for state in args.state:
-            for label, build in (("a", args.a), ("b", args.b)):
+            # A then B in even rounds, B then A in odd ones: neither always runs first.
+            pair = (("a", args.a), ("b", args.b))
+            for label, build in (pair if k % 2 == 0 else pair[::-1]):
                 r = window(build, state, args.steps, args.warmup)
                 r.update(round=k, build=label)
                 rows.append(r)

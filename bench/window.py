@@ -1,7 +1,7 @@
 # One timed window of steps from a saved scene, for bench/ab_builds.py (run by a build's own
 # bin/yade: `bin/yade -n -j 1 -x bench/window.py STATE STEPS WARMUP`). Prints one JSON line:
-# particle-steps per second over the window, and a digest of every body's position and angular
-# velocity at its end (two builds that agree to the last bit print the same digest).
+# particle-steps per second over the window, and a digest of every body's position, velocity,
+# spin and orientation at its end (two builds that agree to the last bit print the same digest).
 import hashlib
 import json
 import sys
@@ -11,7 +11,8 @@ from yade import O
 
 state, steps, warmup = sys.argv[1], int(sys.argv[2]), int(sys.argv[3])
 O.load(state)
-O.run(warmup, True)  # the lists and caches of the build under test, not the saved ones
+if warmup > 0:  # (O.run(0) would run without end)
+    O.run(warmup, True)  # the lists and caches of the build under test, not the saved ones
 spheres = sum(1 for b in O.bodies if b and type(b.shape).__name__ == "Sphere")
 t0 = time.time()
 O.run(steps, True)
@@ -19,6 +20,7 @@ wall = time.time() - t0
 digest = hashlib.sha256()
 for b in O.bodies:
     if b:
-        digest.update(repr((tuple(b.state.pos), tuple(b.state.angVel))).encode())
+        s = b.state
+        digest.update(repr((tuple(s.pos), tuple(s.vel), tuple(s.angVel), tuple(s.ori))).encode())
 print(json.dumps(dict(state=state, steps=steps, warmup=warmup, particles=spheres, wall=wall,
                       particle_steps_per_second=spheres * steps / wall, digest=digest.hexdigest())), flush=True)

@@ -57,7 +57,8 @@ def test_missing_state_and_build_are_refused(capsys, tmp_path):
 
 def test_one_build_against_itself_end_to_end(tmp_path):
     """A saved scene of a few spheres on a facet, this clone against itself: one window each,
-    the same trajectory (same digest), a ratio near 1 is not asserted (timing noise)."""
+    the same trajectory (same digest), a ratio near 1 is not asserted (timing noise); no warm-up
+    (O.run(0) would never return)."""
     make = tmp_path / "make.py"
     state = tmp_path / "scene.yade"
     make.write_text(f"""
@@ -74,10 +75,31 @@ O.save({str(state)!r})
     proc = run_yade_script(make)
     assert proc.returncode == 0 and state.exists(), proc.stderr[-2000:]
     out = tmp_path / "ab.json"
-    assert ab.main(["--a", str(REPO), "--b", str(REPO), "--state", str(state), "--steps", "50", "--warmup", "5",
+    assert ab.main(["--a", str(REPO), "--b", str(REPO), "--state", str(state), "--steps", "50", "--warmup", "0",
                     "--rounds", "1", "--out", str(out)]) == 0
     data = json.loads(out.read_text())
     s = data["summary"][str(state)]
     assert s["same_trajectory"] and s["rounds"] == 1
     assert {w["particles"] for w in data["windows"]} == {5}
     assert data["a_commit"] == data["b_commit"] != "unknown"
+
+
+def test_differing_builds_fail_unless_allowed(monkeypatch, tmp_path):
+    """main() returns 1 when a window of B ends elsewhere than A's (faked windows), 0 with
+    --allow-differences; rounds alternate which build runs first."""
+    state = tmp_path / "s.yade"
+    state.write_text("")
+    order = []
+
+    def fake(build, st, steps, warmup):
+        order.append(build)
+        return dict(state=str(st), particle_steps_per_second=1.0, digest=str(build))
+
+    monkeypatch.setattr(ab, "window", fake)
+    other = tmp_path / "other"
+    (other / "bin").mkdir(parents=True)
+    (other / "bin" / "yade").write_text("")
+    base = ["--a", str(REPO), "--b", str(other), "--state", str(state), "--rounds", "2"]
+    assert ab.main(base) == 1
+    assert order == [REPO, other, other, REPO]
+    assert ab.main(base + ["--allow-differences"]) == 0

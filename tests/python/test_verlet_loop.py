@@ -393,3 +393,34 @@ def test_compact_moves_fused_contacts_objects(yade_case, compact):
         assert r["compactions"] >= 1 and r["stale"] == r["alive"], r
     else:
         assert r["compactions"] == 0 and r["stale"] == 0, r
+
+
+@pytest.mark.parametrize("target", ["sphere", "facet"])
+def test_a_contact_that_forms_and_ends_between_rebuilds_is_fused_then_checked(yade_case, target):
+    """One contact forms, lasts and ends while the collider never runs again (one rebuild). The
+    step it forms it is visited in full (the functors make it); from the next step on it is in
+    the fused pass (nothing visited in full); the step after it ends it is a candidate again,
+    checked against the position array (sphere) or by the facet geometry (facet), and never
+    visited in full. The facet pair starts with the sphere as id1, so its first visit swaps it
+    and it is then taken as a facet candidate. Trajectories bitwise those of InteractionLoop, also
+    in one O.run (quiet steps). Fails if the lists keep such entries in full visits until the next
+    rebuild (the code before reclassify)."""
+    r = yade_case("verlet_cases", "pair", target=target)
+    plain, v, quiet = r["plain"], r["verlet"], r["verlet+quiet"]
+    for run in (v, quiet):
+        assert run["bodies"] == plain["bodies"] and run["contacts"] == plain["contacts"]
+        assert run["collider_runs"] == plain["collider_runs"] == 1 and run["rebuilds"] == 1
+    assert quiet["quiet"] > 0
+    steps = v["per_step"]
+    real = [k for k, s in enumerate(steps) if s["real"]]
+    assert real and real[-1] < len(steps) - 5, "the contact must form and end within the run"
+    first, last = real[0], real[-1]
+    assert last - first >= 5, (first, last)
+    assert steps[first]["visited"] == 1
+    for s in steps[first + 1:last + 2]:  # the contact's steps, and the one in which it ends
+        assert s["fused"] == 1 and s["visited"] == 0, s
+        assert s["facets"] == (1 if target == "facet" else 0), s
+    for s in steps[last + 2:]:
+        assert s["fused"] == 0 and s["visited"] == 0 and s["checked"] == 1, s
+    # Made real, ended (and for the facet the swap of its first visit): each taken again once.
+    assert v["reclassified"] == quiet["reclassified"] == (3 if target == "facet" else 2), v["reclassified"]

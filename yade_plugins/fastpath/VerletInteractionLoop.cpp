@@ -166,6 +166,8 @@ void VerletInteractionLoop::rebuild(bool skipFar)
 	fusedFunctors_.clear();
 	fusedLaws_.clear(); // (a freed law's address may be reused by another functor)
 	detectionFactors_.clear();
+	for (auto& list : changed_)
+		list.clear(); // every entry is classified anew
 	nSkipped                  = 0;
 	const Matrix3r cellHsize  = scene->isPeriodic ? scene->cell->hSize : Matrix3r::Zero();
 	const size_t   size       = scene->interactions->size();
@@ -282,6 +284,7 @@ void VerletInteractionLoop::reclassify()
 	}
 	if (all.empty()) return;
 	std::sort(all.begin(), all.end());
+	fusedLaws_.clear(); // the law functors may have changed since the rebuild (a freed one's address reused)
 	const auto& bodies = *scene->bodies;
 	const auto  known  = [&](Body::id_t id) {
 		return id >= 0 && static_cast<size_t>(id) < bodies.size() ? rebuildBody(bodies[id]) : RebuildBody();
@@ -664,6 +667,9 @@ void VerletInteractionLoop::action()
 			gatherBodies(true, threads);
 		}
 	}
+	// The entries whose contact began or ended in the last step, now (where a rebuild would take
+	// them: after whatever ran in between, Python included), unless the lists were just rebuilt.
+	reclassify();
 	quietSteps += quiet;
 	// Fused entries whose interaction was reset (erased from Python, by another engine) go to the
 	// full visit, as InteractionLoop sees them; in a quiet step nothing else has touched them.
@@ -762,14 +768,15 @@ void VerletInteractionLoop::action()
 			}
 			visited++;
 			const shared_ptr<Interaction>& I = snapshot_[e.at];
+			const bool wasReal = I->isReal(), resolved = static_cast<bool>(I->functorCache.geom);
 			visit(I, cellHsize);
-			// A contact that began or ended: the fast path takes it from the next step on.
-			if (before != Kind::Full || I->iterMadeReal == scene->iter) changed.push_back(i);
+			// A contact that began or ended, or whose functors were only now found (the cache is
+			// not saved: every contact after O.load): the fast path may take it from the next step on.
+			if (before != Kind::Full || I->iterMadeReal == scene->iter || wasReal != I->isReal() || (!resolved && I->functorCache.geom)) changed.push_back(i);
 		}
 		FusedLaw::sink = {};
 	}
 	if (threads > firstArray) addThreadForces(threads, firstArray);
-	reclassify();
 	finishLaws();
 	nFused       = nfused;
 	nFusedFacets = nfacets;

@@ -58,7 +58,7 @@ private:
 	std::vector<Entry>         entries_;
 	std::vector<Shift>         shifts_;
 	std::vector<FusedFunctors> fusedFunctors_;
-	std::vector<std::pair<shared_ptr<IGeom>, shared_ptr<IPhys>>> held_; // by container position (fused entries' only)
+	std::vector<std::pair<shared_ptr<IGeom>, shared_ptr<IPhys>>> held_; // by container position: fused entries' objects (and, until the next rebuild, those of contacts that ended since)
 	// Per body, what a rebuild reads (gathered at its start).
 	struct RebuildBody {
 		bool     shaped = false, bounded = false, sphere = false, facet = false; // shape, bound; exactly Sphere / Facet
@@ -70,9 +70,9 @@ private:
 	void                     gatherRebuildBodies();
 	bool classify(Entry& e, Interaction& I, const RebuildBody& b1, const RebuildBody& b2, bool skipFar);
 	// Per thread, the entries whose contact began or ended in the step (visited in full, or a
-	// fused contact that ended): after the loop they are classified again as a rebuild would, so
-	// from the next step on they are fused or candidates instead of visited in full until the
-	// next rebuild (bit-identical either way).
+	// fused contact that ended): at the start of the next step (unless the lists are rebuilt)
+	// they are classified again as a rebuild would then, so they are fused or candidates instead
+	// of visited in full until the next rebuild (bit-identical either way).
 	std::vector<std::vector<long>> changed_;
 	void                           reclassify();
 	void compactFused(); // see the compact attribute

@@ -356,6 +356,61 @@ def case_handles(p):
                 compactions=loop.nCompactions - compactions0, rebuilds=loop.nRebuilds)
 
 
+def build_pair(p):
+    """One contact that forms, lasts and ends between two collider runs: a spinning sphere (k = 0)
+    flying at a second sphere, or at a facet appended after it (the sphere is then id1: the
+    functor swaps the pair on its first visit). Every body is swept by verletDist = 4 mm
+    (targetInterv off), far more than anything moves, so the collider runs once, at the start."""
+    O.reset()
+    mat = materials.yade_material(ParticleMaterial(cohesion=0.0))
+    O.materials.append(mat)
+    r, v = 3.5e-3, 0.05
+    O.bodies.append(utils.sphere((0, 0, 0), r, material=mat))
+    O.bodies[0].state.vel = (v, 0, 0)
+    O.bodies[0].state.angVel = (0, 5, 20)
+    if p["target"] == "sphere":
+        O.bodies.append(utils.sphere((2 * r + 5e-4, 1e-3, 0), r, material=mat))
+        O.bodies[1].state.vel = (-v, 0, 0)
+    else:
+        x = r + 5e-4
+        O.bodies.append(utils.facet([(x, -0.02, -0.02), (x, 0.02, -0.02), (x, 0.0, 0.03)], material=mat, fixed=True))
+    O.engines = [ForceResetter(),
+                 InsertionSortCollider([Bo1_Sphere_Aabb(), Bo1_Facet_Aabb()], verletDist=4e-3, targetInterv=-1),
+                 materials.interaction_loop("EdemV1"),
+                 NewtonIntegrator(gravity=(0, 0, 0), damping=0.0)]
+    O.dt = 0.2 * mat.rayleighTime(r)
+
+
+def case_pair(p):
+    """The pair scene run with InteractionLoop and with VerletInteractionLoop, one O.step at a time
+    (per-step counters of the Verlet loop), and with VerletInteractionLoop in one O.run (quiet
+    steps): final bodies and contacts of each, the per-step counters and the collider's runs."""
+    steps = p.get("steps", 300)
+    out = {}
+    with tempfile.TemporaryDirectory() as d:
+        path = os.path.join(d, "pair.yade.gz")
+        build_pair(p)
+        O.save(path)
+        for spec, stepwise in (("plain", True), ("verlet", True), ("verlet", False)):
+            O.load(path)
+            loop = set_up(spec, count_every=0)
+            collider = O.engines[collider_index()]
+            per_step = []
+            if stepwise:
+                for _ in range(steps):
+                    O.step()
+                    if spec == "verlet":
+                        per_step.append(dict(fused=loop.nFused, facets=loop.nFusedFacets, visited=loop.nVisited,
+                                             checked=loop.nChecked, real=sum(1 for i in O.interactions if i.isReal)))
+            else:
+                O.run(steps, True)
+            key = spec + ("" if stepwise else "+quiet")
+            out[key] = dict(bodies=body_state(), contacts=contact_state()[0], collider_runs=collider.numAction,
+                            per_step=per_step, reclassified=getattr(loop, "nReclassified", None),
+                            rebuilds=getattr(loop, "nRebuilds", None), quiet=getattr(loop, "quietSteps", None))
+    return out
+
+
 def case_pairs(p):
     """The drum after a short warm-up: interaction counts by shape pair, and the masks."""
     build_drum(p)
