@@ -39,7 +39,7 @@ from typing import Any
 from . import slurm
 from .processes import campaign_jobs, deferred, folder_lock, stop_jobs, stopped_by_signals
 from .presets import ParameterError, check_range
-from .recorder import atomic_write_bytes, atomic_write_json, provenance, read_rows
+from .recorder import atomic_write_bytes, atomic_write_json, provenance, ran_at, read_rows
 
 REPO = Path(__file__).resolve().parents[2]
 LIST_KEYS = {"cohesion": float, "baffle_ratio": float, "baffle_count": int, "rpm": float}
@@ -281,7 +281,7 @@ def _publish_case(sweep: Sweep, root: Path, dest: Path, c: dict, git_commit: boo
     top = subprocess.run(["git", "-C", str(out), "rev-parse", "--show-toplevel"], capture_output=True, text=True)
     if top.returncode != 0:
         raise ParameterError(f"--git-commit: {dest} is not inside a git repository")
-    commit = json.loads((src / "summary.json").read_text()).get("commit", "unknown")[:7]
+    commit = ", resumed at ".join(c[:7] for c in ran_at(json.loads((src / "summary.json").read_text())))
     git = ["git", "-C", top.stdout.strip()]
     for cmd in ([*git, "add", "--", str(out.resolve())],
                 [*git, "commit", "-q", "-m", f"study: case {c['description']} (run at {commit})", "--", str(out.resolve())]):
@@ -511,13 +511,14 @@ def aggregate(sweep: Sweep, root: Path, results: Path, published: Path | None = 
 
     from . import claims
     from .mixing import mixing_time
-    rows, where = [], {}
+    rows, where, ran = [], {}, set()
     for c in sweep.cases():
         d = finished_case(sweep, root, c, published)
         if d is None:
             continue
         where[c["description"]] = d
         s = json.loads((d / "summary.json").read_text())
+        ran.update(ran_at(s))  # a resumed run: every commit it ran at
         ts = read_rows(d / "timeseries.csv")
         fit = lambda n: (s.get(f"fit_{n}") or {}).get("tau")  # noqa: E731
         t, lacey = [float(r["time"]) for r in ts], [float(r["lacey"]) for r in ts]
@@ -561,7 +562,7 @@ def aggregate(sweep: Sweep, root: Path, results: Path, published: Path | None = 
     est = claims.case_estimates(rows, sweep.max_time, FIXED_TIMES) if single else {}
     verdicts = claims.verdicts(est, list(sweep.cohesion), list(sweep.baffle_ratio)) if single else []
     prov = dict(provenance(sys.argv), campaign=str(root), published=str(published) if published else None, sweep=sweep.__dict__,
-                runs=len(rows), commits=sorted({r["commit"] for r in rows}))
+                runs=len(rows), commits=sorted(ran))
     atomic_write_json(results / "summary.provenance.json", prov)
     finite = lambda x: x if not isinstance(x, float) or math.isfinite(x) else None  # noqa: E731 (JSON has no inf)
     atomic_write_json(results / "claims.json", dict(prov, verdicts=verdicts, estimates={

@@ -254,6 +254,9 @@ def run(args: argparse.Namespace) -> dict:
         rows = [r for r in read_rows(out / "timeseries.csv") if int(r["record"]) < loop["next_record"]]
         # Said even with --quiet (not a progress line): a case's log must show that it resumed.
         print(f"resuming {out} at t = {ds.time():.2f} s (record {loop['next_record']})", flush=True)
+        # Which code ran the rest: params.json (and the summary) list every resumption.
+        meta.setdefault("resumed", []).append(dict(provenance(sys.argv), time=ds.time(), record=loop["next_record"]))
+        atomic_write_json(out / "params.json", meta)
         CsvSeries.rewrite(out / "timeseries.csv", COLUMNS, rows)
     else:
         for stale in out.glob("checkpoint*"):

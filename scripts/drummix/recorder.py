@@ -112,6 +112,16 @@ def provenance(argv: Sequence[str]) -> dict[str, Any]:
                 dirty=bool(git("status", "--porcelain", "--untracked-files=no")))
 
 
+def ran_at(summary: dict[str, Any]) -> list[str]:
+    """The commits a run ran at: the one it started at, then each one it was resumed at (from a
+    checkpoint) that differs from the one before, in order."""
+    out: list[str] = []
+    for c in [summary.get("commit", "unknown"), *(r.get("commit", "unknown") for r in summary.get("resumed", []))]:
+        if not out or out[-1] != c:
+            out.append(c)
+    return out
+
+
 def cpu_model() -> str:
     """The machine's CPU as /proc/cpuinfo names it (benchmarks print it beside their figures)."""
     import platform

@@ -112,12 +112,22 @@ def test_micro_campaign_kill_resume_equals_uninterrupted(tmp_path):
     p.wait()
     interrupted = [d.name for d in (tmp_path / "b" / "cases").iterdir() if not (d / "summary.json").exists()]
     assert interrupted  # the kill really cut a case short
+    checkpointed = [n for n in interrupted if (tmp_path / "b" / "cases" / n / "checkpoint.json").exists()]
     p = campaign("run", str(sweep), "--dir", str(tmp_path / "b"), "--poll", "1")
     out, _ = p.communicate(timeout=900)
     assert p.returncode == 0, out[-3000:]
     # aggregate both and compare
     a, b = aggregated(sweep, tmp_path / "a", tmp_path / "results-a"), aggregated(sweep, tmp_path / "b", tmp_path / "results-b")
     assert len(a) == 2 and a == b
+    # The resumed cases say so, with the commit that ran the rest; the others have no resumption.
+    assert checkpointed
+    for d in (tmp_path / "b" / "cases").iterdir():
+        s = json.loads((d / "summary.json").read_text())
+        if d.name in checkpointed:
+            assert len(s["resumed"]) == 1 and s["resumed"][0]["commit"] == s["commit"], s.get("resumed")
+            assert s["resumed"][0]["time"] > 0 and s["resumed"][0]["record"] > 0
+        else:
+            assert "resumed" not in s
     for f in ("t_mix_vs_baffle_length.png", "mixing_curves.png", "final_snapshots.png"):
         assert (tmp_path / "results-b" / f).stat().st_size > 1000
     # a further run skips the finished cases

@@ -72,3 +72,10 @@ def test_atomic_writes_get_the_mode_of_a_plain_file(tmp_path):
     finally:
         os.umask(old)
     assert stat.S_IMODE((tmp_path / "r.json").stat().st_mode) == 0o644
+
+
+def test_ran_at_lists_the_start_and_each_different_resumption():
+    from drummix.recorder import ran_at
+    assert ran_at({"commit": "a"}) == ["a"]
+    assert ran_at({"commit": "a", "resumed": [{"commit": "a"}, {"commit": "b"}, {"commit": "b"}, {"commit": "a"}]}) == ["a", "b", "a"]
+    assert ran_at({}) == ["unknown"]
