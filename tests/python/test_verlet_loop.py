@@ -424,3 +424,17 @@ def test_a_contact_that_forms_and_ends_between_rebuilds_is_fused_then_checked(ya
         assert s["fused"] == 0 and s["visited"] == 0 and s["checked"] == 1, s
     # Made real, ended (and for the facet the swap of its first visit): each taken again once.
     assert v["reclassified"] == quiet["reclassified"] == (3 if target == "facet" else 2), v["reclassified"]
+
+
+def test_a_detection_factor_above_one_between_rebuilds(yade_case):
+    """With interactionDetectionFactor 1.2 the functor makes the geometry before the spheres
+    touch and the law (no cohesion) ends it again in the same step, step after step, until they
+    touch: each time the entry is taken again (a candidate in reach, made, ended). Bitwise
+    InteractionLoop, stepwise and quiet; far more entries taken again than with factor 1 (2)."""
+    r = yade_case("verlet_cases", "pair", target="sphere", factor=1.2)
+    plain, v, quiet = r["plain"], r["verlet"], r["verlet+quiet"]
+    for run in (v, quiet):
+        assert run["bodies"] == plain["bodies"] and run["contacts"] == plain["contacts"]
+        assert run["rebuilds"] == 1
+    assert v["reclassified"] == quiet["reclassified"] > 4, v["reclassified"]
+    assert any(s["fused"] == 1 for s in v["per_step"])

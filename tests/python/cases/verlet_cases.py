@@ -374,9 +374,14 @@ def build_pair(p):
     else:
         x = r + 5e-4
         O.bodies.append(utils.facet([(x, -0.02, -0.02), (x, 0.02, -0.02), (x, 0.0, 0.03)], material=mat, fixed=True))
+    factor = p.get("factor", 1.0)  # interaction detection factor (> 1: geometry made before the spheres touch)
+    loop = materials.interaction_loop("EdemV1")
+    for f in loop.geomDispatcher.functors:
+        if type(f).__name__ == "Ig2_Sphere_Sphere_ScGeom":
+            f.interactionDetectionFactor = factor
     O.engines = [ForceResetter(),
-                 InsertionSortCollider([Bo1_Sphere_Aabb(), Bo1_Facet_Aabb()], verletDist=4e-3, targetInterv=-1),
-                 materials.interaction_loop("EdemV1"),
+                 InsertionSortCollider([Bo1_Sphere_Aabb(aabbEnlargeFactor=factor), Bo1_Facet_Aabb()], verletDist=4e-3, targetInterv=-1),
+                 loop,
                  NewtonIntegrator(gravity=(0, 0, 0), damping=0.0)]
     O.dt = 0.2 * mat.rayleighTime(r)
 
