@@ -10,6 +10,7 @@ orientation at the window's end) unless --allow-differences.
 
     /usr/bin/python3 bench/ab_builds.py --a ../before --b . --state s1.yade.bz2 [--state ...]
         [--steps 3000] [--warmup 200] [--rounds 6] [--out results/bench/ab-NAME.json]
+    /usr/bin/python3 bench/ab_builds.py --a . --b . --b-set GridCollider.maxSweepFactor=4 --state ... --allow-differences
 
 Run it on an idle machine (no campaign beside it).
 """
@@ -33,9 +34,9 @@ def commit_of(clone: Path) -> str:
     return out.stdout.strip() or "unknown"
 
 
-def window(build: Path, state: Path, steps: int, warmup: int) -> dict:
+def window(build: Path, state: Path, steps: int, warmup: int, settings: list[str] | None = None) -> dict:
     cmd = [str(build / "bin" / "yade"), "-n", "-j", "1", "-x", str(REPO / "bench" / "window.py"), str(state), str(steps),
-           str(warmup)]
+           str(warmup), *(settings or [])]
     out = subprocess.run(cmd, capture_output=True, text=True)
     lines = [ln for ln in out.stdout.splitlines() if ln.startswith("{")]
     if out.returncode != 0 or not lines:
@@ -71,6 +72,10 @@ def main(argv: list[str] | None = None) -> int:
     ap.add_argument("--rounds", type=int, default=6, help="interleaved rounds (default 6)")
     ap.add_argument("--out", type=Path, help="JSON of every window and the summary")
     ap.add_argument("--allow-differences", action="store_true", help="do not fail when the trajectories differ")
+    for side in ("a", "b"):
+        ap.add_argument(f"--{side}-set", action="append", default=[], metavar="CLASS.ATTR=VALUE",
+                        help=f"set an engine attribute in {side.upper()}'s windows after the load (repeatable), e.g. "
+                             "GridCollider.maxSweepFactor=4: two settings of one build (--a and --b the same clone)")
     args = ap.parse_args(argv)
     for name, value, ok in (("--steps", args.steps, args.steps > 0), ("--warmup", args.warmup, args.warmup >= 0),
                             ("--rounds", args.rounds, args.rounds > 0)):
@@ -82,13 +87,18 @@ def main(argv: list[str] | None = None) -> int:
     for s in args.state:
         if not s.is_file():
             ap.error(f"--state {s}: no such file")
+    for opt, settings in (("--a-set", args.a_set), ("--b-set", args.b_set)):
+        for x in settings:
+            name, eq, _ = x.partition("=")
+            if not eq or name.count(".") != 1 or not all(name.split(".")):
+                ap.error(f"{opt} {x!r}: expected CLASS.ATTR=VALUE")
     rows = []
     for k in range(args.rounds):
         for state in args.state:
             # A then B in even rounds, B then A in odd ones: neither always runs first.
-            pair = (("a", args.a), ("b", args.b))
-            for label, build in (pair if k % 2 == 0 else pair[::-1]):
-                r = window(build, state, args.steps, args.warmup)
+            pair = (("a", args.a, args.a_set), ("b", args.b, args.b_set))
+            for label, build, settings in (pair if k % 2 == 0 else pair[::-1]):
+                r = window(build, state, args.steps, args.warmup, settings)
                 r.update(round=k, build=label)
                 rows.append(r)
                 print(f"round {k + 1}/{args.rounds} {state.name} {label}: {r['particle_steps_per_second']:.3g} p-steps/s",
@@ -100,7 +110,7 @@ def main(argv: list[str] | None = None) -> int:
               f"same trajectory: {s['same_trajectory']}")
     if args.out:
         atomic_write_json(args.out, dict(provenance(sys.argv), machine=cpu_model(), a=str(args.a), b=str(args.b),
-                                         a_commit=commit_of(args.a), b_commit=commit_of(args.b),
+                                         a_commit=commit_of(args.a), b_commit=commit_of(args.b), a_set=args.a_set, b_set=args.b_set,
                                          steps=args.steps, warmup=args.warmup, windows=rows, summary=summary))
     if not args.allow_differences and not all(s["same_trajectory"] for s in summary.values()):
         print("the builds' trajectories differ", file=sys.stderr)

@@ -1,5 +1,5 @@
 # One timed window of steps from a saved scene, for bench/ab_builds.py (run by a build's own
-# bin/yade: `bin/yade -n -j 1 -x bench/window.py STATE STEPS WARMUP`). Prints one JSON line:
+# bin/yade: `bin/yade -n -j 1 -x bench/window.py STATE STEPS WARMUP [Class.attr=value ...]`). Prints one JSON line:
 # particle-steps per second over the window, and a digest of every body's position, velocity,
 # spin and orientation at its end (two builds that agree to the last bit print the same digest).
 import hashlib
@@ -11,6 +11,15 @@ from yade import O
 
 state, steps, warmup = sys.argv[1], int(sys.argv[2]), int(sys.argv[3])
 O.load(state)
+# Further arguments Class.attribute=value: set on every engine of that class (e.g. a collider setting).
+for setting in sys.argv[4:]:
+    name, value = setting.split("=", 1)
+    cls, attr = name.split(".", 1)
+    engines = [e for e in O.engines if type(e).__name__ == cls]
+    if not engines or not hasattr(engines[0], attr):
+        raise SystemExit(f"window.py: {setting}: no engine {cls} with an attribute {attr} in the saved scene")
+    for e in engines:
+        setattr(e, attr, type(getattr(e, attr))(eval(value)))
 if warmup > 0:  # (O.run(0) would run without end)
     O.run(warmup, True)  # the lists and caches of the build under test, not the saved ones
 spheres = sum(1 for b in O.bodies if b and type(b.shape).__name__ == "Sphere")

@@ -82,6 +82,13 @@ O.save({str(state)!r})
     assert s["same_trajectory"] and s["rounds"] == 1
     assert {w["particles"] for w in data["windows"]} == {5}
     assert data["a_commit"] == data["b_commit"] != "unknown"
+    # Two settings of one build: gravity changed in B's windows only, so B ends elsewhere; refused
+    # unless allowed; a setting naming no engine of the scene fails the window.
+    base = ["--a", str(REPO), "--b", str(REPO), "--state", str(state), "--steps", "50", "--warmup", "0", "--rounds", "1"]
+    assert ab.main(base + ["--b-set", "NewtonIntegrator.gravity=(0, 0, -1)"]) == 1
+    assert ab.main(base + ["--b-set", "NewtonIntegrator.gravity=(0, 0, -1)", "--allow-differences"]) == 0
+    with pytest.raises(RuntimeError, match="no engine GridCollider"):
+        ab.main(base + ["--b-set", "GridCollider.maxSweepFactor=4"])
 
 
 def test_differing_builds_fail_unless_allowed(monkeypatch, tmp_path):
@@ -91,7 +98,7 @@ def test_differing_builds_fail_unless_allowed(monkeypatch, tmp_path):
     state.write_text("")
     order = []
 
-    def fake(build, st, steps, warmup):
+    def fake(build, st, steps, warmup, settings=None):
         order.append(build)
         return dict(state=str(st), particle_steps_per_second=1.0, digest=str(build))
 
@@ -103,3 +110,11 @@ def test_differing_builds_fail_unless_allowed(monkeypatch, tmp_path):
     assert ab.main(base) == 1
     assert order == [REPO, other, other, REPO]
     assert ab.main(base + ["--allow-differences"]) == 0
+
+
+def test_malformed_settings_are_refused(capsys, tmp_path):
+    state = tmp_path / "s.yade"
+    state.write_text("")
+    with pytest.raises(SystemExit):
+        ab.main(["--a", str(REPO), "--state", str(state), "--b-set", "maxSweepFactor=4"])
+    assert "expected CLASS.ATTR=VALUE" in capsys.readouterr().err
