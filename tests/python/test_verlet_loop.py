@@ -395,14 +395,15 @@ def test_compact_moves_fused_contacts_objects(yade_case, compact):
         assert r["compactions"] == 0 and r["stale"] == 0, r
 
 
-@pytest.mark.parametrize("target", ["sphere", "facet"])
+@pytest.mark.parametrize("target", ["sphere", "facet", "facet_periodic"])
 def test_a_contact_that_forms_and_ends_between_rebuilds_is_fused_then_checked(yade_case, target):
     """One contact forms, lasts and ends while the collider never runs again (one rebuild). The
     step it forms it is visited in full (the functors make it); from the next step on it is in
     the fused pass (nothing visited in full); the step after it ends it is a candidate again,
     checked against the position array (sphere) or by the facet geometry (facet), and never
     visited in full. The facet pair starts with the sphere as id1, so its first visit swaps it
-    and it is then taken as a facet candidate. Trajectories bitwise those of InteractionLoop, also
+    and it is then taken as a facet candidate (facet_periodic: across the periodic cell's face,
+    with a non-zero cellDist that the swap negates). Trajectories bitwise those of InteractionLoop, also
     in one O.run (quiet steps). Fails if the lists keep such entries in full visits until the next
     rebuild (the code before reclassify)."""
     r = yade_case("verlet_cases", "pair", target=target)
@@ -419,11 +420,13 @@ def test_a_contact_that_forms_and_ends_between_rebuilds_is_fused_then_checked(ya
     assert steps[first]["visited"] == 1
     for s in steps[first + 1:last + 2]:  # the contact's steps, and the one in which it ends
         assert s["fused"] == 1 and s["visited"] == 0, s
-        assert s["facets"] == (1 if target == "facet" else 0), s
+        assert s["facets"] == (0 if target == "sphere" else 1), s
     for s in steps[last + 2:]:
         assert s["fused"] == 0 and s["visited"] == 0 and s["checked"] == 1, s
     # Made real, ended (and for the facet the swap of its first visit): each taken again once.
-    assert v["reclassified"] == quiet["reclassified"] == (3 if target == "facet" else 2), v["reclassified"]
+    assert v["reclassified"] == quiet["reclassified"] == (2 if target == "sphere" else 3), v["reclassified"]
+    if target == "facet_periodic":
+        assert v["cell_dists"] == plain["cell_dists"] and any(any(c) for c in v["cell_dists"]), v["cell_dists"]
 
 
 def test_a_detection_factor_above_one_between_rebuilds(yade_case):

@@ -371,6 +371,15 @@ def build_pair(p):
     if p["target"] == "sphere":
         O.bodies.append(utils.sphere((2 * r + 5e-4, 1e-3, 0), r, material=mat))
         O.bodies[1].state.vel = (-v, 0, 0)
+    elif p["target"] == "facet_periodic":
+        # The sphere meets the facet's periodic image across the cell's x = 0 face: the pair has
+        # a non-zero cellDist, which the functor's swap negates.
+        O.periodic = True
+        O.cell.setBox(0.06, 0.06, 0.06)
+        O.bodies[0].state.pos = (0, 0.03, 0.03)
+        O.bodies[0].state.vel = (-v, 0, 0)
+        x = 0.06 - (r + 5e-4)
+        O.bodies.append(utils.facet([(x, 0.02, 0.02), (x, 0.04, 0.02), (x, 0.03, 0.042)], material=mat, fixed=True))
     else:
         x = r + 5e-4
         O.bodies.append(utils.facet([(x, -0.02, -0.02), (x, 0.02, -0.02), (x, 0.0, 0.03)], material=mat, fixed=True))
@@ -412,7 +421,8 @@ def case_pair(p):
             key = spec + ("" if stepwise else "+quiet")
             out[key] = dict(bodies=body_state(), contacts=contact_state()[0], collider_runs=collider.numAction,
                             per_step=per_step, reclassified=getattr(loop, "nReclassified", None),
-                            rebuilds=getattr(loop, "nRebuilds", None), quiet=getattr(loop, "quietSteps", None))
+                            rebuilds=getattr(loop, "nRebuilds", None), quiet=getattr(loop, "quietSteps", None),
+                            cell_dists=[list(i.cellDist) for i in O.interactions.all(False)])
     return out
 
 
