@@ -281,7 +281,7 @@ def _publish_case(sweep: Sweep, root: Path, dest: Path, c: dict, git_commit: boo
     top = subprocess.run(["git", "-C", str(out), "rev-parse", "--show-toplevel"], capture_output=True, text=True)
     if top.returncode != 0:
         raise ParameterError(f"--git-commit: {dest} is not inside a git repository")
-    commit = ", resumed at ".join(c[:7] for c in ran_at(json.loads((src / "summary.json").read_text())))
+    commit = ", resumed at ".join(x[:7] for x in ran_at(json.loads((src / "summary.json").read_text())))
     git = ["git", "-C", top.stdout.strip()]
     for cmd in ([*git, "add", "--", str(out.resolve())],
                 [*git, "commit", "-q", "-m", f"study: case {c['description']} (run at {commit})", "--", str(out.resolve())]):
