@@ -356,6 +356,24 @@ def status_line(sweep: Sweep, root: Path, t_start: float | None, done_at_start: 
     return f"campaign {root}: {done} done, {started} running or interrupted, {left} left of {len(st)}; ETA {eta}"
 
 
+def started_lines(sweep: Sweep, root: Path, published: Path | None = None) -> list[str]:
+    """A line per started, unfinished case: how far its run got (its time series' last row)."""
+    out = []
+    for c in sweep.cases():
+        if finished_case(sweep, root, c, published):
+            continue
+        d = root / "cases" / c["description"]
+        if case_status(d) != "started":
+            continue
+        try:
+            last = read_rows(d / "timeseries.csv")[-1]
+            where = f"t = {float(last['time']):.1f} s of at most {sweep.max_time:g} s, Lacey {float(last['lacey']):.2f}"
+        except (OSError, IndexError, KeyError, ValueError):
+            where = "no record yet"
+        out.append(f"  {c['description']}: {where}")
+    return out
+
+
 def case_walls(folders: list[Path]) -> list[float]:
     """Wall time [s] (build, settle and rotation) of each finished case folder that recorded it."""
     walls = []
@@ -734,6 +752,8 @@ def main(argv: list[str] | None = None) -> int:
             uses_slurm = (args.dir / "slurm" / "submissions.json").exists()
             print(slurm_status_line(sweep, args.dir, args.published) if uses_slurm
                   else status_line(sweep, args.dir, None, 0, args.published))
+            for line in started_lines(sweep, args.dir, args.published):
+                print(line)
             return 0
         if args.cmd == "publish":
             new = publish(sweep, args.dir, args.to, args.git_commit)

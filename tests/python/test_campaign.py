@@ -418,6 +418,14 @@ def test_status_eta_from_the_finished_cases_wall_times(tmp_path):
     # a status query (no driver, so no pace of its own: it once said "0 s" here)
     assert "ETA 72 min (1 cases x 72 min, 1 at a time)" in cp.status_line(s, root, None, 0, None)
     assert cp.eta_text([3600.0, 7200.0], 62, 2) == "46.5 h (62 cases x 90 min, 2 at a time)"
+    # The started case's progress: none recorded yet, then its time series' last row.
+    second = s.cases()[1]
+    e = root / "cases" / second["description"]
+    e.mkdir(parents=True)
+    (e / "params.json").write_text(json.dumps({"parameters": cp.expected_parameters(s, second)}))
+    assert cp.started_lines(s, root) == [f"  {second['description']}: no record yet"]
+    (e / "timeseries.csv").write_text("record,time,lacey\n0,0.0,0.01\n1,0.25,0.123\n")
+    assert cp.started_lines(s, root) == [f"  {second['description']}: t = 0.2 s of at most {s.max_time:g} s, Lacey 0.12"]
     assert cp.eta_text([], 3, 2) == "unknown" and cp.eta_text([10.0], 0, 2) == "0 s"
 
 
