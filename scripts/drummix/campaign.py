@@ -339,20 +339,15 @@ def write_table(sweep: Sweep, cases: list[dict], root: Path) -> Path:
     return path
 
 
-def status_line(sweep: Sweep, root: Path, t_start: float | None, done_at_start: int, published: Path | None = None,
-                jobs: int | None = None) -> str:
-    """One line of progress. ETA: from a driver's own pace (it started at t_start with
-    done_at_start cases done) once it has finished a case, else (or with t_start None: a status
-    query) from the finished cases' recorded wall times, `jobs` (or the started cases) at a time."""
+def status_line(sweep: Sweep, root: Path, published: Path | None = None, jobs: int | None = None) -> str:
+    """One line of progress. ETA: the finished cases' recorded wall times (each a whole run's,
+    across its resumptions), `jobs` (or the started cases) at a time. Not the driver's own pace:
+    a driver that resumes cases near their end would extrapolate from minutes to hours."""
     where = {c["description"]: finished_case(sweep, root, c, published) for c in sweep.cases()}
     st = ["done" if where[c["description"]] else case_status(root / "cases" / c["description"]) for c in sweep.cases()]
     done, started = st.count("done"), st.count("started")
     left = len(st) - done - started
-    new = done - done_at_start
-    if t_start is not None and new > 0:
-        eta = duration_text((time.time() - t_start) / new * (len(st) - done))
-    else:
-        eta = eta_text(case_walls([d for d in where.values() if d]), len(st) - done, jobs or max(1, started))
+    eta = eta_text(case_walls([d for d in where.values() if d]), len(st) - done, jobs or max(1, started))
     return f"campaign {root}: {done} done, {started} running or interrupted, {left} left of {len(st)}; ETA {eta}"
 
 
@@ -421,8 +416,7 @@ def run(sweep: Sweep, root: Path, jobs: int, poll: float = 30.0, job_threads: in
     todo = [c for c in sweep.cases() if finished_case(sweep, root, c, published) is None]
     for c in todo:  # a started run with other options is refused before anything runs
         case_status(root / "cases" / c["description"], expected_parameters(sweep, c))
-    done0 = len(sweep.cases()) - len(todo)
-    print(status_line(sweep, root, time.time(), done0, published, jobs), flush=True)
+    print(status_line(sweep, root, published, jobs), flush=True)
     if published is not None:  # (a case that cannot be published now does not keep the others from running)
         publish(sweep, root, published, git_commit, keep_going=True)
     if not todo:
@@ -431,7 +425,6 @@ def run(sweep: Sweep, root: Path, jobs: int, poll: float = 30.0, job_threads: in
     cmd = [str(REPO / "bin" / "yade-batch"), "-j", str(jobs), "--job-threads", str(job_threads), "--disable-pynotify",
            "--log", str(root / "logs" / "@.log"), str(table), str(REPO / "scripts" / "run_drum.py")]
     (root / "logs").mkdir(exist_ok=True)
-    t0 = time.time()
     with open(root / "logs" / "yade-batch.out", "ab") as log, folder_lock(root), stopped_by_signals() as signals:
         proc = subprocess.Popen(cmd, stdout=log, stderr=subprocess.STDOUT, cwd=root, stdin=subprocess.DEVNULL)
         try:
@@ -440,7 +433,7 @@ def run(sweep: Sweep, root: Path, jobs: int, poll: float = 30.0, job_threads: in
                 if published is not None:
                     for d in publish(sweep, root, published, git_commit, keep_going=True):
                         print(f"published {d} to {published}", flush=True)
-                print(status_line(sweep, root, t0, done0, published, jobs), flush=True)
+                print(status_line(sweep, root, published, jobs), flush=True)
         finally:
             signals.hold()
             if proc.poll() is None or campaign_jobs(root):  # this driver failed or was stopped: its jobs too
@@ -448,7 +441,7 @@ def run(sweep: Sweep, root: Path, jobs: int, poll: float = 30.0, job_threads: in
     if published is not None:
         for d in publish(sweep, root, published, git_commit, keep_going=True):
             print(f"published {d} to {published}", flush=True)
-    print(status_line(sweep, root, t0, done0, published, jobs), flush=True)
+    print(status_line(sweep, root, published, jobs), flush=True)
     failed = [c["description"] for c in todo if finished_case(sweep, root, c, published) is None]
     if failed:
         print(f"not finished: {', '.join(failed)} (logs in {root / 'logs'}; run again to resume)", file=sys.stderr)
@@ -751,7 +744,7 @@ def main(argv: list[str] | None = None) -> int:
         if args.cmd == "status":
             uses_slurm = (args.dir / "slurm" / "submissions.json").exists()
             print(slurm_status_line(sweep, args.dir, args.published) if uses_slurm
-                  else status_line(sweep, args.dir, None, 0, args.published))
+                  else status_line(sweep, args.dir, args.published))
             for line in started_lines(sweep, args.dir, args.published):
                 print(line)
             return 0

@@ -353,7 +353,7 @@ def test_publish_commits_each_case_and_a_fresh_folder_skips_published_cases(tmp_
     fresh = tmp_path / "fresh"
     for c in s.cases():
         assert cp.finished_case(s, fresh, c, repo / "results" / "study") is not None
-    assert "2 done" in cp.status_line(s, fresh, 0.0, 0, repo / "results" / "study")
+    assert "2 done" in cp.status_line(s, fresh, repo / "results" / "study")
     rows = cp.aggregate(s, fresh, tmp_path / "res", repo / "results" / "study")
     assert len(rows) == 2 and (tmp_path / "res" / "claims.md").exists()
     assert all(r["t_half_lacey"] == 0.3 for r in rows)  # the first record at M >= 0.5 that stays there
@@ -400,8 +400,9 @@ def test_publish_waits_for_a_held_index_lock_and_a_running_campaign_survives_a_f
 
 
 def test_status_eta_from_the_finished_cases_wall_times(tmp_path):
-    """Before a driver has finished a case of its own, the ETA comes from the finished cases'
-    recorded wall times: remaining cases x their mean, `jobs` at a time (hand-computed here)."""
+    """The ETA comes from the finished cases' recorded wall times: remaining cases x their mean,
+    `jobs` at a time (hand-computed here), never from a driver's own pace (a driver that resumed a
+    case near its end once said 5.4 h for a 26 h sweep)."""
     from drummix import campaign as cp
     sweep = tmp_path / "micro.toml"
     sweep.write_text(MICRO)
@@ -413,10 +414,10 @@ def test_status_eta_from_the_finished_cases_wall_times(tmp_path):
     (d / "params.json").write_text(json.dumps({"parameters": cp.expected_parameters(s, first)}))
     (d / "summary.json").write_text(json.dumps(dict(wall_time_rotation=4300.0, wall_time_build_and_settle=20.0)))
     assert len(s.cases()) == 2
-    line = cp.status_line(s, root, 0.0, 1, None, jobs=1)
+    line = cp.status_line(s, root, None, jobs=1)
     assert "1 done" in line and "ETA 72 min (1 cases x 72 min, 1 at a time)" in line, line
-    # a status query (no driver, so no pace of its own: it once said "0 s" here)
-    assert "ETA 72 min (1 cases x 72 min, 1 at a time)" in cp.status_line(s, root, None, 0, None)
+    # a status query, with no jobs given: the started cases (none: one at a time)
+    assert "ETA 72 min (1 cases x 72 min, 1 at a time)" in cp.status_line(s, root)
     assert cp.eta_text([3600.0, 7200.0], 62, 2) == "46.5 h (62 cases x 90 min, 2 at a time)"
     # The started case's progress: none recorded yet, then its time series' last row.
     second = s.cases()[1]
