@@ -2,6 +2,7 @@
 # bin/yade: `bin/yade -n -j 1 -x bench/window.py STATE STEPS WARMUP [Class.attr=value ...]`). Prints one JSON line:
 # particle-steps per second over the window, and a digest of every body's position, velocity,
 # spin and orientation at its end (two builds that agree to the last bit print the same digest).
+import ast
 import hashlib
 import json
 import sys
@@ -19,7 +20,7 @@ for setting in sys.argv[4:]:
     if not engines or not hasattr(engines[0], attr):
         raise SystemExit(f"window.py: {setting}: no engine {cls} with an attribute {attr} in the saved scene")
     for e in engines:
-        setattr(e, attr, type(getattr(e, attr))(eval(value)))
+        setattr(e, attr, type(getattr(e, attr))(ast.literal_eval(value)))
 if warmup > 0:  # (O.run(0) would run without end)
     O.run(warmup, True)  # the lists and caches of the build under test, not the saved ones
 spheres = sum(1 for b in O.bodies if b and type(b.shape).__name__ == "Sphere")

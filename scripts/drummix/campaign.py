@@ -343,29 +343,37 @@ def status_line(sweep: Sweep, root: Path, published: Path | None = None, jobs: i
     """One line of progress. ETA: the finished cases' recorded wall times (each a whole run's,
     across its resumptions), `jobs` (or the started cases) at a time. Not the driver's own pace:
     a driver that resumes cases near their end would extrapolate from minutes to hours."""
-    where = {c["description"]: finished_case(sweep, root, c, published) for c in sweep.cases()}
-    st = ["done" if where[c["description"]] else case_status(root / "cases" / c["description"]) for c in sweep.cases()]
+    where = case_states(sweep, root, published)
+    st = [v if isinstance(v, str) else "done" for v in where.values()]
     done, started = st.count("done"), st.count("started")
     left = len(st) - done - started
-    eta = eta_text(case_walls([d for d in where.values() if d]), len(st) - done, jobs or max(1, started))
+    eta = eta_text(case_walls([d for d in where.values() if isinstance(d, Path)]), len(st) - done, jobs or max(1, started))
     return f"campaign {root}: {done} done, {started} running or interrupted, {left} left of {len(st)}; ETA {eta}"
+
+
+def case_states(sweep: Sweep, root: Path, published: Path | None = None) -> dict[str, Path | str]:
+    """Per case (by description, in sweep order): the folder of its finished run, else
+    "started" or "left"."""
+    out: dict[str, Path | str] = {}
+    for c in sweep.cases():
+        d = finished_case(sweep, root, c, published)
+        out[c["description"]] = d if d is not None else case_status(root / "cases" / c["description"])
+    return out
 
 
 def started_lines(sweep: Sweep, root: Path, published: Path | None = None) -> list[str]:
     """A line per started, unfinished case: how far its run got (its time series' last row)."""
     out = []
-    for c in sweep.cases():
-        if finished_case(sweep, root, c, published):
+    for name, state in case_states(sweep, root, published).items():
+        if state != "started":
             continue
-        d = root / "cases" / c["description"]
-        if case_status(d) != "started":
-            continue
+        d = root / "cases" / name
         try:
             last = read_rows(d / "timeseries.csv")[-1]
             where = f"t = {float(last['time']):.1f} s of at most {sweep.max_time:g} s, Lacey {float(last['lacey']):.2f}"
         except (OSError, IndexError, KeyError, ValueError):
             where = "no record yet"
-        out.append(f"  {c['description']}: {where}")
+        out.append(f"  {name}: {where}")
     return out
 
 
