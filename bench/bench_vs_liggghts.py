@@ -51,13 +51,13 @@ def ensure_liggghts() -> None:
                    env=dict(os.environ, DEBIAN_FRONTEND="noninteractive"))
 
 
-def run_ours(work: Path, threads: int, duration: float, collider_options: list[str] | None = None) -> dict:
+def run_ours(work: Path, threads: int, duration: float, collider_options: dict | None = None) -> dict:
     out = work / "ours"
     shutil.rmtree(out, ignore_errors=True)
     cmd = [str(REPO / "bin" / "drummix"), "run", "--out", str(out), "--duration", str(duration), "--mesh", str(MESH),
            "--rolling-model", "relative", "--no-resume", "--quiet", "--vtk-interval", "0"]
-    for o in collider_options or []:
-        cmd += ["--collider-option", o]
+    for name, value in sorted((collider_options or {}).items()):
+        cmd += ["--collider-option", f"{name}={value}"]
     print("+", " ".join(cmd), f"(DRUMMIX_THREADS={threads})", flush=True)
     t0 = time.time()
     subprocess.run(cmd, check=True, env=dict(os.environ, DRUMMIX_THREADS=str(threads), OMP_NUM_THREADS=str(threads)),
@@ -65,7 +65,7 @@ def run_ours(work: Path, threads: int, duration: float, collider_options: list[s
     wall = time.time() - t0
     s = json.loads((out / "summary.json").read_text())
     steps = int(round(duration / s["dt"]))
-    return dict(code="drummix", threads=threads, particles=s["particles"], steps=steps, dt=s["dt"],
+    return dict(code="drummix", collider_options=dict(collider_options or {}), threads=threads, particles=s["particles"], steps=steps, dt=s["dt"],
                 rotation_seconds=s["wall_time_rotation"], process_seconds=wall,
                 psps=s["particles"] * steps / s["wall_time_rotation"], bed=str(out / "states" / "state_00000.npz"))
 
@@ -86,16 +86,26 @@ def run_liggghts(work: Path, procs: int, duration: float, dt: float, bed: Path, 
                 rotation_seconds=t.loop_seconds, process_seconds=t.wall_seconds, psps=t.particle_steps_per_second)
 
 
-def summarise(rows: list[dict]) -> dict:
+def summarise(rows: list[dict], options: dict | None = None) -> dict:
+    """Best and median of each code, and ours over LIGGGHTS within each round, for our runs with
+    the collider setting `options` (all our rows when None)."""
+    mine = [r for r in rows if r["code"] == "drummix" and (options is None or r.get("collider_options", {}) == options)]
+    theirs = {r["round"]: r["psps"] for r in rows if r["code"] == "liggghts"}
     out = {}
-    for code in ("drummix", "liggghts"):
-        v = [r["psps"] for r in rows if r["code"] == code]
+    for code, v in (("drummix", [r["psps"] for r in mine]), ("liggghts", list(theirs.values()))):
         out[code] = dict(best=max(v), median=statistics.median(v), rounds=len(v))
-    ours = [r["psps"] for r in rows if r["code"] == "drummix"]
-    theirs = [r["psps"] for r in rows if r["code"] == "liggghts"]
-    ratios = [a / b for a, b in zip(ours, theirs)]
-    out["ratio"] = dict(median=statistics.median(ratios), best_over_best=max(ours) / max(theirs), per_round=ratios)
+    ratios = [r["psps"] / theirs[r["round"]] for r in mine]
+    out["ratio"] = dict(median=statistics.median(ratios), best_over_best=out["drummix"]["best"] / out["liggghts"]["best"],
+                        per_round=ratios)
     return out
+
+
+def against_default(rows: list[dict], options: dict) -> dict:
+    """Our runs with `options` over our runs with the default collider in the same round."""
+    ours = lambda o: {r["round"]: r["psps"] for r in rows if r["code"] == "drummix" and r.get("collider_options", {}) == o}  # noqa: E731
+    a, b = ours({}), ours(options)
+    per_round = [b[k] / a[k] for k in sorted(a) if k in b]
+    return dict(median=statistics.median(per_round), min=min(per_round), max=max(per_round), per_round=per_round)
 
 
 def options_text(options: dict) -> str:
@@ -107,14 +117,18 @@ def result_name(threads: int, options: dict) -> str:
     return f"liggghts-{threads}" + "".join(f"-{k}{v:g}" for k, v in sorted(options.items())) + ".json"
 
 
+def against_text(a: dict | None) -> str:
+    return f"{a['median']:.2f} ({a['min']:.2f}–{a['max']:.2f})" if a else "–"
+
+
 def render(results: list[dict]) -> str:
-    lines = [BEGIN, "", "| threads / ranks | drummix collider | drummix best (median) [p-steps/s] | LIGGGHTS best (median) | ratio median (best/best) | rounds | rotation | commit |",
-             "|---|---|---|---|---|---|---|---|"]
+    lines = [BEGIN, "", "| threads / ranks | drummix collider | drummix best (median) [p-steps/s] | LIGGGHTS best (median) | ratio median (best/best) | against the default in the same rounds, median (range) | rounds | rotation | commit |",
+             "|---|---|---|---|---|---|---|---|---|"]
     for r in results:
         s = r["summary"]
         lines.append(f"| {r['threads']} | {options_text(r.get('collider_options', {}))} | {s['drummix']['best']:.3g} ({s['drummix']['median']:.3g}) | "
                      f"{s['liggghts']['best']:.3g} ({s['liggghts']['median']:.3g}) | {s['ratio']['median']:.2f} "
-                     f"({s['ratio']['best_over_best']:.2f}) | {s['drummix']['rounds']} | {r['duration']} s | "
+                     f"({s['ratio']['best_over_best']:.2f}) | {against_text(r.get('against_default'))} | {s['drummix']['rounds']} | {r['duration']} s | "
                      f"{r['provenance']['commit'][:7]}{' (dirty)' if r['provenance'].get('dirty') else ''} |")
     commands = sorted({r["provenance"]["command"] for r in results})
     lines += ["", "Command: " + "; ".join(f"`{c}`" for c in commands) + f". Machine: {results[0]['cpu']}. "
@@ -132,6 +146,9 @@ def main(argv: list[str] | None = None) -> int:
                     help="folder for the runs' files (outside the repository)")
     ap.add_argument("--collider-option", action="append", default=None, metavar="NAME=VALUE",
                     help="passed to our runs (bin/drummix run --collider-option); verletDist also sets LIGGGHTS' skin (2x)")
+    ap.add_argument("--also-default", action="store_true",
+                    help="with --collider-option: every round also runs ours with the default collider, so the setting "
+                         "is compared with the default in the same rounds")
     ap.add_argument("--no-render", action="store_true", help="do not rewrite results/benchmarks.md")
     a = ap.parse_args(argv)
     if not (a.duration > 0) or a.duration == float("inf"):
@@ -149,23 +166,29 @@ def main(argv: list[str] | None = None) -> int:
         chosen = collider_options(a.collider_option)
     except ValueError as e:
         ap.error(str(e))
+    if a.also_default and not chosen:
+        ap.error("--also-default needs a --collider-option to compare with the default")
     ensure_liggghts()
     # Taken now: the commit and state of the tree that is measured, not the one at the end.
     prov = dict(provenance([sys.argv[0], *(argv if argv is not None else sys.argv[1:])]), parameters=vars(a))
     work = Path(a.work)
     work.mkdir(parents=True, exist_ok=True)
     verlet_dist = chosen.get("verletDist", 0.25 * 0.5 * paper_preset().particle_diameter)  # scene.build's verletDist
+    variants = [{}, chosen] if a.also_default else [chosen]
     results = []
     for n in counts:
         rows: list[dict] = []
         bed = None
         for k in range(a.rounds):
-            order = ("ours", "liggghts") if k % 2 == 0 else ("liggghts", "ours")
+            # Alternate the order so that a drift of the VM's speed does not favour one run.
+            order = [("ours", v) for v in variants] + [("liggghts", None)]
+            if k % 2 == 1:
+                order.reverse()
             if bed is None:
-                order = ("ours", "liggghts")  # the first round settles the bed both codes turn
-            for code in order:
+                order.sort(key=lambda c: c[0] != "ours")  # the first round's first run settles the bed both codes turn
+            for code, options in order:
                 if code == "ours":
-                    r = run_ours(work / f"t{n}", n, a.duration, a.collider_option)
+                    r = run_ours(work / f"t{n}", n, a.duration, options)
                     if bed is None:
                         bed = work / f"bed-t{n}.npz"
                         shutil.copy(r["bed"], bed)
@@ -175,11 +198,14 @@ def main(argv: list[str] | None = None) -> int:
                 r["round"] = k
                 rows.append(r)
                 print(json.dumps(r), flush=True)
-        res = dict(threads=n, duration=a.duration, rows=rows, summary=summarise(rows), cpu=cpu_model(),
-                   provenance=prov, collider_options=chosen)
-        atomic_write_json(OUT / result_name(n, chosen), res)
-        results.append(res)
-        print(json.dumps(res["summary"]), flush=True)
+        for options in variants:
+            res = dict(threads=n, duration=a.duration, rows=rows, summary=summarise(rows, options), cpu=cpu_model(),
+                       provenance=prov, collider_options=options)
+            if options and a.also_default:
+                res["against_default"] = against_default(rows, options)
+            atomic_write_json(OUT / result_name(n, options), res)
+            results.append(res)
+            print(json.dumps(dict(collider=options_text(options), **res["summary"])), flush=True)
     if not a.no_render:
         # Every thread count measured so far (each row names its own commit and command).
         key = lambda r: (r["threads"], options_text(r.get("collider_options", {})) != "default", options_text(r.get("collider_options", {})))  # noqa: E731

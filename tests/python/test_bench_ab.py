@@ -118,3 +118,40 @@ def test_malformed_settings_are_refused(capsys, tmp_path):
     with pytest.raises(SystemExit):
         ab.main(["--a", str(REPO), "--state", str(state), "--b-set", "maxSweepFactor=4"])
     assert "expected CLASS.ATTR=VALUE" in capsys.readouterr().err
+
+
+# bench/bench_vs_liggghts.py: a collider setting against the default within the same rounds.
+spec_l = importlib.util.spec_from_file_location("bench_vs_liggghts", REPO / "bench" / "bench_vs_liggghts.py")
+vs = importlib.util.module_from_spec(spec_l)
+spec_l.loader.exec_module(vs)
+
+
+def whole_run_rows():
+    """Two rounds; the VM runs round 1 at half speed. LIGGGHTS 2.0 then 1.0; ours default 1.0 then
+    0.5; ours with maxSweepFactor=3 1.2 then 0.7."""
+    cap = {"maxSweepFactor": 3.0}
+    out = []
+    for k, (lig, default, capped) in enumerate([(2.0, 1.0, 1.2), (1.0, 0.5, 0.7)]):
+        out += [dict(code="liggghts", round=k, psps=lig), dict(code="drummix", round=k, psps=default, collider_options={}),
+                dict(code="drummix", round=k, psps=capped, collider_options=cap)]
+    return out, cap
+
+
+def test_whole_runs_compare_each_setting_within_its_rounds():
+    """Hand calculation: ours / LIGGGHTS per round 0.5, 0.5 (default) and 0.6, 0.7 (capped, median
+    0.65); capped / default per round 1.2 and 1.4 (median 1.3); best over best 1.2 / 2.0 = 0.6."""
+    rows, cap = whole_run_rows()
+    d, c = vs.summarise(rows, {}), vs.summarise(rows, cap)
+    assert d["ratio"]["per_round"] == pytest.approx([0.5, 0.5]) and d["drummix"]["rounds"] == 2
+    assert c["ratio"]["median"] == pytest.approx(0.65) and c["ratio"]["best_over_best"] == pytest.approx(0.6)
+    assert c["liggghts"]["median"] == pytest.approx(1.5)
+    a = vs.against_default(rows, cap)
+    assert a["per_round"] == pytest.approx([1.2, 1.4]) and a["median"] == pytest.approx(1.3)
+    assert a["min"] == pytest.approx(1.2) and a["max"] == pytest.approx(1.4)
+    assert vs.against_text(a) == "1.30 (1.20–1.40)" and vs.against_text(None) == "–"
+
+
+def test_also_default_needs_a_collider_setting(capsys):
+    with pytest.raises(SystemExit):
+        vs.main(["--also-default", "--no-render"])
+    assert "--also-default needs a --collider-option" in capsys.readouterr().err
