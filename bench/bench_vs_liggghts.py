@@ -7,6 +7,11 @@ test. LIGGGHTS is installed from Debian when missing (needs root), without its r
 paraview (which would remove the VTK packages YADE's build needs).
 
     /usr/bin/python3 bench/bench_vs_liggghts.py [--duration 10] [--rounds 5] [--threads 1,2]
+                                                [--length-factors 1,4,16]
+
+--length-factors runs the scaling series too: drums F times as long (the same radius, baffles
+and fill: F x 5500 particles, 3F rings of facets along the axis so that the facets keep their
+size), whose cost per particle-step should not grow with F.
 
 Figures: particle-steps per second over the rotation (each code's own clock around its time loop:
 our run's `wall_time_rotation`, LIGGGHTS' "Loop time"), best and median over rounds, and the
@@ -51,13 +56,41 @@ def ensure_liggghts() -> None:
                    env=dict(os.environ, DEBIAN_FRONTEND="noninteractive"))
 
 
-def run_ours(work: Path, threads: int, duration: float, collider_options: dict | None = None) -> dict:
-    out = work / "ours"
-    shutil.rmtree(out, ignore_errors=True)
-    cmd = [str(REPO / "bin" / "drummix"), "run", "--out", str(out), "--duration", str(duration), "--mesh", str(MESH),
+def scaled_preset(factor: int):
+    """The benchmark's scene, `factor` times as long along the (periodic) axis."""
+    base = paper_preset(4500.0, rolling_model="relative")
+    return base.with_overrides(drum_length=factor * base.drum_length, n_particles=factor * base.n_particles)
+
+
+def mesh_for(factor: int, work: Path) -> Path:
+    """The committed mesh for the paper drum; for a longer drum one made alike (3 rings per 60 mm)."""
+    if factor == 1:
+        return MESH
+    from drummix.geometry import DrumGeometry, drum_mesh, write_stl
+    preset = scaled_preset(factor)
+    path = work / f"drum_R200_L{round(preset.drum_length * 1000)}_nb4_lb0.500.stl"
+    if not path.exists():
+        work.mkdir(parents=True, exist_ok=True)
+        write_stl(drum_mesh(DrumGeometry(radius=preset.drum_radius, length=preset.drum_length, baffle_count=4,
+                                         baffle_ratio=0.5, axial_segments=3 * factor)), path, binary=True)
+    return path
+
+
+def ours_command(out: Path, duration: float, factor: int, mesh: Path, collider_options: dict | None = None) -> list[str]:
+    cmd = [str(REPO / "bin" / "drummix"), "run", "--out", str(out), "--duration", str(duration), "--mesh", str(mesh),
            "--rolling-model", "relative", "--no-resume", "--quiet", "--vtk-interval", "0"]
+    if factor != 1:
+        preset = scaled_preset(factor)
+        cmd += ["--length", repr(preset.drum_length), "--particles", str(preset.n_particles)]
     for name, value in sorted((collider_options or {}).items()):
         cmd += ["--collider-option", f"{name}={value}"]
+    return cmd
+
+
+def run_ours(work: Path, threads: int, duration: float, collider_options: dict | None = None, factor: int = 1) -> dict:
+    out = work / "ours"
+    shutil.rmtree(out, ignore_errors=True)
+    cmd = ours_command(out, duration, factor, mesh_for(factor, work.parent), collider_options)
     print("+", " ".join(cmd), f"(DRUMMIX_THREADS={threads})", flush=True)
     t0 = time.time()
     subprocess.run(cmd, check=True, env=dict(os.environ, DRUMMIX_THREADS=str(threads), OMP_NUM_THREADS=str(threads)),
@@ -70,13 +103,13 @@ def run_ours(work: Path, threads: int, duration: float, collider_options: dict |
                 psps=s["particles"] * steps / s["wall_time_rotation"], bed=str(out / "states" / "state_00000.npz"))
 
 
-def run_liggghts(work: Path, procs: int, duration: float, dt: float, bed: Path, verlet_dist: float) -> dict:
+def run_liggghts(work: Path, procs: int, duration: float, dt: float, bed: Path, verlet_dist: float, factor: int = 1) -> dict:
     d = work / "liggghts"
     shutil.rmtree(d, ignore_errors=True)
     (d / "dumps").mkdir(parents=True)
-    preset = paper_preset(4500.0, rolling_model="relative")
+    preset = scaled_preset(factor)
     n = liggghts.write_data(d / "bed.data", dict(np.load(bed)), preset, margin=0.05)
-    liggghts.write_ascii_stl(MESH, d / "drum.stl")
+    liggghts.write_ascii_stl(mesh_for(factor, work.parent), d / "drum.stl")
     deck = liggghts.Deck(duration=duration, dt=dt, skin=2 * verlet_dist, record_interval=0.1)
     liggghts.check_same_scene(preset, deck)
     (d / "drum.in").write_text(liggghts.input_deck(preset, deck, d / "bed.data", d / "drum.stl", d / "dumps"))
@@ -112,9 +145,10 @@ def options_text(options: dict) -> str:
     return ", ".join(f"{k}={v:g}" for k, v in sorted(options.items())) or "default"
 
 
-def result_name(threads: int, options: dict) -> str:
-    """The JSON of one thread count and collider setting (the default's keeps its old name)."""
-    return f"liggghts-{threads}" + "".join(f"-{k}{v:g}" for k, v in sorted(options.items())) + ".json"
+def result_name(threads: int, options: dict, factor: int = 1) -> str:
+    """The JSON of one thread count, collider setting and drum length (the default's keeps its old name)."""
+    return (f"liggghts-{threads}" + (f"-x{factor}" if factor != 1 else "")
+            + "".join(f"-{k}{v:g}" for k, v in sorted(options.items())) + ".json")
 
 
 def against_text(a: dict | None) -> str:
@@ -124,7 +158,7 @@ def against_text(a: dict | None) -> str:
 def render(results: list[dict]) -> str:
     lines = [BEGIN, "", "| threads / ranks | drummix collider | drummix best (median) [p-steps/s] | LIGGGHTS best (median) | ratio median (best/best) | against the default in the same rounds, median (range) | rounds | rotation | commit |",
              "|---|---|---|---|---|---|---|---|---|"]
-    for r in results:
+    for r in (r for r in results if r.get("length_factor", 1) == 1):
         s = r["summary"]
         lines.append(f"| {r['threads']} | {options_text(r.get('collider_options', {}))} | {s['drummix']['best']:.3g} ({s['drummix']['median']:.3g}) | "
                      f"{s['liggghts']['best']:.3g} ({s['liggghts']['median']:.3g}) | {s['ratio']['median']:.2f} "
@@ -132,9 +166,43 @@ def render(results: list[dict]) -> str:
                      f"{r['provenance']['commit'][:7]}{' (dirty)' if r['provenance'].get('dirty') else ''} |")
     commands = sorted({r["provenance"]["command"] for r in results})
     lines += ["", "Command: " + "; ".join(f"`{c}`" for c in commands) + f". Machine: {results[0]['cpu']}. "
-              "Particle-steps per second over the 10 s of rotation by each code's own clock; ratio: drummix over "
-              "LIGGGHTS in the same round.", "", END]
+              "Particle-steps per second over the rotation by each code's own clock; ratio: drummix over "
+              "LIGGGHTS in the same round."]
+    lines += scaling_table(results) + ["", END]
     return "\n".join(lines)
+
+
+def scaling_rows(results: list[dict]) -> list[dict]:
+    """Per thread count, each drum length's medians and its cost per particle-step relative to the
+    paper drum's in the same benchmark (default collider only)."""
+    out = []
+    runs = [r for r in results if not r.get("collider_options")]
+    for r in sorted(runs, key=lambda r: (r["threads"], r.get("length_factor", 1))):
+        base = next((b for b in runs if b["threads"] == r["threads"] and b.get("length_factor", 1) == 1), None)
+        row = dict(threads=r["threads"], factor=r.get("length_factor", 1), particles=r["rows"][0]["particles"],
+                   commit=r["provenance"]["commit"][:7])
+        for code in ("drummix", "liggghts"):
+            m = r["summary"][code]["median"]
+            row[code] = m
+            # cost per particle-step is 1 / rate: relative cost = base rate / this rate
+            row[code + "_cost"] = base["summary"][code]["median"] / m if base else None
+        out.append(row)
+    return out
+
+
+def scaling_table(results: list[dict]) -> list[str]:
+    rows = [r for r in scaling_rows(results)]
+    if not any(r["factor"] != 1 for r in rows):
+        return []
+    cost = lambda c: "–" if c is None else f"{c:.2f}"  # noqa: E731
+    lines = ["", "Scaling (the drum F times as long, F x 5500 particles; cost per particle-step relative to F = 1, "
+             "flat within ±20 % is the goal):", "",
+             "| threads / ranks | F | particles | drummix median [p-steps/s] | cost | LIGGGHTS median | cost | commit |",
+             "|---|---|---|---|---|---|---|---|"]
+    for r in rows:
+        lines.append(f"| {r['threads']} | {r['factor']} | {r['particles']} | {r['drummix']:.3g} | {cost(r['drummix_cost'])} | "
+                     f"{r['liggghts']:.3g} | {cost(r['liggghts_cost'])} | {r['commit']} |")
+    return lines
 
 
 def main(argv: list[str] | None = None) -> int:
@@ -142,6 +210,8 @@ def main(argv: list[str] | None = None) -> int:
     ap.add_argument("--duration", type=float, default=10.0, help="simulated rotation per run [s] (default 10)")
     ap.add_argument("--rounds", type=int, default=5, help="interleaved rounds per thread count (default 5)")
     ap.add_argument("--threads", default="1,2", help="comma-separated thread / rank counts (default 1,2)")
+    ap.add_argument("--length-factors", default="1",
+                    help="comma-separated drum lengths in paper drums (1: 5500 particles; F: F x 5500) (default 1)")
     ap.add_argument("--work", default=str(Path(os.environ.get("DRUMMIX_CACHE", Path.home() / ".cache" / "drummix")) / "bench-liggghts"),
                     help="folder for the runs' files (outside the repository)")
     ap.add_argument("--collider-option", action="append", default=None, metavar="NAME=VALUE",
@@ -161,6 +231,12 @@ def main(argv: list[str] | None = None) -> int:
         ap.error(f"--threads {a.threads!r} (allowed: comma-separated positive integers)")
     if not counts or min(counts) < 1:
         ap.error(f"--threads {a.threads!r} (allowed: comma-separated positive integers)")
+    try:
+        factors = [int(x) for x in a.length_factors.split(",") if x]
+    except ValueError:
+        ap.error(f"--length-factors {a.length_factors!r} (allowed: comma-separated positive integers)")
+    if not factors or min(factors) < 1:
+        ap.error(f"--length-factors {a.length_factors!r} (allowed: comma-separated positive integers)")
     from drummix.scene import collider_options
     try:
         chosen = collider_options(a.collider_option)
@@ -176,7 +252,7 @@ def main(argv: list[str] | None = None) -> int:
     verlet_dist = chosen.get("verletDist", 0.25 * 0.5 * paper_preset().particle_diameter)  # scene.build's verletDist
     variants = [{}, chosen] if a.also_default else [chosen]
     results = []
-    for n in counts:
+    for n, factor in ((n, f) for n in counts for f in factors):
         rows: list[dict] = []
         bed = None
         for k in range(a.rounds):
@@ -188,27 +264,28 @@ def main(argv: list[str] | None = None) -> int:
                 order.sort(key=lambda c: c[0] != "ours")  # the first round's first run settles the bed both codes turn
             for code, options in order:
                 if code == "ours":
-                    r = run_ours(work / f"t{n}", n, a.duration, options)
+                    r = run_ours(work / f"t{n}", n, a.duration, options, factor)
                     if bed is None:
-                        bed = work / f"bed-t{n}.npz"
+                        bed = work / f"bed-t{n}-x{factor}.npz"
                         shutil.copy(r["bed"], bed)
                         dt = r["dt"]
                 else:
-                    r = run_liggghts(work / f"t{n}", n, a.duration, dt, bed, verlet_dist)
+                    r = run_liggghts(work / f"t{n}", n, a.duration, dt, bed, verlet_dist, factor)
                 r["round"] = k
                 rows.append(r)
                 print(json.dumps(r), flush=True)
         for options in variants:
             res = dict(threads=n, duration=a.duration, rows=rows, summary=summarise(rows, options), cpu=cpu_model(),
-                       provenance=prov, collider_options=options)
+                       provenance=prov, collider_options=options, length_factor=factor)
             if options and a.also_default:
                 res["against_default"] = against_default(rows, options)
-            atomic_write_json(OUT / result_name(n, options), res)
+            atomic_write_json(OUT / result_name(n, options, factor), res)
             results.append(res)
             print(json.dumps(dict(collider=options_text(options), **res["summary"])), flush=True)
     if not a.no_render:
         # Every thread count measured so far (each row names its own commit and command).
-        key = lambda r: (r["threads"], options_text(r.get("collider_options", {})) != "default", options_text(r.get("collider_options", {})))  # noqa: E731
+        key = lambda r: (r["threads"], r.get("length_factor", 1), options_text(r.get("collider_options", {})) != "default",  # noqa: E731
+                         options_text(r.get("collider_options", {})))
         saved = {key(r): r for r in (json.loads(f.read_text()) for f in sorted(OUT.glob("liggghts-*.json")))}
         saved.update({key(r): r for r in results})
         md = REPO / "results" / "benchmarks.md"

@@ -155,3 +155,30 @@ def test_also_default_needs_a_collider_setting(capsys):
     with pytest.raises(SystemExit):
         vs.main(["--also-default", "--no-render"])
     assert "--also-default needs a --collider-option" in capsys.readouterr().err
+
+
+def test_a_longer_drum_keeps_the_paper_drums_fill_and_facet_size(tmp_path):
+    """The scaling series' drum F = 4: 4 x 60 mm long with 4 x 5500 particles, 12 rings of facets
+    (so no facet is longer along the axis than the paper drum's, 20 mm), passed to our run; the
+    paper drum (F = 1) uses the committed mesh and the run's own defaults."""
+    from drummix.geometry import read_stl
+    mesh = vs.mesh_for(4, tmp_path)
+    cmd = vs.ours_command(tmp_path / "o", 1.0, 4, mesh)
+    assert cmd[cmd.index("--length") + 1] == "0.24" and cmd[cmd.index("--particles") + 1] == "22000"
+    assert "--length" not in vs.ours_command(tmp_path / "o", 1.0, 1, vs.mesh_for(1, tmp_path))
+    y = read_stl(mesh).triangles[..., 1]  # (n, 3): each triangle's axial coordinates
+    assert abs(float(y.max()) - 0.24) < 1e-6 and float(y.min()) > -1e-6  # binary STL: float32
+    assert float((y.max(axis=1) - y.min(axis=1)).max()) <= 0.02 + 1e-6
+
+
+def test_scaling_rows_give_the_cost_per_particle_step_relative_to_the_paper_drum():
+    """Hand calculation: at F = 4 ours runs 1.0e6 p-steps/s against 1.25e6 at F = 1, so a
+    particle-step costs 1.25 times as much; LIGGGHTS 2.0e6 against 2.0e6: 1.00."""
+    def res(factor, ours, theirs):
+        rows = [dict(code="drummix", round=0, psps=ours, particles=5500 * factor), dict(code="liggghts", round=0, psps=theirs)]
+        return dict(threads=1, length_factor=factor, rows=rows, summary=vs.summarise(rows, None), provenance=dict(commit="abcdef0123"))
+    rows = vs.scaling_rows([res(4, 1.0e6, 2.0e6), res(1, 1.25e6, 2.0e6)])
+    assert [r["factor"] for r in rows] == [1, 4] and rows[1]["particles"] == 22000
+    assert rows[1]["drummix_cost"] == pytest.approx(1.25) and rows[1]["liggghts_cost"] == pytest.approx(1.0)
+    assert any("| 1 | 4 | 22000 |" in line for line in vs.scaling_table([res(4, 1.0e6, 2.0e6), res(1, 1.25e6, 2.0e6)]))
+    assert vs.scaling_table([res(1, 1.25e6, 2.0e6)]) == []
