@@ -41,14 +41,14 @@ void VerletInteractionLoop::compactFused()
 	size_t fusedCount = 0, outside = 0;
 	if (const auto* current = static_cast<const drummix::Arena*>(arena_.get()))
 		for (const auto& e : entries_) {
-			if (e.kind != Kind::Fused && e.kind != Kind::FusedFacet) continue;
+			if (!isFused(e.kind)) continue;
 			fusedCount++;
 			outside += !current->owns(e.geom) || !current->owns(e.phys);
 		}
 	if (arena_ && outside * 8 <= fusedCount) return;
 	auto arena = std::make_shared<drummix::Arena>();
 	for (auto& e : entries_) {
-		if (e.kind != Kind::Fused && e.kind != Kind::FusedFacet) continue;
+		if (!isFused(e.kind)) continue;
 		const shared_ptr<Interaction>& I = snapshot_[e.at];
 		// ScGeom's copy constructor would bind radius1/radius2 (references) to the original's
 		// members: construct, then assign (its operator= copies every value).
@@ -176,7 +176,7 @@ void VerletInteractionLoop::rebuild(bool skipFar)
 	snapshot_.resize(size);
 	held_.resize(size);
 	gatherRebuildBodies();
-	const auto known = [&](Body::id_t id) { return id >= 0 && static_cast<size_t>(id) < rebuildBodies_.size() ? rebuildBodies_[id] : RebuildBody(); };
+	const auto known = [&](Body::id_t id) { return validId(id, rebuildBodies_.size()) ? rebuildBodies_[id] : RebuildBody(); };
 	for (size_t i = 0; i < size; i++) {
 		const shared_ptr<Interaction>& I = (*scene->interactions)[i];
 		// Each interaction object is a cache miss of its own: ask for one well ahead (every line
@@ -202,7 +202,7 @@ void VerletInteractionLoop::rebuild(bool skipFar)
 			nSkipped++;
 			continue;
 		}
-		if (e.kind == Kind::Fused || e.kind == Kind::FusedFacet) {
+		if (isFused(e.kind)) {
 			if (sameAsLast && i < lastHeld.size() && lastHeld[i].first.get() == e.geom && lastHeld[i].second.get() == e.phys)
 				held_[i] = std::move(lastHeld[i]);
 			else
@@ -277,7 +277,8 @@ bool VerletInteractionLoop::classify(Entry& e, Interaction& I, const RebuildBody
 // would take them now, in list order; a new fused contact's objects are held from here on.
 void VerletInteractionLoop::reclassify()
 {
-	std::vector<long> all;
+	std::vector<long>& all = changedAll_;
+	all.clear();
 	for (auto& list : changed_) {
 		all.insert(all.end(), list.begin(), list.end());
 		list.clear();
@@ -286,9 +287,8 @@ void VerletInteractionLoop::reclassify()
 	std::sort(all.begin(), all.end());
 	fusedLaws_.clear(); // the law functors may have changed since the rebuild (a freed one's address reused)
 	const auto& bodies = *scene->bodies;
-	const auto  known  = [&](Body::id_t id) {
-		return id >= 0 && static_cast<size_t>(id) < bodies.size() ? rebuildBody(bodies[id]) : RebuildBody();
-	};
+	// Read from the bodies now (not the rebuild's gathered copy): Python may have changed them since.
+	const auto known = [&](Body::id_t id) { return validId(id, bodies.size()) ? rebuildBody(bodies[id]) : RebuildBody(); };
 	const Matrix3r cellHsize = scene->isPeriodic ? scene->cell->hSize : Matrix3r::Zero();
 	for (const long i : all) {
 		Interaction& I = *snapshot_[entries_[i].at];
@@ -299,7 +299,7 @@ void VerletInteractionLoop::reclassify()
 		e.id2 = I.getId2();
 		e.shift = shiftIndex(I.cellDist, cellHsize);
 		classify(e, I, known(e.id1), known(e.id2), /*skipFar*/ false);
-		if (e.kind == Kind::Fused || e.kind == Kind::FusedFacet) held_[e.at] = { I.geom, I.phys };
+		if (isFused(e.kind)) held_[e.at] = { I.geom, I.phys };
 		entries_[i] = e;
 		nReclassified++;
 	}

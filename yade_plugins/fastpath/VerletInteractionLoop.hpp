@@ -42,6 +42,7 @@ private:
 		bool                 readsI = false;   // Fused, Facet: the interaction is read (prefetch hint, never written in the loop)
 	};
 	static_assert(sizeof(Entry) <= 56, "the loop streams through every entry each step: keep them small");
+	static bool isFused(Kind k) { return k == Kind::Fused || k == Kind::FusedFacet; }
 	struct Shift {
 		Vector3i cellDist;
 		Vector3r shift2;   // position of body 2's image relative to body 2
@@ -67,6 +68,7 @@ private:
 	};
 	std::vector<RebuildBody> rebuildBodies_;
 	static RebuildBody       rebuildBody(const shared_ptr<Body>& b);
+	static bool              validId(Body::id_t id, size_t count) { return id >= 0 && static_cast<size_t>(id) < count; }
 	void                     gatherRebuildBodies();
 	bool classify(Entry& e, Interaction& I, const RebuildBody& b1, const RebuildBody& b2, bool skipFar);
 	// Per thread, the entries whose contact began or ended in the step (visited in full, or a
@@ -74,6 +76,7 @@ private:
 	// they are classified again as a rebuild would then, so they are fused or candidates instead
 	// of visited in full until the next rebuild (bit-identical either way).
 	std::vector<std::vector<long>> changed_;
+	std::vector<long>              changedAll_; // their merged list (a member: no allocation per step)
 	void                           reclassify();
 	void compactFused(); // see the compact attribute
 	std::shared_ptr<void> arena_; // the block of the last compaction (an Arena, in the .cpp)
