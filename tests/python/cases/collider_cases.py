@@ -154,6 +154,70 @@ def case_sweep_cap(p):
     return out
 
 
+def case_incremental(p):
+    """From one saved flowing state, p["steps"] steps stepwise with the scene's GridCollider, full
+    runs only and then incremental (fullRunInterval p["interval"]): after each run its invariant
+    (checkPairs), the bodies it re-bounded; bodies and real contacts at the end. p["kick"] spheres
+    are thrown at 2 m/s at the start (as particles off a baffle: they trigger the runs while the
+    rest of the bed has moved little). Then, incremental, the runs that must be full (container
+    cleared, doSort, a body added) and a bad movedFraction."""
+    out = {}
+    with tempfile.TemporaryDirectory() as d:
+        path = saved(p, d)
+        for inc in (False, True):
+            O.load(path)
+            spheres = [b for b in O.bodies if b and type(b.shape).__name__ == "Sphere"]
+            for b in spheres[:: max(1, len(spheres) // max(1, p["kick"]))][: p["kick"]]:
+                b.state.vel = b.state.vel + (0.0, 0.0, 2.0)
+            c = collider() if type(collider()).__name__ == "GridCollider" else scene.swap_collider("grid")  # the box has InsertionSortCollider
+            c.incremental = inc
+            c.fullRunInterval = p["interval"]
+            runs0, part0 = c.numAction, c.numPartial
+            checks, moved, partial, beyond = [], [], [], []
+            for _ in range(p["steps"]):
+                n, k = c.numAction, c.numPartial
+                # The bodies beyond movedFraction of their sweep as the collider will see them
+                # (it runs before the integrator moves anything)
+                far = sum(1 for b in O.bodies if b and b.bound and not (
+                    max(abs(x) for x in b.state.pos - b.bound.refPos) <= c.movedFraction * b.bound.sweepLength)) if inc else 0
+                O.step()
+                if c.numAction != n:
+                    checks.append(list(c.checkPairs()))
+                    moved.append(c.nMoved)
+                    partial.append(c.numPartial != k)
+                    beyond.append(far)
+            out[str(inc)] = dict(runs=c.numAction - runs0, partial=partial, checks=checks, moved=moved, beyond=beyond,
+                                 bounded=sum(1 for b in O.bodies if b and b.bound), bodies=verlet_cases.body_state(),
+                                 pairs=sorted((i.id1, i.id2) for i in O.interactions if i.isReal))
+        forced = {}
+        for what in ("clear", "doSort", "append"):
+            for _ in range(2000):  # a partial run first, so that a full one afterwards is the forced one
+                k = c.numPartial
+                O.step()
+                if c.numPartial != k:
+                    break
+            n, k = c.numAction, c.numPartial
+            if what == "clear":
+                O.interactions.clear()
+            elif what == "doSort":
+                c.doSort = True
+            else:
+                O.bodies.append(utils.sphere(O.bodies[len(O.bodies) - 1].state.pos + (0.0, 0.0, 0.02), 1e-3))
+            O.step()
+            forced[what] = dict(ran=c.numAction - n, partial=c.numPartial - k, moved=c.nMoved,
+                                bounded=sum(1 for b in O.bodies if b and b.bound), check=list(c.checkPairs()))
+        out["forced"] = forced
+        c.movedFraction = 0
+        c.doSort = True  # a run at the next step
+        try:
+            for _ in range(50):
+                O.step()
+            out["error"] = None
+        except Exception as e:  # noqa: BLE001 (the message is what is tested)
+            out["error"] = str(e)
+    return out
+
+
 def case_sheared(p):
     """A tiny periodic drum whose cell is then sheared: the first run's error."""
     verlet_cases.build_drum(dict(p, periodic=True))
