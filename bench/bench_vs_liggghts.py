@@ -99,7 +99,7 @@ def run_ours(work: Path, threads: int, duration: float, collider_options: dict |
     s = json.loads((out / "summary.json").read_text())
     steps = int(round(duration / s["dt"]))
     return dict(code="drummix", collider_options=dict(collider_options or {}), threads=threads, particles=s["particles"], steps=steps, dt=s["dt"],
-                rotation_seconds=s["wall_time_rotation"], process_seconds=wall,
+                rotation_seconds=s["wall_time_rotation"], stepping_seconds=s.get("wall_time_stepping"), process_seconds=wall,
                 psps=s["particles"] * steps / s["wall_time_rotation"], bed=str(out / "states" / "state_00000.npz"))
 
 

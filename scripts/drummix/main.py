@@ -288,9 +288,14 @@ def run(args: argparse.Namespace) -> dict:
     if not args.no_states:
         (out / "states").mkdir(exist_ok=True)
     wall0, iter0 = time.time() - loop["wall"], O.iter - loop["steps"]
+    # Wall time inside O.run; unknown (None) after resuming from a checkpoint that did not count it.
+    stepping = loop.get("stepping", 0.0 if loop["next_record"] == 0 else None)
     for rec in range(loop["next_record"], n_records + 1):
         if rec > 0:
+            t_run = time.time()
             O.run(steps_per_record, True)
+            if stepping is not None:
+                stepping += time.time() - t_run
         t = ds.time()
         s = ds.state()
         esc = ds.escaped()
@@ -317,7 +322,7 @@ def run(args: argparse.Namespace) -> dict:
                 log(f"mixed: Lacey >= {args.threshold} since t = {loop['mixed_since']:.2f} s; stopping at {t:.2f} s")
                 break
         if args.checkpoint_interval > 0 and t >= loop["next_checkpoint"] - 1e-9 and rec < n_records:
-            loop.update(next_record=rec + 1, wall=time.time() - wall0, steps=O.iter - iter0,
+            loop.update(next_record=rec + 1, wall=time.time() - wall0, steps=O.iter - iter0, stepping=stepping,
                         next_checkpoint=loop["next_checkpoint"] + args.checkpoint_interval)
             save_checkpoint(out, ds, loop)
             # Continue from the file just written, exactly as a resumed run would: this makes a
@@ -326,7 +331,8 @@ def run(args: argparse.Namespace) -> dict:
             O.load(str(out / json.loads((out / CHECKPOINT_META).read_text())["file"]))
             ds.engine = next(e for e in O.engines if e.__class__.__name__ == "DrumRotationEngine")
     wall = time.time() - wall0
-    summary = finish(out, args, meta, wall, (O.iter - iter0) * len(ds.particle_ids) / wall, loop["build_wall"], ds)
+    summary = finish(out, args, meta, wall, (O.iter - iter0) * len(ds.particle_ids) / wall, loop["build_wall"], ds,
+                     stepping=stepping)
     for f in out.glob("checkpoint*"):
         f.unlink()
     return summary
@@ -341,10 +347,14 @@ def section_picture(path: Path, ds, s: dict, t: float, args) -> None:
                    title=f"t = {t:.1f} s, k = {args.cohesion:g} J/m$^3$, $L_b/R$ = {args.baffle_ratio:g}")
 
 
-def finish(out: Path, args, meta: dict, wall: float, rate: float, build_wall: float, ds) -> dict:
+def finish(out: Path, args, meta: dict, wall: float, rate: float, build_wall: float, ds, stepping: float | None) -> dict:
     from .postprocess import summarise, write_figures
     rows = read_rows(out / "timeseries.csv")
-    summary = dict(meta, wall_time_rotation=wall, wall_time_build_and_settle=build_wall, particle_steps_per_second=rate,
+    # Of the rotation's wall time: in the time steps, and in the recording between them (indices,
+    # states, pictures, checkpoints), so that a user sees what the Python side costs.
+    summary = dict(meta, wall_time_rotation=wall, wall_time_stepping=stepping,
+                   wall_time_recording=None if stepping is None else wall - stepping,
+                   wall_time_build_and_settle=build_wall, particle_steps_per_second=rate,
                    **summarise(rows, args.threshold, ds.preset.rpm / 60.0))
     s = ds.state()
     write_figures(out, rows, summary, args.threshold, ds.preset.rpm / 60.0, s, ds.radius, args.diameter)

@@ -126,6 +126,8 @@ def test_micro_campaign_kill_resume_equals_uninterrupted(tmp_path):
         if d.name in checkpointed:
             assert len(s["resumed"]) == 1 and s["resumed"][0]["commit"] == s["commit"], s.get("resumed")
             assert s["resumed"][0]["time"] > 0 and s["resumed"][0]["record"] > 0
+            # the checkpoint carried the time spent in steps: counted across the resumption
+            assert 0 < s["wall_time_stepping"] <= s["wall_time_rotation"], s["wall_time_stepping"]
         else:
             assert "resumed" not in s
     for f in ("t_mix_vs_baffle_length.png", "mixing_curves.png", "final_snapshots.png"):

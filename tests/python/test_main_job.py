@@ -96,6 +96,9 @@ def test_main_job_writes_every_output(tmp_path):
                 assert grid.GetPointData().GetArray("radii") is not None
     summary = json.loads((out / "summary.json").read_text())
     assert "t_mix_lacey" in summary and summary["particle_steps_per_second"] > 0
+    # The rotation's wall time split into the steps and the recording between them (exactly, by construction).
+    assert 0 < summary["wall_time_stepping"] < summary["wall_time_rotation"] and summary["wall_time_recording"] > 0
+    assert summary["wall_time_stepping"] + summary["wall_time_recording"] == pytest.approx(summary["wall_time_rotation"], rel=1e-12)
     assert not list(out.rglob("*.tmp"))  # nothing half-written
     # post-processing from the saved states reproduces the in-run indices exactly
     from drummix.postprocess import main as post
@@ -129,10 +132,12 @@ def test_collider_options_reach_the_collider(tmp_path):
     collider's settings (here two changed from the scene's defaults)."""
     out = tmp_path / "run"
     p = run_yade_script(SCRIPT, *TINY, "--duration", "0.1", "--record-interval", "0.1", "--out", str(out),
-                        "--collider-option", "maxSweepFactor=2.5", "--collider-option", "targetInterv=40")
+                        "--collider-option", "maxSweepFactor=2.5", "--collider-option", "targetInterv=40",
+                        "--collider-option", "incremental=1")
     assert p.returncode == 0, p.stderr[-3000:]
     c = json.loads((out / "params.json").read_text())["collider"]
     assert c["class"] == "GridCollider" and c["maxSweepFactor"] == 2.5 and c["targetInterv"] == 40, c
+    assert c["incremental"] is True and c["movedFraction"] == 0.5 and c["fullRunInterval"] == 20, c
     assert c["verletDist"] > 0
 
 
@@ -142,7 +147,11 @@ def test_collider_option_parsing_and_its_flags():
     from drummix.slurm import option_flags
     assert collider_options(["maxSweepFactor=3", "targetInterv=60"]) == {"maxSweepFactor": 3.0, "targetInterv": 60}
     assert collider_options(None) == {}
-    for bad in ("targetInterv=6.5", "verletDist=-1", "maxSweepFactor", "overlapTolerance=inf"):
+    assert collider_options(["incremental=1", "movedFraction=0.4", "fullRunInterval=10"]) == {
+        "incremental": True, "movedFraction": 0.4, "fullRunInterval": 10}
+    assert collider_options(["incremental=False"]) == {"incremental": False}
+    for bad in ("targetInterv=6.5", "verletDist=-1", "maxSweepFactor", "overlapTolerance=inf", "incremental=2",
+                "movedFraction=0", "movedFraction=1.5", "fullRunInterval=0", "fullRunInterval=2.5"):
         with pytest.raises(ParameterError, match="collider_option"):
             collider_options([bad])
     # a sweep file's value (a list) becomes the flag once a value on a SLURM task's command line
