@@ -251,6 +251,11 @@ PERIODIC_AXIAL_SEGMENTS = 3
 # InsertionSortCollider at a fraction of the cost in a flowing periodic bed (the sort pays for
 # every bound passing another, serially); "insertion" gives YADE's own. Name -> YADE class.
 COLLIDER_CLASSES = {"grid": "GridCollider", "insertion": "InsertionSortCollider"}
+# The drum scenes' sweeps with GridCollider: bodies sized for 60 steps at their speed, the fastest
+# (thrown off a baffle) up to 3 verletDist. Whole 10 s runs of the paper drum (k = 4500 J/m^3,
+# L_b/R = 0.5): 1.12x (1.10-1.16) the speed of YADE's settings (100 steps, cap 1) in the same
+# rounds (results/benchmarks.md, session 13). Physics unchanged: only which pairs are checked.
+GRID_SWEEP = {"maxSweepFactor": 3.0, "targetInterv": 60}
 COLLIDERS = tuple(COLLIDER_CLASSES)
 
 
@@ -305,6 +310,8 @@ def build(preset: DrumPreset, dt: float | None = None, settle: bool = True, coll
         cohesionEnergyDensity=pair(preset.particle.cohesion, w.cohesion))
     loop.physDispatcher.functors = [ip2]
     opts = dict(verletDist=0.25 * 0.5 * preset.particle_diameter, avoidSelfInteractionMask=AVOID_SELF_MASK)
+    if collider == "grid":
+        opts.update(GRID_SWEEP)
     if preset.periodic and axial_segments == 1:
         opts["allowBiggerThanPeriod"] = True  # only on explicit request: see PERIODIC_AXIAL_SEGMENTS
     opts.update(collider_options or {})
