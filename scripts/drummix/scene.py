@@ -362,6 +362,8 @@ COLLIDER_OPTIONS = {"verletDist": "m", "targetInterv": "steps", "updatingDispFac
                     "maxSweepFactor": "-", "overlapTolerance": "-", "incremental": "bool", "movedFraction": "-",
                     "fullRunInterval": "runs"}
 WHOLE_OPTIONS = ("targetInterv", "fullRunInterval")
+# Not saved with a scene (GridCollider declares them noSave): set again after each O.load.
+UNSAVED_OPTIONS = ("incremental", "movedFraction", "fullRunInterval")
 SWITCHES = {"1": True, "true": True, "0": False, "false": False}
 
 
@@ -392,6 +394,15 @@ def collider_options(values: list[str] | None) -> dict[str, float | int | bool]:
             check_range("collider_option fullRunInterval", value, value >= 1, ">= 1 runs")
         out[name] = value
     return out
+
+
+def restore_unsaved(options: dict) -> None:
+    """After O.load: the scene's GridCollider takes again the options it does not save."""
+    from yade import O
+    c = O.engines[_collider_index(O.engines)]
+    for name in UNSAVED_OPTIONS:
+        if name in options and hasattr(c, name):
+            setattr(c, name, options[name])
 
 
 def _collider_index(engines) -> int:
