@@ -247,8 +247,6 @@ def run(args: argparse.Namespace) -> dict:
     log = (lambda s: None) if args.quiet else (lambda s: print(s, flush=True))
     grid = Grid.covering(0.0, 0.0, preset.drum_radius, cell)
     restored = load_checkpoint(out, preset) if args.resume else None
-    if restored:
-        scene.restore_unsaved(collider_options(args.collider_option))
     t_build = time.time()
     if restored:
         ds, loop = restored
@@ -331,7 +329,6 @@ def run(args: argparse.Namespace) -> dict:
             # killed-and-resumed run identical to an uninterrupted one (O.load rebuilds the
             # collider and interaction order, which changes round-off).
             O.load(str(out / json.loads((out / CHECKPOINT_META).read_text())["file"]))
-            scene.restore_unsaved(collider_options(args.collider_option))
             ds.engine = next(e for e in O.engines if e.__class__.__name__ == "DrumRotationEngine")
     wall = time.time() - wall0
     summary = finish(out, args, meta, wall, (O.iter - iter0) * len(ds.particle_ids) / wall, loop["build_wall"], ds,
@@ -350,17 +347,12 @@ def section_picture(path: Path, ds, s: dict, t: float, args) -> None:
                    title=f"t = {t:.1f} s, k = {args.cohesion:g} J/m$^3$, $L_b/R$ = {args.baffle_ratio:g}")
 
 
-def scene_collider() -> dict:
-    from . import scene
-    return scene.collider_settings(COLLIDER_OPTIONS)
-
-
 def finish(out: Path, args, meta: dict, wall: float, rate: float, build_wall: float, ds, stepping: float | None) -> dict:
     from .postprocess import summarise, write_figures
     rows = read_rows(out / "timeseries.csv")
     # Of the rotation's wall time: in the time steps, and in the recording between them (indices,
     # states, pictures, checkpoints), so that a user sees what the Python side costs.
-    summary = dict(meta, collider_at_end=scene_collider(), wall_time_rotation=wall, wall_time_stepping=stepping,
+    summary = dict(meta, wall_time_rotation=wall, wall_time_stepping=stepping,
                    wall_time_recording=None if stepping is None else wall - stepping,
                    wall_time_build_and_settle=build_wall, particle_steps_per_second=rate,
                    **summarise(rows, args.threshold, ds.preset.rpm / 60.0))

@@ -356,53 +356,29 @@ COLLIDER_ATTRIBUTES = ("verletDist", "avoidSelfInteractionMask", "allowBiggerTha
                        "updatingDispFactor", "minSweepDistFactor", "overlapTolerance", "newton", "label")
 
 
-# What --collider-option may set, with units; numbers (targetInterv and fullRunInterval whole ones)
-# and one switch (incremental: 0/1, true/false).
+# What --collider-option may set, with units; all numbers (targetInterv an integer).
 COLLIDER_OPTIONS = {"verletDist": "m", "targetInterv": "steps", "updatingDispFactor": "-", "minSweepDistFactor": "-",
-                    "maxSweepFactor": "-", "overlapTolerance": "-", "incremental": "bool", "movedFraction": "-",
-                    "fullRunInterval": "runs"}
-WHOLE_OPTIONS = ("targetInterv", "fullRunInterval")
-# Not saved with a scene (GridCollider declares them noSave): set again after each O.load.
-UNSAVED_OPTIONS = ("incremental", "movedFraction", "fullRunInterval")
-SWITCHES = {"1": True, "true": True, "0": False, "false": False}
+                    "maxSweepFactor": "-", "overlapTolerance": "-"}
 
 
-def collider_options(values: list[str] | None) -> dict[str, float | int | bool]:
+def collider_options(values: list[str] | None) -> dict[str, float | int]:
     """--collider-option NAME=VALUE items as GridCollider attributes; a bad one is refused by name."""
-    out: dict[str, float | int | bool] = {}
+    out: dict[str, float | int] = {}
     for item in values or []:
         name, sep, text = str(item).partition("=")
         if not sep or name not in COLLIDER_OPTIONS:
             raise ParameterError(f"collider_option={item!r} (allowed: NAME=VALUE with NAME one of {', '.join(COLLIDER_OPTIONS)})")
-        if name == "incremental":
-            if text.strip().lower() not in SWITCHES:
-                raise ParameterError(f"collider_option={item!r} (allowed: incremental=0, 1, true or false)")
-            out[name] = SWITCHES[text.strip().lower()]
-            continue
         try:
-            value = int(text) if name in WHOLE_OPTIONS else float(text)
+            value = int(text) if name == "targetInterv" else float(text)
         except ValueError:
-            raise ParameterError(f"collider_option={item!r} (allowed: a {'whole ' if name in WHOLE_OPTIONS else ''}number after '=')") from None
+            raise ParameterError(f"collider_option={item!r} (allowed: a {'whole ' if name == 'targetInterv' else ''}number after '=')") from None
         check_range(f"collider_option {name}", value, math.isfinite(value), "a finite number")
         if name == "maxSweepFactor":
             check_range("collider_option maxSweepFactor", value, value >= 1, ">= 1")
         if name == "verletDist":
             check_range("collider_option verletDist", value, value >= 0, ">= 0 m")
-        if name == "movedFraction":
-            check_range("collider_option movedFraction", value, 0 < value <= 1, "0 < movedFraction <= 1")
-        if name == "fullRunInterval":
-            check_range("collider_option fullRunInterval", value, value >= 1, ">= 1 runs")
         out[name] = value
     return out
-
-
-def restore_unsaved(options: dict) -> None:
-    """After O.load: the scene's GridCollider takes again the options it does not save."""
-    from yade import O
-    c = O.engines[_collider_index(O.engines)]
-    for name in UNSAVED_OPTIONS:
-        if name in options and hasattr(c, name):
-            setattr(c, name, options[name])
 
 
 def _collider_index(engines) -> int:

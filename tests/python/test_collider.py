@@ -129,48 +129,6 @@ def test_a_raised_sweep_cap_runs_the_collider_less_and_finds_the_same_contacts(y
     assert "maxSweepFactor=0.5" in r["error"] and "allowed" in r["error"], r["error"]
 
 
-@pytest.mark.parametrize("scene,length", [("drum_periodic", 0.06), ("drum_periodic", 0.035), ("drum", 0.035), ("box", None)])
-def test_incremental_runs_keep_every_overlapping_pair_and_re_bound_only_what_moved(yade_case, scene, length):
-    """GridCollider.incremental: from one flowing state with 5 spheres thrown upwards at 2 m/s (as
-    off a baffle: they make the collider run while the rest has moved little), 400 steps with a
-    full run every 8th. After
-    every run, full or partial, the invariant holds on its bounds: every pair of overlapping
-    bounds that may collide has an interaction, and no potential one has parted bounds
-    (checkPairs = (0, 0); a partial search that missed a neighbour cell, an image across the
-    period, a large body's cells or a pair of two moved bodies would leave a missing pair here,
-    as the scenes have thousands of potential pairs, rotating facets (large bodies that move) and,
-    in the box, facet-facet pairs). Partial runs re-bound fewer bodies than there are; the
-    trajectory is the full runs' to rounding (bound 1e-6 as in the comparison with
-    InsertionSortCollider: other potential pairs, so another summation order) with the same real
-    contacts. A cleared container, doSort and an added body each make the next run a full one
-    (every bounded body re-bounded, invariant kept); a movedFraction of 0 is refused, naming it."""
-    r = yade_case("collider_cases", "incremental", scene=scene, warm=WARM, steps=400, interval=8, kick=5,
-                  **({} if length is None else dict(length=length)))
-    full, inc = r["False"], r["True"]
-    assert not any(full["partial"]) and full["checks"] and all(c == [0, 0] for c in full["checks"]), full["checks"]
-    assert all(c == [0, 0] for c in inc["checks"]), inc["checks"]
-    # A partial run re-bounds exactly the bodies beyond half their sweep (counted in Python before
-    # the step): few while the bed's sweeps are young (measured on the 60 mm drum: 1 to 23 of
-    # 756), nearly all once the whole bed passes half its sweep together (701); a full run all.
-    partial = [m for m, p in zip(inc["moved"], inc["partial"]) if p]
-    assert len(partial) >= 3 and len(partial) < len(inc["moved"]), inc["partial"]
-    assert all(m == b for m, b, p in zip(inc["moved"], inc["beyond"], inc["partial"]) if p), (inc["moved"], inc["beyond"])
-    assert min(partial) < 0.1 * inc["bounded"], (partial, inc["bounded"])
-    assert all(m == inc["bounded"] for m, p in zip(inc["moved"], inc["partial"]) if not p)
-    # at most 7 partial runs in a row (the 8th is full)
-    streak = longest = 0
-    for p in inc["partial"]:
-        streak = streak + 1 if p else 0
-        longest = max(longest, streak)
-    assert longest <= 7, inc["partial"]
-    d = float(np.abs(np.array(full["bodies"]) - np.array(inc["bodies"])).max())
-    assert d < 1e-6, d
-    assert full["pairs"] == inc["pairs"]
-    for what, f in r["forced"].items():
-        assert f["ran"] == 1 and f["partial"] == 0 and f["moved"] == f["bounded"] and f["check"] == [0, 0], (what, f)
-    assert r["error"] and "movedFraction=0" in r["error"] and "allowed" in r["error"], r["error"]
-
-
 def test_sheared_cell_is_refused(yade_case):
     """A sheared periodic cell is refused at the first run with a message naming what is allowed."""
     r = yade_case("collider_cases", "sheared", n=50)

@@ -129,20 +129,13 @@ def test_bad_parameters_stop_before_running(tmp_path, args, name):
 
 def test_collider_options_reach_the_collider(tmp_path):
     """--collider-option NAME=VALUE sets the scene's GridCollider, and params.json records the
-    collider's settings (here three changed from the scene's defaults); those the collider does
-    not save with the scene are set again after the run reloads its checkpoint (summary.json's
-    collider_at_end)."""
+    collider's settings (here two changed from the scene's defaults)."""
     out = tmp_path / "run"
-    p = run_yade_script(SCRIPT, *TINY, "--duration", "0.2", "--record-interval", "0.1", "--checkpoint-interval", "0.1",
-                        "--out", str(out), "--collider-option", "maxSweepFactor=2.5", "--collider-option", "targetInterv=40",
-                        "--collider-option", "incremental=1")
+    p = run_yade_script(SCRIPT, *TINY, "--duration", "0.1", "--record-interval", "0.1", "--out", str(out),
+                        "--collider-option", "maxSweepFactor=2.5", "--collider-option", "targetInterv=40")
     assert p.returncode == 0, p.stderr[-3000:]
     c = json.loads((out / "params.json").read_text())["collider"]
     assert c["class"] == "GridCollider" and c["maxSweepFactor"] == 2.5 and c["targetInterv"] == 40, c
-    assert c["incremental"] is True and c["movedFraction"] == 0.5 and c["fullRunInterval"] == 20, c
-    # incremental is not saved with the scene: set again after the checkpoint's reload at 0.1 s
-    end = json.loads((out / "summary.json").read_text())["collider_at_end"]
-    assert end["incremental"] is True and end["maxSweepFactor"] == 2.5, end
     assert c["verletDist"] > 0
 
 
@@ -152,11 +145,7 @@ def test_collider_option_parsing_and_its_flags():
     from drummix.slurm import option_flags
     assert collider_options(["maxSweepFactor=3", "targetInterv=60"]) == {"maxSweepFactor": 3.0, "targetInterv": 60}
     assert collider_options(None) == {}
-    assert collider_options(["incremental=1", "movedFraction=0.4", "fullRunInterval=10"]) == {
-        "incremental": True, "movedFraction": 0.4, "fullRunInterval": 10}
-    assert collider_options(["incremental=False"]) == {"incremental": False}
-    for bad in ("targetInterv=6.5", "verletDist=-1", "maxSweepFactor", "overlapTolerance=inf", "incremental=2",
-                "movedFraction=0", "movedFraction=1.5", "fullRunInterval=0", "fullRunInterval=2.5"):
+    for bad in ("targetInterv=6.5", "verletDist=-1", "maxSweepFactor", "overlapTolerance=inf"):
         with pytest.raises(ParameterError, match="collider_option"):
             collider_options([bad])
     # a sweep file's value (a list) becomes the flag once a value on a SLURM task's command line

@@ -92,7 +92,8 @@ bool GridCollider::shouldBeErased(Body::id_t id1, Body::id_t id2, Scene*) const
 
 void GridCollider::gatherBounds()
 {
-	const size_t nb = scene->bodies->size();
+	const auto&  bodies = *scene->bodies;
+	const size_t nb     = bodies.size();
 	minima_.assign(3 * nb, 0);
 	maxima_.assign(3 * nb, 0);
 	bounded_.assign(nb, 0);
@@ -106,57 +107,24 @@ void GridCollider::gatherBounds()
 		for (int ax = 0; ax < 3; ax++)
 			invSize_[ax] = 1 / size_[ax];
 	}
-	for (size_t id = 0; id < nb; id++)
-		readBound(id);
-}
-
-void GridCollider::readBound(size_t id)
-{
-	const shared_ptr<Body>& b = (*scene->bodies)[id];
-	bounded_[id]              = 0;
-	if (!b || !b->bound) return;
-	mask_[id]          = b->groupMask;
-	standalone_[id]    = b->isStandalone();
-	const Vector3r& lo = b->bound->min;
-	const Vector3r& hi = b->bound->max;
-	for (int ax = 0; ax < 3; ax++) {
-		minima_[3 * id + ax] = lo[ax];
-		maxima_[3 * id + ax] = hi[ax];
-		if (periodic_ && !allowBiggerThanPeriod && (hi[ax] - lo[ax]) * invSize_[ax] > Real(0.5)) {
-			std::ostringstream msg;
-			msg << "GridCollider: body " << id << " has bounds " << hi[ax] - lo[ax] << " m long on axis " << ax
-			    << " (allowed: at most half the periodic cell, " << 0.5 * size_[ax] << " m; or set allowBiggerThanPeriod)";
-			throw std::invalid_argument(msg.str());
-		}
-	}
-	bounded_[id] = lo.allFinite() && hi.allFinite();
-}
-
-// Whether this run may be partial: nothing that changes every body's situation happened since
-// the last run (forced: bodies added or erased, the container cleared, a sort asked for).
-bool GridCollider::partialRunAllowed(bool forced) const
-{
-	if (!incremental || forced || !strideActive_ || !(verletDist > 0) || lastRunIter_ < 0 || scene->iter <= lastRunIter_) return false;
-	if (runsSinceFull_ + 1 >= fullRunInterval) return false;
-	if (scene->bodies->size() != bounded_.size() || scene->isPeriodic != periodic_) return false;
-	if (periodic_ && (scene->cell->hasShear() || scene->cell->getSize() != size_)) return false;
-	return true;
-}
-
-void GridCollider::selectMoved()
-{
-	const auto&  bodies = *scene->bodies;
-	const size_t nb     = bodies.size();
-	moved_.assign(nb, 0);
-	movedIds_.clear();
 	for (size_t id = 0; id < nb; id++) {
-		const Body* b = bodies[id].get();
-		if (!b || !b->bound || !b->shape) continue;
-		const Real dist = (b->state->pos - b->bound->refPos).cwiseAbs().maxCoeff();
-		// Also a body whose last bounds were not finite, and a NaN displacement.
-		if (bounded_[id] && dist <= movedFraction * b->bound->sweepLength) continue;
-		moved_[id] = 1;
-		movedIds_.push_back(static_cast<Body::id_t>(id));
+		const shared_ptr<Body>& b = bodies[id];
+		if (!b || !b->bound) continue;
+		mask_[id]          = b->groupMask;
+		standalone_[id]    = b->isStandalone();
+		const Vector3r& lo = b->bound->min;
+		const Vector3r& hi = b->bound->max;
+		for (int ax = 0; ax < 3; ax++) {
+			minima_[3 * id + ax] = lo[ax];
+			maxima_[3 * id + ax] = hi[ax];
+			if (periodic_ && !allowBiggerThanPeriod && (hi[ax] - lo[ax]) * invSize_[ax] > Real(0.5)) {
+				std::ostringstream msg;
+				msg << "GridCollider: body " << id << " has bounds " << hi[ax] - lo[ax] << " m long on axis " << ax
+				    << " (allowed: at most half the periodic cell, " << 0.5 * size_[ax] << " m; or set allowBiggerThanPeriod)";
+				throw std::invalid_argument(msg.str());
+			}
+		}
+		bounded_[id] = lo.allFinite() && hi.allFinite();
 	}
 }
 
@@ -173,7 +141,6 @@ void GridCollider::buildGrid()
 	if (sorted.empty()) {
 		gridSize = Vector3i::Ones();
 		cellStart_.assign(2, 0);
-		boxCell_.clear();
 		return;
 	}
 	auto q = sorted.begin() + static_cast<long>(sorted.size() / 4);
@@ -246,11 +213,7 @@ void GridCollider::buildGrid()
 		cellOf.push_back((c[2] * gridSize[1] + c[1]) * gridSize[0] + c[0]);
 		unsorted.push_back(b);
 	}
-	const int nCells = gridSize[0] * gridSize[1] * gridSize[2];
-	bucket(cellOf, unsorted, nCells, cellStart_, boxes_);
-	boxCell_.resize(boxes_.size());
-	for (int c = 0; c < nCells; c++)
-		std::fill(boxCell_.begin() + cellStart_[c], boxCell_.begin() + cellStart_[c + 1], c);
+	bucket(cellOf, unsorted, gridSize[0] * gridSize[1] * gridSize[2], cellStart_, boxes_);
 	nLarge = static_cast<long>(large_.size());
 }
 
@@ -357,60 +320,6 @@ void GridCollider::candidate(Body::id_t id1, Body::id_t id2, std::vector<NewPair
 	out.push_back({ id1, id2, cellDist });
 }
 
-void GridCollider::neighbourOffsets(Offsets offs[3], Vector3r& slack) const
-{
-	for (int ax = 0; ax < 3; ax++) {
-		const int n = gridSize[ax];
-		if (periodic_ && n == 1) offs[ax] = { { 0, 0, 0 }, 1, false };
-		else if (periodic_ && n == 2)
-			offs[ax] = { { 0, 1, 0 }, 2, false };
-		else
-			offs[ax] = { { -1, 0, 1 }, 3, true };
-	}
-	// The prefilter passes every pair the exact test accepts (its margin is above the tolerance).
-	slack = Vector3r::Zero();
-	if (periodic_)
-		for (int ax = 0; ax < 3; ax++)
-			slack[ax] = 4 * overlapTolerance * size_[ax] + 1e-12 * size_[ax];
-}
-
-void GridCollider::neighbours(int c, const Offsets offs[3], int nbr[3][3], Real shift[3][3], int count[3]) const
-{
-	const int at[3] = { c % gridSize[0], (c / gridSize[0]) % gridSize[1], c / (gridSize[0] * gridSize[1]) };
-	for (int ax = 0; ax < 3; ax++) {
-		count[ax] = 0;
-		for (int o = 0; o < offs[ax].count; o++) {
-			const int raw = at[ax] + offs[ax].d[o];
-			if (!periodic_ && (raw < 0 || raw >= gridSize[ax])) continue;
-			nbr[ax][count[ax]]   = periodic_ ? wrapCell(ax, raw) : raw;
-			shift[ax][count[ax]] = (periodic_ && offs[ax].filter) ? (raw < 0 ? -size_[ax] : raw >= gridSize[ax] ? size_[ax] : 0) : 0;
-			count[ax]++;
-		}
-	}
-}
-
-void GridCollider::coveredCells(Body::id_t id, std::vector<int> cells[3]) const
-{
-	for (int ax = 0; ax < 3; ax++) {
-		int first = 0, count = 0;
-		cellRange(ax, minima_[3 * id + ax], maxima_[3 * id + ax], first, count);
-		cells[ax].resize(count);
-		for (int i = 0; i < count; i++)
-			cells[ax][i] = periodic_ ? wrapCell(ax, first + i) : first + i;
-	}
-}
-
-namespace {
-	// Whether box j's image (moved by the neighbour cell's shift, +-slack on axes where it is
-	// known, any shift elsewhere) and box i may overlap: the exact test comes after.
-	template <class Box>
-	bool near(const Box& bi, const Box& bj, const Vector3r& jLo, const Vector3r& jHi)
-	{
-		return (bi.lo[0] <= bj.hi[0] + jHi[0]) & (bi.hi[0] >= bj.lo[0] + jLo[0]) & (bi.lo[1] <= bj.hi[1] + jHi[1])
-		        & (bi.hi[1] >= bj.lo[1] + jLo[1]) & (bi.lo[2] <= bj.hi[2] + jHi[2]) & (bi.hi[2] >= bj.lo[2] + jLo[2]);
-	}
-}
-
 void GridCollider::findNewPairs(int threads)
 {
 	// Per phase (binned pairs, then large bodies), per thread.
@@ -420,19 +329,45 @@ void GridCollider::findNewPairs(int threads)
 	const int nCells = gridSize[0] * gridSize[1] * gridSize[2];
 	// Neighbour offsets per axis: -1, 0, 1, fewer where they would name a cell twice (a periodic
 	// axis of 1 or 2 cells); the shift of a periodic image is then left to the exact test.
-	Offsets  offs[3];
-	Vector3r slack;
-	neighbourOffsets(offs, slack);
+	struct Offsets {
+		int  d[3];
+		int  count;
+		bool filter; // the prefilter's shift is known
+	} offs[3];
+	for (int ax = 0; ax < 3; ax++) {
+		const int n = gridSize[ax];
+		if (periodic_ && n == 1) offs[ax] = { { 0, 0, 0 }, 1, false };
+		else if (periodic_ && n == 2)
+			offs[ax] = { { 0, 1, 0 }, 2, false };
+		else
+			offs[ax] = { { -1, 0, 1 }, 3, true };
+	}
+	// The prefilter passes every pair the exact test accepts (its margin is above the tolerance).
+	Vector3r slack = Vector3r::Zero();
+	if (periodic_)
+		for (int ax = 0; ax < 3; ax++)
+			slack[ax] = 4 * overlapTolerance * size_[ax] + 1e-12 * size_[ax];
 
 #pragma omp parallel for schedule(static) num_threads(threads)
 	for (int c = 0; c < nCells; c++) {
 		const int a0 = cellStart_[c], a1 = cellStart_[c + 1];
 		if (a0 == a1) continue;
 		auto& out = found_[omp_get_thread_num()];
-		int   nbr[3][3];
-		Real  shift[3][3];
-		int   count[3];
-		neighbours(c, offs, nbr, shift, count);
+		// The neighbour cells along each axis, with the shift of their periodic image.
+		const int at[3] = { c % gridSize[0], (c / gridSize[0]) % gridSize[1], c / (gridSize[0] * gridSize[1]) };
+		int       nbr[3][3];
+		Real      shift[3][3];
+		int       count[3];
+		for (int ax = 0; ax < 3; ax++) {
+			count[ax] = 0;
+			for (int o = 0; o < offs[ax].count; o++) {
+				const int raw = at[ax] + offs[ax].d[o];
+				if (!periodic_ && (raw < 0 || raw >= gridSize[ax])) continue;
+				nbr[ax][count[ax]]   = periodic_ ? wrapCell(ax, raw) : raw;
+				shift[ax][count[ax]] = (periodic_ && offs[ax].filter) ? (raw < 0 ? -size_[ax] : raw >= gridSize[ax] ? size_[ax] : 0) : 0;
+				count[ax]++;
+			}
+		}
 		for (int oz = 0; oz < count[2]; oz++)
 			for (int oy = 0; oy < count[1]; oy++)
 				for (int ox = 0; ox < count[0]; ox++) {
@@ -451,8 +386,12 @@ void GridCollider::findNewPairs(int threads)
 					}
 					for (int a = a0; a < a1; a++) {
 						const Box& bi = boxes_[a];
-						for (int b = (cell == c ? a + 1 : b0); b < b1; b++)
-							if (near(bi, boxes_[b], jLo, jHi)) candidate(bi.id, boxes_[b].id, out);
+						for (int b = (cell == c ? a + 1 : b0); b < b1; b++) {
+							const Box& bj = boxes_[b];
+							const bool near = (bi.lo[0] <= bj.hi[0] + jHi[0]) & (bi.hi[0] >= bj.lo[0] + jLo[0]) & (bi.lo[1] <= bj.hi[1] + jHi[1])
+							        & (bi.hi[1] >= bj.lo[1] + jLo[1]) & (bi.lo[2] <= bj.hi[2] + jHi[2]) & (bi.hi[2] >= bj.lo[2] + jLo[2]);
+							if (near) candidate(bi.id, bj.id, out);
+						}
 					}
 				}
 	}
@@ -462,8 +401,14 @@ void GridCollider::findNewPairs(int threads)
 	for (long l = 0; l < nl; l++) {
 		auto&            out = found_[threads + omp_get_thread_num()];
 		const Body::id_t id  = large_[l];
+		int              first[3], count[3];
 		std::vector<int> cells[3];
-		coveredCells(id, cells);
+		for (int ax = 0; ax < 3; ax++) {
+			cellRange(ax, minima_[3 * id + ax], maxima_[3 * id + ax], first[ax], count[ax]);
+			cells[ax].resize(count[ax]);
+			for (int i = 0; i < count[ax]; i++)
+				cells[ax][i] = periodic_ ? wrapCell(ax, first[ax] + i) : first[ax] + i;
+		}
 		for (const int cz : cells[2])
 			for (const int cy : cells[1])
 				for (const int cx : cells[0]) {
@@ -478,132 +423,9 @@ void GridCollider::findNewPairs(int threads)
 	}
 }
 
-// The pairs of a partial run: every pair with a moved body whose bounds overlap, each once, by the
-// same tests as a full search (a pair of two moved bodies from the smaller id, or the first in
-// large_), so that afterwards every overlapping pair has an interaction as after a full run.
-void GridCollider::findNewPairsOfMoved(int threads)
-{
-	found_.resize(2 * static_cast<size_t>(threads));
-	for (auto& f : found_)
-		f.clear();
-	const int nCells = gridSize[0] * gridSize[1] * gridSize[2];
-	Offsets   offs[3];
-	Vector3r  slack;
-	neighbourOffsets(offs, slack);
-	// The moved binned boxes, by id; the moved large bodies, by place in large_.
-	std::vector<int> boxOf(bounded_.size(), -1), movedBoxes;
-	for (size_t a = 0; a < boxes_.size(); a++)
-		boxOf[boxes_[a].id] = static_cast<int>(a);
-	for (const Body::id_t id : movedIds_)
-		if (boxOf[id] >= 0) movedBoxes.push_back(boxOf[id]);
-	std::vector<long> movedLarge;
-	const long        nl = static_cast<long>(large_.size());
-	// The large bodies that did not move, listed by the cells they are tested against (a full
-	// search tests a large body against the boxes whose cell it covers: the same pairs).
-	std::vector<int>        key;
-	std::vector<Body::id_t> items;
-	std::vector<int>        cells[3];
-	for (long l = 0; l < nl; l++) {
-		if (moved_[large_[l]]) {
-			movedLarge.push_back(l);
-			continue;
-		}
-		coveredCells(large_[l], cells);
-		for (const int cz : cells[2])
-			for (const int cy : cells[1])
-				for (const int cx : cells[0]) {
-					key.push_back((cz * gridSize[1] + cy) * gridSize[0] + cx);
-					items.push_back(large_[l]);
-				}
-	}
-	bucket(key, items, nCells, coverStart_, cover_);
-	const long nm = static_cast<long>(movedBoxes.size());
-#pragma omp parallel for schedule(static) num_threads(threads)
-	for (long m = 0; m < nm; m++) {
-		auto&     out = found_[omp_get_thread_num()];
-		const int a   = movedBoxes[m];
-		const Box bi  = boxes_[a];
-		const int c   = boxCell_[a];
-		int       nbr[3][3];
-		Real      shift[3][3];
-		int       count[3];
-		neighbours(c, offs, nbr, shift, count);
-		for (int oz = 0; oz < count[2]; oz++)
-			for (int oy = 0; oy < count[1]; oy++)
-				for (int ox = 0; ox < count[0]; ox++) {
-					const int cell = (nbr[2][oz] * gridSize[1] + nbr[1][oy]) * gridSize[0] + nbr[0][ox];
-					Vector3r  jLo, jHi;
-					for (int ax = 0, o[3] = { ox, oy, oz }; ax < 3; ax++) {
-						const bool f = offs[ax].filter;
-						jLo[ax]      = f ? shift[ax][o[ax]] - slack[ax] : -std::numeric_limits<Real>::infinity();
-						jHi[ax]      = f ? shift[ax][o[ax]] + slack[ax] : std::numeric_limits<Real>::infinity();
-					}
-					for (int b = cellStart_[cell]; b < cellStart_[cell + 1]; b++) {
-						const Box& bj = boxes_[b];
-						if (b == a || (moved_[bj.id] && bj.id < bi.id)) continue; // itself; a moved pair from its smaller id
-						if (near(bi, bj, jLo, jHi)) candidate(bi.id, bj.id, out);
-					}
-				}
-		for (int k = coverStart_[c]; k < coverStart_[c + 1]; k++)
-			candidate(cover_[k], bi.id, out);
-	}
-	const long nml = static_cast<long>(movedLarge.size());
-#pragma omp parallel for schedule(static) num_threads(threads)
-	for (long ml = 0; ml < nml; ml++) {
-		auto&            out = found_[threads + omp_get_thread_num()];
-		const long       l   = movedLarge[ml];
-		const Body::id_t id  = large_[l];
-		std::vector<int> covered[3];
-		coveredCells(id, covered);
-		for (const int cz : covered[2])
-			for (const int cy : covered[1])
-				for (const int cx : covered[0]) {
-					const int cell = (cz * gridSize[1] + cy) * gridSize[0] + cx;
-					for (int b = cellStart_[cell]; b < cellStart_[cell + 1]; b++)
-						candidate(id, boxes_[b].id, out);
-				}
-		const mask_t mask = mask_[id];
-		const bool   self = (mask & avoidSelfInteractionMask) != 0;
-		for (long m = 0; m < nl; m++) {
-			if (m == l || (moved_[large_[m]] && m < l)) continue;
-			if (!(self && mask_[large_[m]] == mask)) candidate(id, large_[m], out);
-		}
-	}
-}
-
-Vector2i GridCollider::checkPairs()
-{
-	if (bounded_.size() != scene->bodies->size())
-		throw std::runtime_error("GridCollider.checkPairs: bodies were added or erased since the last run (allowed: right after a run)");
-	// The container's pairs as they are (no erasure), and the potential ones whose bounds parted.
-	InteractionContainer&   ic = *scene->interactions; // (its operator[] is not const)
-	const long              n  = static_cast<long>(ic.size());
-	std::vector<int>        key(n);
-	std::vector<Body::id_t> larger(n);
-	int                     parted = 0;
-	for (long pos = 0; pos < n; pos++) {
-		const Interaction& I = *ic[pos];
-		const Body::id_t   a = std::min(I.getId1(), I.getId2()), b = std::max(I.getId1(), I.getId2());
-		key[pos]             = a;
-		larger[pos]          = b;
-		parted += !I.isReal() && shouldBeErased(a, b, scene);
-	}
-	bucket(key, larger, static_cast<int>(bounded_.size()), partnerStart_, partners_);
-	const int threads = std::max(1, omp_get_max_threads());
-	buildGrid();
-	findNewPairs(threads);
-	int missing = 0;
-	for (const auto& f : found_)
-		missing += static_cast<int>(f.size());
-	return Vector2i(missing, parted);
-}
-
 void GridCollider::action()
 {
 	numAction++;
-	// What makes this run a full one, read before the flags are reset.
-	const bool forced = doSort || scene->doSort || scene->interactions->dirty || !scene->bodies->insertedBodies.empty()
-	        || !scene->bodies->erasedBodies.empty();
 	doSort                                   = false;
 	scene->doSort                            = false;
 	scene->interactions->iterColliderLastRun = -1; // erasing is done here, not by the loop
@@ -623,17 +445,10 @@ void GridCollider::action()
 		msg << "GridCollider: maxSweepFactor=" << maxSweepFactor << " (allowed: >= 1, finite)";
 		throw std::invalid_argument(msg.str());
 	}
-	if (incremental && (!(movedFraction > 0 && movedFraction <= 1) || fullRunInterval < 1)) {
-		std::ostringstream msg;
-		msg << "GridCollider: movedFraction=" << movedFraction << " (allowed: 0 < movedFraction <= 1), fullRunInterval=" << fullRunInterval
-		    << " (allowed: >= 1)";
-		throw std::invalid_argument(msg.str());
-	}
 	// The dispatcher caps each sweep at sweepDist and floors it at minSweepDistFactor x sweepDist:
 	// the cap raised, the floor kept where it was (both exact for a factor of 1). Where it gives
 	// every body sweepDist (no run of ours before, a second in one step, no targetInterv) the cap
 	// stays verletDist: else all bounds would start large and shrink slowly.
-	const bool partial                  = partialRunAllowed(forced);
 	const bool sized                    = lastRunIter_ >= 0 && scene->iter > lastRunIter_ && targetInterv > 0;
 	const Real factor                   = sized ? maxSweepFactor : Real(1);
 	lastRunIter_                        = scene->iter;
@@ -642,22 +457,7 @@ void GridCollider::action()
 	boundDispatcher->minSweepDistFactor = minSweepDistFactor / factor;
 	boundDispatcher->targetInterv       = targetInterv;
 	boundDispatcher->updatingDispFactor = updatingDispFactor;
-	if (partial) {
-		selectMoved();
-		const auto& bodies = *scene->bodies;
-		const long  nm     = static_cast<long>(movedIds_.size());
-#pragma omp parallel for schedule(static)
-		for (long m = 0; m < nm; m++)
-			boundDispatcher->processBody(bodies[movedIds_[m]]);
-		for (const Body::id_t id : movedIds_)
-			readBound(id);
-		nMoved = nm;
-		numPartial++;
-		runsSinceFull_++;
-	} else {
-		boundDispatcher->action();
-		runsSinceFull_ = 0;
-	}
+	boundDispatcher->action();
 	strideActive_ = verletDist > 0;
 	if (strideActive_) {
 		if (!newton)
@@ -666,16 +466,11 @@ void GridCollider::action()
 		if (!newton) throw std::runtime_error("GridCollider: verletDist > 0, but there is no NewtonIntegrator in O.engines to report displacements");
 		newton->updatingDispFactor = updatingDispFactor;
 	}
-	if (!partial) {
-		gatherBounds();
-		nMoved = std::count(bounded_.begin(), bounded_.end(), 1);
-	}
+	gatherBounds();
 	const int threads = std::max(1, omp_get_max_threads());
 	scanInteractions(threads);
 	buildGrid();
-	if (partial) findNewPairsOfMoved(threads);
-	else
-		findNewPairs(threads);
+	findNewPairs(threads);
 	// Created in the order found: per phase, thread 0's first, each thread's cells or large
 	// bodies in order (static schedule), so the same order for any number of threads.
 	nNew = 0;

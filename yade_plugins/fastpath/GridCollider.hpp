@@ -13,9 +13,6 @@ public:
 	bool isActivated() override;
 	// Called (from several threads) by InteractionContainer::conditionalyEraseNonReal.
 	bool               shouldBeErased(Body::id_t id1, Body::id_t id2, Scene*) const;
-	// The collider's invariant on the bounds of its last run: (pairs of overlapping bounds that may
-	// collide and have no interaction, potential interactions whose bounds do not overlap).
-	Vector2i checkPairs();
 
 private:
 	// A body whose bounds fit in one grid cell, in the grid's order (by cell, then id).
@@ -35,13 +32,6 @@ private:
 	std::vector<Box>        boxes_;
 	std::vector<int>        cellStart_;   // boxes_ of cell c: [cellStart_[c], cellStart_[c+1])
 	std::vector<Body::id_t> large_;       // bounds larger than a cell
-	std::vector<int>        boxCell_;     // the cell of each of boxes_
-	// A partial run (incremental): the bodies re-bounded in it, by id and as a flag.
-	std::vector<Body::id_t> movedIds_;
-	std::vector<char>       moved_;
-	std::vector<int>        coverStart_;  // cover_ of cell c: [coverStart_[c], coverStart_[c+1])
-	std::vector<Body::id_t> cover_;       // the large bodies not re-bounded whose cells include c
-	int                     runsSinceFull_ = 0;
 	std::vector<std::vector<NewPair>> found_; // per phase and thread
 	struct PairIds {
 		Body::id_t id1, id2; // smaller id first
@@ -63,23 +53,8 @@ private:
 
 	bool overlap(Body::id_t id1, Body::id_t id2, Vector3i& cellDist) const;
 	void gatherBounds();
-	void readBound(size_t id); // one body's bounds, mask and flags into the arrays
-	bool partialRunAllowed(bool forced) const;
-	void selectMoved();        // movedIds_, moved_: bodies beyond movedFraction of their sweep
 	void buildGrid();
-	// Per axis, the neighbour offsets of a cell (fewer where a periodic axis has 1 or 2 cells), and
-	// the slack of the periodic prefilter.
-	struct Offsets {
-		int  d[3];
-		int  count;
-		bool filter; // the prefilter's shift is known
-	};
-	void neighbourOffsets(Offsets offs[3], Vector3r& slack) const;
-	// The neighbour cells of cell c along each axis, with the shift of their periodic image.
-	void neighbours(int c, const Offsets offs[3], int nbr[3][3], Real shift[3][3], int count[3]) const;
-	void coveredCells(Body::id_t id, std::vector<int> cells[3]) const; // the cells a large body is tested against
 	void findNewPairs(int threads);
-	void findNewPairsOfMoved(int threads); // a partial run's search: only pairs with a moved body
 	// The cells a box [lo, hi] may share with the boxes of the grid, per axis: first and count.
 	void cellRange(int axis, Real lo, Real hi, int& first, int& count) const;
 	int  wrapCell(int axis, int c) const;
@@ -114,12 +89,7 @@ private:
 		((Real, maxSweepFactor, 1, , "Largest sweep length as a multiple of verletDist, >= 1 [-]. YADE's bound dispatcher gives each body the sweep it would cross in targetInterv steps at its speed since the last run, capped at verletDist (1, the default, as InsertionSortCollider): the fastest bodies (particles thrown off a baffle) then leave their bounds within a few steps and make the collider run far more often than targetInterv. A larger cap lets them keep targetInterv's sweep too; only bodies that move that fast get the larger bounds, and the smallest sweep (minSweepDistFactor x verletDist) is kept. The cap stays 1 where YADE's dispatcher gives every body the cap (at iteration 0, in a second run within one step, with targetInterv <= 0: sweeps then shrink by at most a tenth a run) and at this collider object's first run (also after a load). A body added later may get the raised cap at its first run."))
 		((Real, overlapTolerance, 1e-7, , "As :yref:`InsertionSortCollider.overlapTolerance`: bounds closer than this fraction of the period on a periodic axis count as overlapping [-]."))
 		((bool, allowBiggerThanPeriod, false, , "As :yref:`InsertionSortCollider.allowBiggerThanPeriod`: accept bodies whose bounds span more than half the periodic cell (they then overlap every body along that axis, without a period) [bool]."))
-		((bool, doSort, false, , "Run at the next step even if no body has left its bounds (all pairs are found anew at every full run anyway; the run it makes is a full one) [bool]."))
-		((bool, incremental, false, Attr::noSave, "Partial runs: a run that nothing forces to be full re-bounds only the bodies whose centre moved more than :yref:`movedFraction<GridCollider.movedFraction>` of their sweep length since their bounds were made (always the body that triggered the run) and searches new pairs only from them; every other body keeps bounds that still contain it, so every pair of overlapping bounds still has an interaction afterwards (checkPairs). Full runs: the first, every :yref:`fullRunInterval<GridCollider.fullRunInterval>`-th, after bodies were added or erased, O.interactions cleared, doSort, or a change of the periodic cell. Masks changed from Python and interactions erased from Python between overlapping bounds take effect at the next full run (as with InsertionSortCollider, which re-creates a pair only when its bounds cross). Trajectories differ from full runs' by rounding (other potential pairs: another summation order). Not saved with the scene, nor are movedFraction and fullRunInterval (so that scenes saved before these settings existed still load): set them again after O.load [bool]."))
-		((Real, movedFraction, 0.5, Attr::noSave, "With :yref:`incremental<GridCollider.incremental>`: a body is re-bounded in a partial run once its centre moved (largest coordinate) more than this fraction of its sweep length, in (0, 1] [-]."))
-		((int, fullRunInterval, 20, Attr::noSave, "With :yref:`incremental<GridCollider.incremental>`: every this many runs a full one, which gives every body the sweep its speed asks for again, >= 1 [runs]."))
-		((int, numPartial, 0, Attr::noSave, "Partial runs so far (of :yref:`numAction<GridCollider.numAction>`; since the scene was made or loaded) [count]."))
-		((long, nMoved, 0, (Attr::readonly | Attr::noSave), "Bodies re-bounded at the last run (every bounded body in a full run) [count]."))
+		((bool, doSort, false, , "Run at the next step even if no body has left its bounds (all pairs are found anew at every run anyway) [bool]."))
 		((Real, fastestBodyMaxDist, 0, Attr::noSave, "Normalised largest displacement since the last run, as :yref:`NewtonIntegrator` reported it (>= 1: a body may have left its bounds) [-]."))
 		((shared_ptr<NewtonIntegrator>, newton, shared_ptr<NewtonIntegrator>(), , "The :yref:`NewtonIntegrator` whose displacement report triggers the runs; found in :yref:`O.engines<Omega.engines>` at the first run if not set."))
 		((int, numAction, 0, , "Runs so far [count]."))
@@ -132,7 +102,6 @@ private:
 		/* ctor */,
 		/* py */
 		.def_readonly("strideActive", &GridCollider::strideActive_, "Whether strides are active (verletDist > 0 at the last run) [bool].")
-		.def("checkPairs", &GridCollider::checkPairs, "Check the collider's invariant on the bounds of its last run (call it between steps): returns (missing, parted), the pairs of overlapping bounds that may collide but have no interaction and the potential (not real) interactions whose bounds do not overlap; both 0 after every run, full or partial [count].")
 	);
 	// clang-format on
 	DECLARE_LOGGER;
