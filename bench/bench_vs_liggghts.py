@@ -205,6 +205,17 @@ def scaling_table(results: list[dict]) -> list[str]:
     return lines
 
 
+def positive_list(ap: argparse.ArgumentParser, flag: str, text: str) -> list[int]:
+    """A comma-separated list of positive integers, or the parser's error naming the flag."""
+    try:
+        values = [int(x) for x in text.split(",") if x]
+    except ValueError:
+        values = []
+    if not values or min(values) < 1:
+        ap.error(f"{flag} {text!r} (allowed: comma-separated positive integers)")
+    return values
+
+
 def main(argv: list[str] | None = None) -> int:
     ap = argparse.ArgumentParser(prog="bench_vs_liggghts.py", description=__doc__.split("\n\n")[0])
     ap.add_argument("--duration", type=float, default=10.0, help="simulated rotation per run [s] (default 10)")
@@ -225,18 +236,8 @@ def main(argv: list[str] | None = None) -> int:
         ap.error(f"--duration {a.duration} (allowed: > 0 s, finite)")
     if a.rounds < 1:
         ap.error(f"--rounds {a.rounds} (allowed: >= 1)")
-    try:
-        counts = [int(x) for x in a.threads.split(",") if x]
-    except ValueError:
-        ap.error(f"--threads {a.threads!r} (allowed: comma-separated positive integers)")
-    if not counts or min(counts) < 1:
-        ap.error(f"--threads {a.threads!r} (allowed: comma-separated positive integers)")
-    try:
-        factors = [int(x) for x in a.length_factors.split(",") if x]
-    except ValueError:
-        ap.error(f"--length-factors {a.length_factors!r} (allowed: comma-separated positive integers)")
-    if not factors or min(factors) < 1:
-        ap.error(f"--length-factors {a.length_factors!r} (allowed: comma-separated positive integers)")
+    counts = positive_list(ap, "--threads", a.threads)
+    factors = positive_list(ap, "--length-factors", a.length_factors)
     from drummix.scene import collider_options
     try:
         chosen = collider_options(a.collider_option)

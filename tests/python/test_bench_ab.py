@@ -151,6 +151,13 @@ def test_whole_runs_compare_each_setting_within_its_rounds():
     assert vs.against_text(a) == "1.30 (1.20–1.40)" and vs.against_text(None) == "–"
 
 
+@pytest.mark.parametrize("flag,value", [("--threads", "0"), ("--threads", "a"), ("--length-factors", "1,x"), ("--length-factors", "")])
+def test_bad_lists_are_refused_by_name(capsys, flag, value):
+    with pytest.raises(SystemExit):
+        vs.main([flag, value, "--no-render"])
+    assert f"{flag} {value!r} (allowed: comma-separated positive integers)" in capsys.readouterr().err
+
+
 def test_also_default_needs_a_collider_setting(capsys):
     with pytest.raises(SystemExit):
         vs.main(["--also-default", "--no-render"])
