@@ -191,7 +191,7 @@ def scaling_rows(results: list[dict]) -> list[dict]:
 
 
 def scaling_table(results: list[dict]) -> list[str]:
-    rows = [r for r in scaling_rows(results)]
+    rows = scaling_rows(results)
     if not any(r["factor"] != 1 for r in rows):
         return []
     cost = lambda c: "–" if c is None else f"{c:.2f}"  # noqa: E731

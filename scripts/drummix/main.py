@@ -279,7 +279,7 @@ def run(args: argparse.Namespace) -> dict:
             O.engines = O.engines + [VTKRecorder(fileName=str(out / "vtk" / "drum-"),
                                                  recorders=["spheres", "facets", "colors", "velocity"],
                                                  iterPeriod=max(1, int(round(args.vtk_interval / ds.dt))), label="vtk")]
-        loop = dict(next_record=0, next_snap=0.0, next_checkpoint=args.checkpoint_interval, wall=0.0, steps=0,
+        loop = dict(next_record=0, next_snap=0.0, next_checkpoint=args.checkpoint_interval, wall=0.0, steps=0, stepping=0.0,
                     build_wall=time.time() - t_build, mixed_since=None)
     series = CsvSeries(out / "timeseries.csv", COLUMNS)
     progress = Progress(args.duration, args.quiet, len(ds.particle_ids))
@@ -289,7 +289,7 @@ def run(args: argparse.Namespace) -> dict:
         (out / "states").mkdir(exist_ok=True)
     wall0, iter0 = time.time() - loop["wall"], O.iter - loop["steps"]
     # Wall time inside O.run; unknown (None) after resuming from a checkpoint that did not count it.
-    stepping = loop.get("stepping", 0.0 if loop["next_record"] == 0 else None)
+    stepping = loop.get("stepping")
     for rec in range(loop["next_record"], n_records + 1):
         if rec > 0:
             t_run = time.time()
