@@ -209,6 +209,31 @@ def test_erasing_interactions_and_bodies_between_runs_aperiodic(yade_case, count
         assert_between_runs_path(v, plain, count_every, runs=3)
 
 
+@pytest.mark.parametrize("count_every", [1, 0])
+def test_rotations_blocked_and_bodies_frozen_between_runs(yade_case, count_every):
+    """Periodic drum (rolling friction on: mu_r = 0.01). After 100 steps the two spheres with the
+    most real contacts get blockedDOFs "XY" and the next two are made non-dynamic, from Python.
+    The rolling pass after the loop reads each body's State and dynamic flag from the loop's
+    arrays on the Verlet path (from the bodies on InteractionLoop's): it must see both changes at
+    once (the bounded rolling torque of a partly blocked body is limited on its free axis only).
+    Exactly InteractionLoop's results; and the physics: a blocked rotation keeps its spin to the
+    last bit while the free one changes, a non-dynamic body keeps its velocity and spin. Both
+    with and without the per-step counter (the change lands between runs: that step is not quiet)."""
+    r = runs(yade_case, "drum_periodic", ["plain", "verlet"], between=[[100, dict(hold=2)]], count_every=count_every)
+    plain, v = r["plain"], r["verlet"]
+    held = v["erased"][0]["held"]
+    assert held == plain["erased"][0]["held"]
+    assert min(held["contacts"]) >= 3, held  # they touch others: the rolling pass has work on them
+    assert_identical(plain, v)
+    final = {row[0]: row for row in v["bodies"]}
+    for j, *spin in held["spin"]:
+        assert final[j][7:9] == spin[:2], (j, final[j][7:10], spin)
+        assert final[j][9] != spin[2], (j, final[j][7:10], spin)
+    for j, *motion in held["frozen"]:
+        assert final[j][4:10] == motion, (j, final[j][4:10], motion)
+    assert_between_runs_path(v, plain, count_every, runs=2)
+
+
 # --- 5. no facet-facet pairs in the drum --------------------------------------------------------
 def test_drum_lists_no_facet_facet_pairs(yade_case):
     """scene.build gives facets mask 3, particles mask 1 and the collider

@@ -581,7 +581,14 @@ void VerletInteractionLoop::addThreadForces(int threads, int first)
 }
 
 // The laws' per-body terms that need every contact of the step (rolling friction).
-void VerletInteractionLoop::finishLaws() { FusedLaw::finishSteps(scene, *lawDispatcher); }
+void VerletInteractionLoop::finishLaws(bool gathered)
+{
+	// On the Verlet path the step's states and dynamic flags are in the loop's arrays (gathered,
+	// or kept in a quiet step, in which nothing replaces a State or changes a flag).
+	const FusedLaw::BodyArrays arrays { state_.data(), dynamic_.data(), state_.size() };
+	const bool                 valid = gathered && state_.size() == dynamic_.size() && state_.size() == scene->bodies->size();
+	FusedLaw::finishSteps(scene, *lawDispatcher, valid ? &arrays : nullptr);
+}
 
 // One interaction, exactly as InteractionLoop::action treats it.
 void VerletInteractionLoop::visit(const shared_ptr<Interaction>& I, const Matrix3r& cellHsize)
@@ -639,7 +646,7 @@ void VerletInteractionLoop::action()
 		keyScene_ = nullptr; // lists are rebuilt when the Verlet path resumes
 		watch_.forget();
 		InteractionLoop::action();
-		finishLaws();
+		finishLaws(false);
 		nVisited = scene->interactions->size();
 		nChecked = 0;
 		return;
@@ -777,7 +784,7 @@ void VerletInteractionLoop::action()
 		FusedLaw::sink = {};
 	}
 	if (threads > firstArray) addThreadForces(threads, firstArray);
-	finishLaws();
+	finishLaws(true);
 	nFused       = nfused;
 	nFusedFacets = nfacets;
 	nVisited = visited;

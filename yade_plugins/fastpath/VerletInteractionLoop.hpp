@@ -116,7 +116,7 @@ private:
 	};
 	Gathered gatherBodies(bool rebuilding, int threads);
 	void visit(const shared_ptr<Interaction>& I, const Matrix3r& cellHsize);
-	void finishLaws();
+	void finishLaws(bool gathered); // gathered: state_ and dynamic_ hold this step's bodies
 	void fused(Entry& e, Vector3r* forces, Vector3r* torques);
 	bool fusedFacet(Entry& e, Vector3r* forces, Vector3r* torques);
 	void frameAndLaw(Entry& e, ScGeom* g, const Vector3r& normal, const Vector3r& relVel, Vector3r* forces, Vector3r* torques);

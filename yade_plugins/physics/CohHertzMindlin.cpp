@@ -343,13 +343,14 @@ bool Law2_ScGeom_CohHertzMindlinPhys_CohHertzMindlin::contact(ScGeom* g, IPhys* 
 	return true;
 }
 
-void Law2_ScGeom_CohHertzMindlinPhys_CohHertzMindlin::finishStep(Scene* s)
+void Law2_ScGeom_CohHertzMindlinPhys_CohHertzMindlin::finishStep(Scene* s, const BodyArrays* bodies)
 {
 	int threads = 0; // the shares written in this step
 	for (int t = 0; t < maxThreads; t++)
 		if (shares_[t].pending && shares_[t].scene == s && shares_[t].iter == s->iter) threads = t + 1;
 	if (threads == 0) return;
 	const long        nb      = static_cast<long>(s->bodies->size());
+	if (bodies && bodies->count != static_cast<size_t>(nb)) bodies = nullptr;
 	ForceContainer&   fc      = s->forces;
 	const ForceArrays summed  = summedForceArrays(fc, static_cast<size_t>(nb));
 	fc.sync();
@@ -360,15 +361,17 @@ void Law2_ScGeom_CohHertzMindlinPhys_CohHertzMindlin::finishStep(Scene* s)
 #pragma omp parallel for schedule(static) reduction(+ : work)
 #endif
 	for (long id = 0; id < nb; id++) {
-		// Each body's objects are apart on the heap (the first read of them in a quiet step): fetch
-		// them a few bodies ahead, the body first, its state once the body has arrived.
-		if (id + 8 < nb) __builtin_prefetch((*s->bodies)[id + 8].get());
-		if (id + 4 < nb)
-			if (const Body* ahead = (*s->bodies)[id + 4].get(); ahead && ahead->state) {
-				__builtin_prefetch(&ahead->state->blockedDOFs);
-				__builtin_prefetch(&ahead->state->angVel);
-				__builtin_prefetch(&ahead->state->inertia);
-			}
+		// Without the arrays each body's objects are apart on the heap: fetch them a few bodies
+		// ahead, the body first, its state once the body has arrived.
+		if (!bodies) {
+			if (id + 8 < nb) __builtin_prefetch((*s->bodies)[id + 8].get());
+			if (id + 4 < nb)
+				if (const Body* ahead = (*s->bodies)[id + 4].get(); ahead && ahead->state) {
+					__builtin_prefetch(&ahead->state->blockedDOFs);
+					__builtin_prefetch(&ahead->state->angVel);
+					__builtin_prefetch(&ahead->state->inertia);
+				}
+		}
 		RollingShare sum;
 		for (int t = 0; t < threads; t++) {
 			ThreadShares& sh = shares_[t];
@@ -378,9 +381,13 @@ void Law2_ScGeom_CohHertzMindlinPhys_CohHertzMindlin::finishStep(Scene* s)
 			sh.body[id] = RollingShare();
 		}
 		if (!(sum.limit > 0)) continue;
-		const shared_ptr<Body>& body = (*s->bodies)[id];
-		if (!body || !body->isDynamic()) continue;
-		const State&   st     = *body->state;
+		const State* state = nullptr;
+		if (bodies) {
+			if (bodies->dynamic[id]) state = bodies->states[id];
+		} else if (const shared_ptr<Body>& body = (*s->bodies)[id]; body && body->isDynamic())
+			state = body->state.get();
+		if (!state) continue;
+		const State&   st     = *state;
 		const auto     i      = static_cast<Body::id_t>(id);
 		const Vector3r other  = summed.torques ? summed.torques[id] : fc.getTorque(i);
 		const Vector3r target = relative ? Vector3r(sum.partnerSpin / sum.limit) : Vector3r::Zero();
@@ -403,7 +410,7 @@ void BoundedRollingFriction::action()
 {
 	for (const auto& e : scene->engines)
 		if (const auto* loop = dynamic_cast<const InteractionLoop*>(e.get()); loop && !e->dead)
-			FusedLaw::finishSteps(scene, *loop->lawDispatcher);
+			FusedLaw::finishSteps(scene, *loop->lawDispatcher, nullptr);
 }
 
 } // namespace yade

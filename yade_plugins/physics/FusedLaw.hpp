@@ -50,18 +50,26 @@ public:
 	// The law on an up-to-date ScGeom, exactly as go() computes it; false: the contact is over
 	// (the loop erases it).
 	virtual bool contact(ScGeom* g, IPhys* p, const Pair& b) = 0;
+	// What finishStep() may read instead of each Body (a loop's arrays, by id, current for this
+	// step): the body's State (null: no body) and whether it is dynamic. Reading them from a Body
+	// costs a cache miss a body (the Body objects are scattered on the heap).
+	struct BodyArrays {
+		const State* const* states  = nullptr;
+		const char*         dynamic = nullptr;
+		size_t              count   = 0;
+	};
 	// Per-body terms that need every contact of the step (rolling friction), once after the
-	// loop; a second call in the same step does nothing.
-	virtual void finishStep(Scene* scene) = 0;
+	// loop; a second call in the same step does nothing. bodies: null, or arrays of every body.
+	virtual void finishStep(Scene* scene, const BodyArrays* bodies) = 0;
 	// An exact copy of a physics object contact() takes, allocated in the arena (the loop keeps
 	// its contacts' objects side by side, in the order it visits them).
 	virtual shared_ptr<IPhys> copyPhys(const IPhys& p, const std::shared_ptr<drummix::Arena>& arena) const = 0;
 
 	// finishStep() of every FusedLaw among a dispatcher's law functors.
-	static void finishSteps(Scene* scene, const LawDispatcher& laws)
+	static void finishSteps(Scene* scene, const LawDispatcher& laws, const BodyArrays* bodies)
 	{
 		for (const auto& functor : laws.functors)
-			if (auto* law = dynamic_cast<FusedLaw*>(functor.get())) law->finishStep(scene);
+			if (auto* law = dynamic_cast<FusedLaw*>(functor.get())) law->finishStep(scene, bodies);
 	}
 };
 

@@ -185,7 +185,9 @@ def between(plan):
     potential (non-real interactions), bodies (particles with the most real contacts);
     grow (utils.growParticles factor), collider_dead (switch the collider off), teleport (move
     the first sphere this far along x [m]), create (utils.createInteraction on that many
-    potential sphere pairs: the container keeps its size but not its order)."""
+    potential sphere pairs: the container keeps its size but not its order); hold (that many of
+    the spheres with the most real contacts get their rotations about x and y blocked, as many more are made
+    non-dynamic: the rolling friction's per-body pass must see both)."""
     real = sorted((i for i in O.interactions if i.isReal), key=lambda i: (i.id1, i.id2))
     kind = lambda i: {O.bodies[i.id1].shape.__class__.__name__, O.bodies[i.id2].shape.__class__.__name__}  # noqa: E731
     ss = [i for i in real if kind(i) == {"Sphere"}][: plan.get("contacts", 0)]
@@ -205,6 +207,21 @@ def between(plan):
         for j in victims:
             assert O.bodies.erase(j)
         done["bodies"] = victims
+    if plan.get("hold"):
+        n_real = {}
+        for i in real:
+            for j in (i.id1, i.id2):
+                if O.bodies[j].shape.__class__.__name__ == "Sphere":
+                    n_real[j] = n_real.get(j, 0) + 1
+        busiest = sorted(n_real, key=lambda j: (-n_real[j], j))[: 2 * plan["hold"]]
+        spun, frozen = busiest[: plan["hold"]], busiest[plan["hold"]:]
+        for j in spun:
+            O.bodies[j].state.blockedDOFs = "XY"
+        for j in frozen:
+            O.bodies[j].dynamic = False
+        done["held"] = dict(spin=[[j, *O.bodies[j].state.angVel] for j in spun],
+                            frozen=[[j, *O.bodies[j].state.vel, *O.bodies[j].state.angVel] for j in frozen],
+                            contacts=[n_real[j] for j in busiest])
     if plan.get("grow"):
         utils.growParticles(plan["grow"], updateMass=False)
     if plan.get("collider_dead"):
