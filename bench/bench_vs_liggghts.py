@@ -98,7 +98,10 @@ def run_ours(work: Path, threads: int, duration: float, collider_options: dict |
     wall = time.time() - t0
     s = json.loads((out / "summary.json").read_text())
     steps = int(round(duration / s["dt"]))
-    return dict(code="drummix", collider_options=dict(collider_options or {}), threads=threads, particles=s["particles"], steps=steps, dt=s["dt"],
+    # The collider the run used, as it recorded it (overrides or the scene's default at this commit).
+    recorded = json.loads((out / "params.json").read_text()).get("collider") or {}
+    return dict(code="drummix", collider_options=dict(collider_options or {}),
+                collider_settings={k: recorded[k] for k in SWEEP_SETTINGS if k in recorded}, threads=threads, particles=s["particles"], steps=steps, dt=s["dt"],
                 rotation_seconds=s["wall_time_rotation"], stepping_seconds=s.get("wall_time_stepping"), process_seconds=wall,
                 psps=s["particles"] * steps / s["wall_time_rotation"], bed=str(out / "states" / "state_00000.npz"))
 
@@ -145,6 +148,23 @@ def options_text(options: dict) -> str:
     return ", ".join(f"{k}={v:g}" for k, v in sorted(options.items())) or "default"
 
 
+# The collider settings a table row names; rows measured before runs recorded them (before
+# b218370) ran the scene's default of their commit: YADE's sweeps up to 917e8b0.
+SWEEP_SETTINGS = ("maxSweepFactor", "targetInterv")
+UNRECORDED_DEFAULT = "maxSweepFactor=1, targetInterv=100 (scene default then)"
+
+
+def collider_text(result: dict) -> str:
+    """The sweep settings our runs of a result used, as they recorded them, and whether they were
+    set (--collider-option) or the scene's default."""
+    options = result.get("collider_options", {})
+    recorded = [r["collider_settings"] for r in result["rows"] if r["code"] == "drummix" and r.get("collider_options", {}) == options
+                and r.get("collider_settings")]
+    if not recorded:
+        return options_text(options) if options else UNRECORDED_DEFAULT
+    return options_text(recorded[0]) + (" (set)" if options else " (scene default)")
+
+
 def result_name(threads: int, options: dict, factor: int = 1) -> str:
     """The JSON of one thread count, collider setting and drum length (the default's keeps its old name)."""
     return (f"liggghts-{threads}" + (f"-x{factor}" if factor != 1 else "")
@@ -160,7 +180,7 @@ def render(results: list[dict]) -> str:
              "|---|---|---|---|---|---|---|---|---|"]
     for r in (r for r in results if r.get("length_factor", 1) == 1):
         s = r["summary"]
-        lines.append(f"| {r['threads']} | {options_text(r.get('collider_options', {}))} | {s['drummix']['best']:.3g} ({s['drummix']['median']:.3g}) | "
+        lines.append(f"| {r['threads']} | {collider_text(r)} | {s['drummix']['best']:.3g} ({s['drummix']['median']:.3g}) | "
                      f"{s['liggghts']['best']:.3g} ({s['liggghts']['median']:.3g}) | {s['ratio']['median']:.2f} "
                      f"({s['ratio']['best_over_best']:.2f}) | {against_text(r.get('against_default'))} | {s['drummix']['rounds']} | {r['duration']} s | "
                      f"{r['provenance']['commit'][:7]}{' (dirty)' if r['provenance'].get('dirty') else ''} |")
@@ -216,6 +236,21 @@ def positive_list(ap: argparse.ArgumentParser, flag: str, text: str) -> list[int
     return values
 
 
+def update_markdown(results: list[dict], saved_dir: Path, md: Path) -> None:
+    """Rewrite md's table from every result saved in saved_dir (each row names its own commit and
+    command), with this run's results in place of saved ones of the same key."""
+    key = lambda r: (r["threads"], r.get("length_factor", 1), options_text(r.get("collider_options", {})) != "default",  # noqa: E731
+                     options_text(r.get("collider_options", {})))
+    saved = {key(r): r for r in (json.loads(f.read_text()) for f in sorted(saved_dir.glob("liggghts-*.json")))}
+    saved.update({key(r): r for r in results})
+    text = md.read_text() if md.exists() else ""
+    table = render([saved[k] for k in sorted(saved)])
+    text = text[:text.index(BEGIN)] + table + text[text.index(END) + len(END):] if BEGIN in text else text.rstrip() + "\n\n## Whole runs against LIGGGHTS 3.8\n\n" + table + "\n"
+    tmp = md.with_suffix(".tmp")
+    tmp.write_text(text)
+    tmp.replace(md)
+
+
 def main(argv: list[str] | None = None) -> int:
     ap = argparse.ArgumentParser(prog="bench_vs_liggghts.py", description=__doc__.split("\n\n")[0])
     ap.add_argument("--duration", type=float, default=10.0, help="simulated rotation per run [s] (default 10)")
@@ -231,7 +266,14 @@ def main(argv: list[str] | None = None) -> int:
                     help="with --collider-option: every round also runs ours with the default collider, so the setting "
                          "is compared with the default in the same rounds")
     ap.add_argument("--no-render", action="store_true", help="do not rewrite results/benchmarks.md")
+    ap.add_argument("--render-only", action="store_true",
+                    help="run nothing: rewrite results/benchmarks.md's table from the results saved in results/bench")
     a = ap.parse_args(argv)
+    if a.render_only:
+        if a.no_render:
+            ap.error("--render-only and --no-render exclude each other")
+        update_markdown([], OUT, REPO / "results" / "benchmarks.md")
+        return 0
     if not (a.duration > 0) or a.duration == float("inf"):
         ap.error(f"--duration {a.duration} (allowed: > 0 s, finite)")
     if a.rounds < 1:
@@ -284,18 +326,7 @@ def main(argv: list[str] | None = None) -> int:
             results.append(res)
             print(json.dumps(dict(collider=options_text(options), **res["summary"])), flush=True)
     if not a.no_render:
-        # Every thread count measured so far (each row names its own commit and command).
-        key = lambda r: (r["threads"], r.get("length_factor", 1), options_text(r.get("collider_options", {})) != "default",  # noqa: E731
-                         options_text(r.get("collider_options", {})))
-        saved = {key(r): r for r in (json.loads(f.read_text()) for f in sorted(OUT.glob("liggghts-*.json")))}
-        saved.update({key(r): r for r in results})
-        md = REPO / "results" / "benchmarks.md"
-        text = md.read_text()
-        table = render([saved[k] for k in sorted(saved)])
-        text = text[:text.index(BEGIN)] + table + text[text.index(END) + len(END):] if BEGIN in text else text.rstrip() + "\n\n## Whole runs against LIGGGHTS 3.8\n\n" + table + "\n"
-        tmp = md.with_suffix(".tmp")
-        tmp.write_text(text)
-        tmp.replace(md)
+        update_markdown(results, OUT, REPO / "results" / "benchmarks.md")
     return 0
 
 

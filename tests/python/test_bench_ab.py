@@ -189,3 +189,47 @@ def test_scaling_rows_give_the_cost_per_particle_step_relative_to_the_paper_drum
     assert rows[1]["drummix_cost"] == pytest.approx(1.25) and rows[1]["liggghts_cost"] == pytest.approx(1.0)
     assert any("| 1 | 4 | 22000 |" in line for line in vs.scaling_table([res(4, 1.0e6, 2.0e6), res(1, 1.25e6, 2.0e6)]))
     assert vs.scaling_table([res(1, 1.25e6, 2.0e6)]) == []
+
+
+def test_the_table_names_the_collider_settings_each_run_recorded():
+    """The collider column says what our runs used, read from their params.json: the sweep cap
+    set by --collider-option, the scene's default (recorded: since b218370), or, for rows that
+    recorded nothing (older JSON), the default of their time, YADE's sweeps."""
+    cap, recorded = {"maxSweepFactor": 3.0, "targetInterv": 60}, {"maxSweepFactor": 3.0, "targetInterv": 60}
+
+    def result(options, settings):
+        rows = [dict(code="liggghts", round=0, psps=2.0), dict(code="drummix", round=0, psps=1.0, collider_options=options,
+                                                              **({"collider_settings": settings} if settings else {}))]
+        return dict(collider_options=options, rows=rows)
+    assert vs.collider_text(result({}, recorded)) == "maxSweepFactor=3, targetInterv=60 (scene default)"
+    assert vs.collider_text(result(cap, recorded)) == "maxSweepFactor=3, targetInterv=60 (set)"
+    assert vs.collider_text(result({}, None)) == "maxSweepFactor=1, targetInterv=100 (scene default then)"
+    assert vs.collider_text(result(cap, None)) == "maxSweepFactor=3, targetInterv=60"
+
+
+def test_the_table_is_rendered_from_saved_results(tmp_path):
+    """update_markdown rewrites only the marked table of the file, from every saved result,
+    with the recorded collider settings; a file without the markers gets the section appended."""
+    rows = [dict(code="liggghts", round=0, psps=2.0e6, particles=5500),
+            dict(code="drummix", round=0, psps=1.2e6, particles=5500, collider_options={}, collider_settings={"maxSweepFactor": 3.0, "targetInterv": 60})]
+    res = dict(threads=1, duration=10.0, rows=rows, summary=vs.summarise(rows, {}), cpu="test cpu", collider_options={},
+               provenance=dict(commit="abcdef0123", command="bench/bench_vs_liggghts.py --rounds 1"))
+    saved = tmp_path / "bench"
+    saved.mkdir()
+    (saved / "liggghts-1.json").write_text(json.dumps(res))
+    md = tmp_path / "benchmarks.md"
+    md.write_text(f"# Head\n\n{vs.BEGIN}\nold table\n{vs.END}\n\nTail\n")
+    vs.update_markdown([], saved, md)
+    text = md.read_text()
+    assert text.startswith("# Head\n\n") and text.endswith("\n\nTail\n") and "old table" not in text
+    assert "| 1 | maxSweepFactor=3, targetInterv=60 (scene default) | 1.2e+06 (1.2e+06) | 2e+06 (2e+06) | 0.60 (0.60) |" in text
+    bare = tmp_path / "bare.md"
+    bare.write_text("# Bare\n")
+    vs.update_markdown([], saved, bare)
+    assert "## Whole runs against LIGGGHTS 3.8" in bare.read_text() and vs.END in bare.read_text()
+
+
+def test_render_only_and_no_render_exclude_each_other(capsys):
+    with pytest.raises(SystemExit):
+        vs.main(["--render-only", "--no-render"])
+    assert "--render-only and --no-render exclude each other" in capsys.readouterr().err
