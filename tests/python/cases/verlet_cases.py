@@ -197,31 +197,26 @@ def between(plan):
     done = dict(interactions=[[i.id1, i.id2] for i in ss + sf + pot], bodies=[])
     for a, b in done["interactions"]:
         O.interactions.erase(a, b)
+    n_real = {}  # real contacts per sphere
+    for i in real:
+        for j in (i.id1, i.id2):
+            if O.bodies[j].shape.__class__.__name__ == "Sphere":
+                n_real[j] = n_real.get(j, 0) + 1
+    busiest = sorted(n_real, key=lambda j: (-n_real[j], j))
     if plan.get("bodies"):
-        n_real = {}
-        for i in real:
-            for j in (i.id1, i.id2):
-                if O.bodies[j].shape.__class__.__name__ == "Sphere":
-                    n_real[j] = n_real.get(j, 0) + 1
-        victims = sorted(n_real, key=lambda j: (-n_real[j], j))[: plan["bodies"]]
+        victims = busiest[: plan["bodies"]]
         for j in victims:
             assert O.bodies.erase(j)
         done["bodies"] = victims
     if plan.get("hold"):
-        n_real = {}
-        for i in real:
-            for j in (i.id1, i.id2):
-                if O.bodies[j].shape.__class__.__name__ == "Sphere":
-                    n_real[j] = n_real.get(j, 0) + 1
-        busiest = sorted(n_real, key=lambda j: (-n_real[j], j))[: 2 * plan["hold"]]
-        spun, frozen = busiest[: plan["hold"]], busiest[plan["hold"]:]
+        spun, frozen = busiest[: plan["hold"]], busiest[plan["hold"]: 2 * plan["hold"]]
         for j in spun:
             O.bodies[j].state.blockedDOFs = "XY"
         for j in frozen:
             O.bodies[j].dynamic = False
         done["held"] = dict(spin=[[j, *O.bodies[j].state.angVel] for j in spun],
                             frozen=[[j, *O.bodies[j].state.vel, *O.bodies[j].state.angVel] for j in frozen],
-                            contacts=[n_real[j] for j in busiest])
+                            contacts=[n_real[j] for j in spun + frozen])
     if plan.get("grow"):
         utils.growParticles(plan["grow"], updateMass=False)
     if plan.get("collider_dead"):
