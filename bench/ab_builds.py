@@ -11,6 +11,11 @@ orientation at the window's end) unless --allow-differences.
     /usr/bin/python3 bench/ab_builds.py --a ../before --b . --state s1.yade.bz2 [--state ...]
         [--steps 3000] [--warmup 200] [--rounds 6] [--out results/bench/ab-NAME.json]
     /usr/bin/python3 bench/ab_builds.py --a . --b . --b-set GridCollider.maxSweepFactor=4 --state ... --allow-differences
+    /usr/bin/python3 bench/ab_builds.py --a ../before --b . --state s1.yade.bz2 --concurrent 20
+
+With --concurrent the two windows of a round run at the same time, one on each CPU, for the same
+wall time from a common start, so a drift of the VM's speed hits both alike (sequential windows
+of one build were seen to differ by up to 1.8x here).
 
 Run it on an idle machine (no campaign beside it).
 """
@@ -18,9 +23,11 @@ from __future__ import annotations
 
 import argparse
 import json
+import os
 import statistics
 import subprocess
 import sys
+import tempfile
 from pathlib import Path
 
 REPO = Path(__file__).resolve().parents[1]
@@ -44,9 +51,50 @@ def window(build: Path, state: Path, steps: int, warmup: int, settings: list[str
     return json.loads(lines[-1])
 
 
-def summarize(rows: list[dict]) -> dict[str, dict]:
+def concurrent_pair(sides: list[tuple[Path, list[str]]], state: Path, seconds: float, warmup: int, cpus: tuple[int, int],
+                    work: Path) -> list[dict]:
+    """A's and B's windows at the same time, each on its own CPU (taskset), timed from a common
+    start (a barrier file after both warm-ups) for `seconds` of wall time each: both see the same
+    seconds of a VM whose speed drifts, which sequential windows do not."""
+    barrier = work / f"ab-go-{os.getpid()}"
+    barrier.unlink(missing_ok=True)
+    procs = []
+    try:
+        for (build, settings), cpu in zip(sides, cpus):
+            cmd = ["taskset", "-c", str(cpu), str(build / "bin" / "yade"), "-n", "-j", "1", "-x", str(REPO / "bench" / "window.py"),
+                   str(state), "50", str(warmup), *settings, f"--barrier={barrier}", f"--seconds={seconds:g}"]
+            err = tempfile.TemporaryFile(mode="w+")  # a pipe could fill and block the process
+            procs.append((cmd, subprocess.Popen(cmd, stdout=subprocess.PIPE, stderr=err, text=True), err))
+        for cmd, p, err in procs:
+            if not any(line.strip() == "ready" for line in p.stdout):
+                p.wait()
+                err.seek(0)
+                raise RuntimeError(f"{' '.join(cmd)} failed before its window ({p.returncode}):\n{err.read()[-2000:]}")
+        barrier.touch()
+        out = []
+        for cmd, p, err in procs:
+            rest = p.stdout.read()
+            p.wait()
+            lines = [ln for ln in rest.splitlines() if ln.startswith("{")]
+            if p.returncode != 0 or not lines:
+                err.seek(0)
+                raise RuntimeError(f"{' '.join(cmd)} failed ({p.returncode}):\n{err.read()[-2000:]}")
+            out.append(json.loads(lines[-1]))
+        return out
+    finally:
+        for _, p, err in procs:
+            if p.poll() is None:
+                p.kill()
+                p.wait()
+            err.close()
+        barrier.unlink(missing_ok=True)
+
+
+def summarize(rows: list[dict], checks: list[dict] | None = None) -> dict[str, dict]:
     """Per state: each build's best and median particle-steps/s, the same-round ratios b / a
-    (median, min, max) and whether every window of the two builds ended on the same digest."""
+    (median, min, max) and whether every window of the two builds ended on the same digest (of the
+    separate fixed-length check windows when given: timed windows of a fixed duration end at
+    different steps)."""
     out: dict[str, dict] = {}
     for state in dict.fromkeys(r["state"] for r in rows):
         mine = [r for r in rows if r["state"] == state]
@@ -58,7 +106,7 @@ def summarize(rows: list[dict]) -> dict[str, dict]:
             a_best=max(rate["a"]), a_median=statistics.median(rate["a"]),
             b_best=max(rate["b"]), b_median=statistics.median(rate["b"]),
             ratio_median=statistics.median(ratios), ratio_min=min(ratios), ratio_max=max(ratios), rounds=len(ratios),
-            same_trajectory=len({r["digest"] for r in mine}) == 1)
+            same_trajectory=len({r["digest"] for r in (mine if checks is None else [c for c in checks if c["state"] == state])}) == 1)
     return out
 
 
@@ -72,6 +120,10 @@ def main(argv: list[str] | None = None) -> int:
     ap.add_argument("--rounds", type=int, default=6, help="interleaved rounds (default 6)")
     ap.add_argument("--out", type=Path, help="JSON of every window and the summary")
     ap.add_argument("--allow-differences", action="store_true", help="do not fail when the trajectories differ")
+    ap.add_argument("--concurrent", type=float, metavar="SECONDS",
+                    help="run A's and B's windows at the same time, one on each of two CPUs (swapped every round), "
+                         "each for SECONDS of wall time from a common start; the trajectories are then compared on "
+                         "one sequential pair of --steps windows per state")
     for side in ("a", "b"):
         ap.add_argument(f"--{side}-set", action="append", default=[], metavar="CLASS.ATTR=VALUE",
                         help=f"set an engine attribute in {side.upper()}'s windows after the load (repeatable), e.g. "
@@ -92,18 +144,39 @@ def main(argv: list[str] | None = None) -> int:
             name, eq, _ = x.partition("=")
             if not eq or name.count(".") != 1 or not all(name.split(".")):
                 ap.error(f"{opt} {x!r}: expected CLASS.ATTR=VALUE")
-    rows = []
-    for k in range(args.rounds):
+    if args.concurrent is not None and not (0 < args.concurrent < float("inf")):
+        ap.error(f"--concurrent = {args.concurrent}: must be > 0 s and finite")
+    if args.concurrent is not None and (os.cpu_count() or 1) < 2:
+        ap.error("--concurrent needs two CPUs")
+    rows: list[dict] = []
+    checks: list[dict] | None = None
+    if args.concurrent is not None:
+        checks = []
         for state in args.state:
-            # A then B in even rounds, B then A in odd ones: neither always runs first.
-            pair = (("a", args.a, args.a_set), ("b", args.b, args.b_set))
-            for label, build, settings in (pair if k % 2 == 0 else pair[::-1]):
-                r = window(build, state, args.steps, args.warmup, settings)
-                r.update(round=k, build=label)
-                rows.append(r)
-                print(f"round {k + 1}/{args.rounds} {state.name} {label}: {r['particle_steps_per_second']:.3g} p-steps/s",
-                      flush=True)
-    summary = summarize(rows)
+            for label, build, settings in (("a", args.a, args.a_set), ("b", args.b, args.b_set)):
+                checks.append(dict(window(build, state, args.steps, args.warmup, settings), build=label))
+        with tempfile.TemporaryDirectory() as work:
+            for k in range(args.rounds):
+                for state in args.state:
+                    cpus = (0, 1) if k % 2 == 0 else (1, 0)
+                    pair = concurrent_pair([(args.a, args.a_set), (args.b, args.b_set)], state, args.concurrent, args.warmup, cpus, Path(work))
+                    for label, r, cpu in zip(("a", "b"), pair, cpus):
+                        r.update(round=k, build=label, cpu=cpu)
+                        rows.append(r)
+                    print(f"round {k + 1}/{args.rounds} {state.name} (together): a {pair[0]['particle_steps_per_second']:.3g}, "
+                          f"b {pair[1]['particle_steps_per_second']:.3g} p-steps/s", flush=True)
+    else:
+        for k in range(args.rounds):
+            for state in args.state:
+                # A then B in even rounds, B then A in odd ones: neither always runs first.
+                pair = (("a", args.a, args.a_set), ("b", args.b, args.b_set))
+                for label, build, settings in (pair if k % 2 == 0 else pair[::-1]):
+                    r = window(build, state, args.steps, args.warmup, settings)
+                    r.update(round=k, build=label)
+                    rows.append(r)
+                    print(f"round {k + 1}/{args.rounds} {state.name} {label}: {r['particle_steps_per_second']:.3g} p-steps/s",
+                          flush=True)
+    summary = summarize(rows, checks)
     for state, s in summary.items():
         print(f"{Path(state).name}: b / a same-round median {s['ratio_median']:.2f} (range {s['ratio_min']:.2f}-"
               f"{s['ratio_max']:.2f}, {s['rounds']} rounds); a {s['a_median']:.3g}, b {s['b_median']:.3g} p-steps/s (median); "
@@ -111,7 +184,8 @@ def main(argv: list[str] | None = None) -> int:
     if args.out:
         atomic_write_json(args.out, dict(provenance(sys.argv), machine=cpu_model(), a=str(args.a), b=str(args.b),
                                          a_commit=commit_of(args.a), b_commit=commit_of(args.b), a_set=args.a_set, b_set=args.b_set,
-                                         steps=args.steps, warmup=args.warmup, windows=rows, summary=summary))
+                                         steps=args.steps, warmup=args.warmup, concurrent=args.concurrent, windows=rows,
+                                         checks=checks, summary=summary))
     if not args.allow_differences and not all(s["same_trajectory"] for s in summary.values()):
         print("the builds' trajectories differ", file=sys.stderr)
         return 1

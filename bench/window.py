@@ -2,18 +2,26 @@
 # bin/yade: `bin/yade -n -j 1 -x bench/window.py STATE STEPS WARMUP [Class.attr=value ...]`). Prints one JSON line:
 # particle-steps per second over the window, and a digest of every body's position, velocity,
 # spin and orientation at its end (two builds that agree to the last bit print the same digest).
+# Options for two windows run at the same time (ab_builds.py --concurrent): --barrier=PATH prints
+# "ready" after the warm-up and starts timing once PATH exists; --seconds=S runs chunks of 50
+# steps until S seconds have passed (the steps argument is then the least number of steps).
 import ast
 import hashlib
 import json
+import os
 import sys
 import time
 
 from yade import O
 
 state, steps, warmup = sys.argv[1], int(sys.argv[2]), int(sys.argv[3])
+options = dict(a[2:].split("=", 1) for a in sys.argv[4:] if a.startswith("--"))
+unknown = set(options) - {"barrier", "seconds"}
+if unknown:
+    raise SystemExit(f"window.py: unknown options {sorted(unknown)} (allowed: --barrier=PATH, --seconds=S)")
 O.load(state)
 # Further arguments Class.attribute=value: set on every engine of that class (e.g. a collider setting).
-for setting in sys.argv[4:]:
+for setting in (a for a in sys.argv[4:] if not a.startswith("--")):
     name, value = setting.split("=", 1)
     cls, attr = name.split(".", 1)
     engines = [e for e in O.engines if type(e).__name__ == cls]
@@ -24,8 +32,19 @@ for setting in sys.argv[4:]:
 if warmup > 0:  # (O.run(0) would run without end)
     O.run(warmup, True)  # the lists and caches of the build under test, not the saved ones
 spheres = sum(1 for b in O.bodies if b and type(b.shape).__name__ == "Sphere")
+if "barrier" in options:
+    print("ready", flush=True)
+    while not os.path.exists(options["barrier"]):
+        time.sleep(0.005)
 t0 = time.time()
-O.run(steps, True)
+if "seconds" in options:
+    seconds, done = float(options["seconds"]), 0
+    while done < steps or time.time() - t0 < seconds:
+        O.run(50, True)
+        done += 50
+    steps = done
+else:
+    O.run(steps, True)
 wall = time.time() - t0
 digest = hashlib.sha256()
 for b in O.bodies:

@@ -55,10 +55,10 @@ def test_missing_state_and_build_are_refused(capsys, tmp_path):
     assert "not a drummix clone" in capsys.readouterr().err
 
 
-def test_one_build_against_itself_end_to_end(tmp_path):
-    """A saved scene of a few spheres on a facet, this clone against itself: one window each,
-    the same trajectory (same digest), a ratio near 1 is not asserted (timing noise); no warm-up
-    (O.run(0) would never return)."""
+@pytest.fixture(scope="module")
+def tiny_state(tmp_path_factory):
+    """A saved scene of a few spheres falling on a facet."""
+    tmp_path = tmp_path_factory.mktemp("tiny")
     make = tmp_path / "make.py"
     state = tmp_path / "scene.yade"
     make.write_text(f"""
@@ -74,6 +74,14 @@ O.save({str(state)!r})
 """)
     proc = run_yade_script(make)
     assert proc.returncode == 0 and state.exists(), proc.stderr[-2000:]
+    return state
+
+
+def test_one_build_against_itself_end_to_end(tiny_state, tmp_path):
+    """A saved scene of a few spheres on a facet, this clone against itself: one window each,
+    the same trajectory (same digest), a ratio near 1 is not asserted (timing noise); no warm-up
+    (O.run(0) would never return)."""
+    state = tiny_state
     out = tmp_path / "ab.json"
     assert ab.main(["--a", str(REPO), "--b", str(REPO), "--state", str(state), "--steps", "50", "--warmup", "0",
                     "--rounds", "1", "--out", str(out)]) == 0
@@ -89,6 +97,31 @@ O.save({str(state)!r})
     assert ab.main(base + ["--b-set", "NewtonIntegrator.gravity=(0, 0, -1)", "--allow-differences"]) == 0
     with pytest.raises(RuntimeError, match="no engine GridCollider"):
         ab.main(base + ["--b-set", "GridCollider.maxSweepFactor=4"])
+
+
+def test_concurrent_windows_end_to_end(tiny_state, tmp_path):
+    """--concurrent: A and B run at the same time, one on each CPU (swapped in the second round),
+    each for half a second from a common start, in whole chunks of 50 steps; the trajectories are
+    compared on one sequential pair of fixed windows, so a setting that changes B's is still
+    caught."""
+    out = tmp_path / "ab.json"
+    base = ["--a", str(REPO), "--b", str(REPO), "--state", str(tiny_state), "--steps", "50", "--warmup", "0", "--rounds", "2"]
+    assert ab.main(base + ["--concurrent", "0.5", "--out", str(out)]) == 0
+    data = json.loads(out.read_text())
+    assert data["concurrent"] == 0.5 and data["summary"][str(tiny_state)]["rounds"] == 2
+    assert [(w["round"], w["build"], w["cpu"]) for w in data["windows"]] == [(0, "a", 0), (0, "b", 1), (1, "a", 1), (1, "b", 0)]
+    assert all(w["steps"] >= 50 and w["steps"] % 50 == 0 and w["wall"] >= 0.5 for w in data["windows"])
+    assert [c["steps"] for c in data["checks"]] == [50, 50] and data["summary"][str(tiny_state)]["same_trajectory"]
+    assert ab.main(base + ["--concurrent", "0.5", "--b-set", "NewtonIntegrator.gravity=(0, 0, -1)"]) == 1
+
+
+@pytest.mark.parametrize("value", ["0", "-1", "inf"])
+def test_bad_concurrent_durations_are_refused(capsys, tmp_path, value):
+    state = tmp_path / "s.yade"
+    state.write_text("")
+    with pytest.raises(SystemExit):
+        ab.main(["--a", str(REPO), "--state", str(state), "--concurrent", value])
+    assert f"--concurrent = {float(value)}: must be > 0 s and finite" in capsys.readouterr().err
 
 
 def test_differing_builds_fail_unless_allowed(monkeypatch, tmp_path):
