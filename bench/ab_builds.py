@@ -13,9 +13,11 @@ orientation at the window's end) unless --allow-differences.
     /usr/bin/python3 bench/ab_builds.py --a . --b . --b-set GridCollider.maxSweepFactor=4 --state ... --allow-differences
     /usr/bin/python3 bench/ab_builds.py --a ../before --b . --state s1.yade.bz2 --concurrent 20
 
-With --concurrent the two windows of a round run at the same time, one on each CPU, for the same
-wall time from a common start, so a drift of the VM's speed hits both alike (sequential windows
-of one build were seen to differ by up to 1.8x here).
+With --concurrent the two windows of a round run at the same time on one CPU, for the same wall
+time from a common start: the scheduler interleaves them in slices of milliseconds, so a drift of
+the VM's speed hits both alike. Here one build against itself then ran 0.98-1.01 (6 rounds),
+where sequential windows of one build differ by up to 1.8x and windows on two CPUs at once by
+0.79-1.49 (each virtual CPU drifts on its own). Two CPUs are still needed: rounds alternate.
 
 Run it on an idle machine (no campaign beside it).
 """
@@ -53,9 +55,10 @@ def window(build: Path, state: Path, steps: int, warmup: int, settings: list[str
 
 def concurrent_pair(sides: list[tuple[Path, list[str]]], state: Path, seconds: float, warmup: int, cpus: tuple[int, int],
                     work: Path) -> list[dict]:
-    """A's and B's windows at the same time, each on its own CPU (taskset), timed from a common
-    start (a barrier file after both warm-ups) for `seconds` of wall time each: both see the same
-    seconds of a VM whose speed drifts, which sequential windows do not."""
+    """Two windows at the same time (sides in launch order), pinned with taskset to cpus, timed
+    from a common start (a barrier file after both warm-ups) for `seconds` of wall time each. On
+    one CPU the kernel's scheduler gives the two equal shares in slices of milliseconds, so both
+    see the same seconds of a VM whose speed drifts; each one's steps then measure its speed."""
     barrier = work / f"ab-go-{os.getpid()}"
     barrier.unlink(missing_ok=True)
     procs = []
@@ -121,9 +124,9 @@ def main(argv: list[str] | None = None) -> int:
     ap.add_argument("--out", type=Path, help="JSON of every window and the summary")
     ap.add_argument("--allow-differences", action="store_true", help="do not fail when the trajectories differ")
     ap.add_argument("--concurrent", type=float, metavar="SECONDS",
-                    help="run A's and B's windows at the same time, one on each of two CPUs (swapped every round), "
-                         "each for SECONDS of wall time from a common start; the trajectories are then compared on "
-                         "one sequential pair of --steps windows per state")
+                    help="run A's and B's windows at the same time on one CPU (the other one in the next round), each "
+                         "for SECONDS of wall time from a common start, so that they share every drift of the machine's "
+                         "speed; the trajectories are then compared on one sequential pair of --steps windows per state")
     for side in ("a", "b"):
         ap.add_argument(f"--{side}-set", action="append", default=[], metavar="CLASS.ATTR=VALUE",
                         help=f"set an engine attribute in {side.upper()}'s windows after the load (repeatable), e.g. "
@@ -158,9 +161,14 @@ def main(argv: list[str] | None = None) -> int:
         with tempfile.TemporaryDirectory() as work:
             for k in range(args.rounds):
                 for state in args.state:
-                    cpus = (0, 1) if k % 2 == 0 else (1, 0)
-                    pair = concurrent_pair([(args.a, args.a_set), (args.b, args.b_set)], state, args.concurrent, args.warmup, cpus, Path(work))
-                    for label, r, cpu in zip(("a", "b"), pair, cpus):
+                    # Both on one CPU (the other CPU in the next round), launched A first in even
+                    # rounds and B first in odd ones.
+                    cpu = k % 2
+                    sides = [("a", args.a, args.a_set), ("b", args.b, args.b_set)][:: 1 if k % 2 == 0 else -1]
+                    out = concurrent_pair([(build, settings) for _, build, settings in sides], state, args.concurrent, args.warmup,
+                                          (cpu, cpu), Path(work))
+                    pair = [r for _, r in sorted(zip([label for label, _, _ in sides], out))]
+                    for label, r in zip(("a", "b"), pair):
                         r.update(round=k, build=label, cpu=cpu)
                         rows.append(r)
                     print(f"round {k + 1}/{args.rounds} {state.name} (together): a {pair[0]['particle_steps_per_second']:.3g}, "
