@@ -150,7 +150,7 @@ def options_text(options: dict) -> str:
 
 # The collider settings a table row names; rows measured before runs recorded them (before
 # b218370) ran the scene's default of their commit: YADE's sweeps up to 917e8b0.
-SWEEP_SETTINGS = ("maxSweepFactor", "targetInterv")
+SWEEP_SETTINGS = ("maxSweepFactor", "minSweepDistFactor", "targetInterv")
 UNRECORDED_DEFAULT = "maxSweepFactor=1, targetInterv=100 (scene default then)"
 
 

@@ -254,8 +254,11 @@ COLLIDER_CLASSES = {"grid": "GridCollider", "insertion": "InsertionSortCollider"
 # The drum scenes' sweeps with GridCollider: bodies sized for 60 steps at their speed, the fastest
 # (thrown off a baffle) up to 3 verletDist. Whole 10 s runs of the paper drum (k = 4500 J/m^3,
 # L_b/R = 0.5): 1.12x (1.10-1.16) the speed of YADE's settings (100 steps, cap 1) in the same
-# rounds (results/benchmarks.md, session 13). Physics unchanged: only which pairs are checked.
-GRID_SWEEP = {"maxSweepFactor": 3.0, "targetInterv": 60}
+# rounds (results/benchmarks.md, session 13). The slowest at least half a verletDist (YADE: a
+# tenth): a kicked slow body then no longer runs the collider within a few steps (k = 0 bed:
+# 34 runs in 1000 steps instead of 42; session 14, docs/fast-path.md). Physics unchanged: only
+# which pairs are checked.
+GRID_SWEEP = {"maxSweepFactor": 3.0, "targetInterv": 60, "minSweepDistFactor": 0.5}
 COLLIDERS = tuple(COLLIDER_CLASSES)
 
 

@@ -108,11 +108,11 @@ def test_a_raised_sweep_cap_runs_the_collider_less_and_finds_the_same_contacts(y
     """maxSweepFactor lets the fastest bodies keep the sweep targetInterv asks for instead of
     verletDist: in the drum while its cloud lands (800 steps in: fast bodies) the collider runs at
     least a third less often with a cap of 4 than with 1 (YADE's), the sweeps in use go beyond
-    verletDist but never past 4 verletDist nor below minSweepDistFactor (0.1) of it (and not at
+    verletDist but never past 4 verletDist nor below minSweepDistFactor (the drum scenes': 0.5) of it (and not at
     the first run after a load, where YADE's dispatcher would give every body the cap), and the
     trajectory is the same to rounding (bound 1e-6 as in the collider comparison above: other
     potential pairs, so another summation order; a missed contact would move a particle by far
-    more) with the same real contacts. Measured: 29 runs against 12, sweeps up to 3.6 verletDist,
+    more) with the same real contacts. Measured (with the floor then, 0.1): 29 runs against 12, sweeps up to 3.6 verletDist,
     bodies to 3e-10. A factor below 1 is refused, naming it."""
     r = yade_case("collider_cases", "sweep_cap", scene="drum_periodic", warm=800, steps=600, factors=[1, 4])
     one, four = r["1"], r["4"]
@@ -120,7 +120,9 @@ def test_a_raised_sweep_cap_runs_the_collider_less_and_finds_the_same_contacts(y
     assert one["targetInterv"] > 0
     assert one["sweep_max"] <= vd * (1 + 1e-12)
     assert vd < four["sweep_max"] <= 4 * vd * (1 + 1e-12), (four["sweep_max"], vd)
-    assert 0.1 * vd * (1 - 1e-12) <= four["sweep_min"] < 0.4 * vd  # the floor kept (not scaled with the cap)
+    floor = four["minSweepDistFactor"]
+    assert floor == one["minSweepDistFactor"] == 0.5
+    assert floor * vd * (1 - 1e-12) <= four["sweep_min"] < 4 * floor * vd  # the floor kept (not scaled with the cap)
     assert four["first_sweep_max"] <= vd * (1 + 1e-12)  # the first run after a load: not every body at the cap
     assert four["runs"] <= 2 / 3 * one["runs"] and one["runs"] >= 6, (one["runs"], four["runs"])
     d = float(np.abs(np.array(one["bodies"]) - np.array(four["bodies"])).max())

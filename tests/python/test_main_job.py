@@ -129,13 +129,15 @@ def test_bad_parameters_stop_before_running(tmp_path, args, name):
 
 def test_collider_options_reach_the_collider(tmp_path):
     """--collider-option NAME=VALUE sets the scene's GridCollider, and params.json records the
-    collider's settings (here two changed from the scene's defaults)."""
+    collider's settings (here two changed from the scene's defaults; the third of the drum
+    scenes' sweep settings, the sweep floor, stays the scene's: 0.5, not YADE's 0.1)."""
     out = tmp_path / "run"
     p = run_yade_script(SCRIPT, *TINY, "--duration", "0.1", "--record-interval", "0.1", "--out", str(out),
                         "--collider-option", "maxSweepFactor=2.5", "--collider-option", "targetInterv=40")
     assert p.returncode == 0, p.stderr[-3000:]
     c = json.loads((out / "params.json").read_text())["collider"]
     assert c["class"] == "GridCollider" and c["maxSweepFactor"] == 2.5 and c["targetInterv"] == 40, c
+    assert c["minSweepDistFactor"] == 0.5, c
     assert c["verletDist"] > 0
 
 

@@ -142,7 +142,7 @@ def case_sweep_cap(p):
             O.run(p["steps"] - 1, True)
             sweeps = [b.bound.sweepLength for b in O.bodies if b and b.bound and type(b.shape).__name__ == "Sphere"]
             out[str(f)] = dict(runs=c.numAction - runs0, bodies=verlet_cases.body_state(), verletDist=c.verletDist, first_sweep_max=first,
-                               sweep_max=max(sweeps), sweep_min=min(sweeps), targetInterv=c.targetInterv,
+                               sweep_max=max(sweeps), sweep_min=min(sweeps), targetInterv=c.targetInterv, minSweepDistFactor=c.minSweepDistFactor,
                                pairs=sorted((i.id1, i.id2) for i in O.interactions if i.isReal))
         c.maxSweepFactor = 0.5
         c.doSort = True
