@@ -15,7 +15,7 @@ orientation at the window's end) unless --allow-differences.
 
 With --concurrent the two windows of a round run at the same time on one CPU, for the same wall
 time from a common start: the scheduler interleaves them in slices of milliseconds, so a drift of
-the VM's speed hits both alike. Here one build against itself then ran 0.98-1.01 (6 rounds),
+the VM's speed hits both alike. Here one build against itself then ran 0.98-1.01 (4 rounds),
 where sequential windows of one build differ by up to 1.8x and windows on two CPUs at once by
 0.79-1.49 (each virtual CPU drifts on its own). Two CPUs are still needed: rounds alternate.
 
