@@ -650,6 +650,7 @@ def figures(sweep: Sweep, where: dict[str, Path], results: Path, rows: list[dict
             line, = ax.plot(grid, m.mean(axis=0), label=f"$L_b/R$={r:g} (n={len(runs)})")
             if len(runs) > 1:
                 ax.fill_between(grid, m.min(axis=0), m.max(axis=0), color=line.get_color(), alpha=0.2, lw=0)
+        plots.mark_if_empty(ax)  # (before the threshold line, which is data too)
         ax.axhline(sweep.threshold, color="0.5", ls="--", lw=1)
         ax.set_title(f"k = {k:g} J/m$^3$")
         ax.set_xlabel("time [s]")

@@ -27,6 +27,14 @@ def save(fig, path: str | Path, dpi: int = 150) -> None:
     atomic_write_bytes(path, buf.getvalue())
 
 
+def mark_if_empty(ax, text: str = "no finished runs yet") -> bool:
+    """Say so in a panel that got no data (a partial campaign), instead of leaving bare axes."""
+    if ax.has_data():
+        return False
+    ax.text(0.5, 0.5, text, transform=ax.transAxes, ha="center", va="center", color="0.4")
+    return True
+
+
 def draw_drum(ax, radius: float, baffle_angles: Sequence[float], baffle_ratio: float, angle: float) -> None:
     """The drum wall and its baffles [mm], turned by ``angle`` in the view."""
     t = np.linspace(0, 2 * math.pi, 400)

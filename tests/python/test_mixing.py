@@ -169,3 +169,14 @@ def test_snapshot_has_no_draw_order_bias(tmp_path):
     gold = np.all(np.abs(img - [255, 217, 0]) < 30, axis=2).sum()
     assert black + gold > 1000
     assert 0.35 < gold / (black + gold) < 0.65, (black, gold)
+
+
+def test_an_empty_panel_says_it_has_no_runs():
+    """A partial campaign's panel without data gets a note; one with a curve does not."""
+    from drummix import plots
+    plt = plots.pyplot()
+    fig, (empty, full) = plt.subplots(1, 2)
+    full.plot([0, 1], [0, 1])
+    assert plots.mark_if_empty(empty) and [t.get_text() for t in empty.texts] == ["no finished runs yet"]
+    assert not plots.mark_if_empty(full) and not full.texts
+    plt.close(fig)
