@@ -148,8 +148,8 @@ def options_text(options: dict) -> str:
     return ", ".join(f"{k}={v:g}" for k, v in sorted(options.items())) or "default"
 
 
-# The collider settings a table row names; rows measured before runs recorded them (before
-# b218370) ran the scene's default of their commit: YADE's sweeps up to 917e8b0.
+# The collider settings a table row names; rows measured before the benchmark recorded them
+# (035cad7) ran the scene's default of their commit: YADE's sweeps up to 917e8b0.
 SWEEP_SETTINGS = ("maxSweepFactor", "minSweepDistFactor", "targetInterv")
 UNRECORDED_DEFAULT = "maxSweepFactor=1, targetInterv=100 (scene default then)"
 

@@ -15,10 +15,10 @@ import time
 from yade import O
 
 state, steps, warmup = sys.argv[1], int(sys.argv[2]), int(sys.argv[3])
-options = dict(a[2:].split("=", 1) for a in sys.argv[4:] if a.startswith("--"))
-unknown = set(options) - {"barrier", "seconds"}
-if unknown:
-    raise SystemExit(f"window.py: unknown options {sorted(unknown)} (allowed: --barrier=PATH, --seconds=S)")
+flags = [a for a in sys.argv[4:] if a.startswith("--")]
+options = dict(a[2:].split("=", 1) for a in flags if "=" in a)
+if len(options) != len(flags) or set(options) - {"barrier", "seconds"}:
+    raise SystemExit(f"window.py: options {flags} (allowed: --barrier=PATH, --seconds=S)")
 O.load(state)
 # Further arguments Class.attribute=value: set on every engine of that class (e.g. a collider setting).
 for setting in (a for a in sys.argv[4:] if not a.startswith("--")):

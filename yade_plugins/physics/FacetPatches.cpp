@@ -6,7 +6,6 @@
 #include <array>
 #include <cmath>
 #include <limits>
-#include <typeinfo>
 #include <unordered_map>
 
 namespace yade {
@@ -20,13 +19,7 @@ namespace {
 		return { se3.position + se3.orientation * f.vertices[0], se3.position + se3.orientation * f.vertices[1],
 			 se3.position + se3.orientation * f.vertices[2] };
 	}
-	const Facet* facetOf(const shared_ptr<Body>& b)
-	{
-		if (!b || !b->shape || !b->state) return nullptr;
-		const Shape* s = b->shape.get();
-		// Once per facet contact a step: the exact class (a mesh's facets) without dynamic_cast's walk.
-		return typeid(*s) == typeid(Facet) ? static_cast<const Facet*>(s) : dynamic_cast<const Facet*>(s);
-	}
+	const Facet* facetOf(const shared_ptr<Body>& b) { return b && b->shape && b->state ? dynamic_cast<const Facet*>(b->shape.get()) : nullptr; }
 
 	struct KeyHash {
 		size_t operator()(const std::array<long long, 3>& k) const
