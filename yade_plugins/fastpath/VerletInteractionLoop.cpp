@@ -168,6 +168,11 @@ void VerletInteractionLoop::rebuild(bool skipFar)
 	detectionFactors_.clear();
 	for (auto& list : changed_)
 		list.clear(); // every entry is classified anew
+	for (auto& list : changedCandidates_)
+		list.clear();
+	candidates_.clear();
+	extra_.clear();
+	retired_ = 0;
 	nSkipped                  = 0;
 	const Matrix3r cellHsize  = scene->isPeriodic ? scene->cell->hSize : Matrix3r::Zero();
 	const size_t   size       = scene->interactions->size();
@@ -208,7 +213,9 @@ void VerletInteractionLoop::rebuild(bool skipFar)
 			else
 				held_[i] = { I->geom, I->phys };
 		}
-		entries_.push_back(e);
+		if (e.kind == Kind::Candidate) candidates_.push_back({ e.id1, e.id2, e.shift, e.at, e.reach2 });
+		else
+			entries_.push_back(e);
 	}
 	if (compact) compactFused();
 	lastSnapshot.clear(); // the interactions no longer listed (erased ones, most of them) go now
@@ -291,17 +298,102 @@ void VerletInteractionLoop::reclassify()
 	const auto known = [&](Body::id_t id) { return validId(id, bodies.size()) ? rebuildBody(bodies[id]) : RebuildBody(); };
 	const Matrix3r cellHsize = scene->isPeriodic ? scene->cell->hSize : Matrix3r::Zero();
 	for (const long i : all) {
-		Interaction& I = *snapshot_[entries_[i].at];
+		Interaction& I = *snapshot_[entryOf(i).at];
 		Entry        e;
 		e.I   = &I;
-		e.at  = entries_[i].at;
+		e.at  = entryOf(i).at;
 		e.id1 = I.getId1(); // as a rebuild reads them: the visit may have swapped the bodies
 		e.id2 = I.getId2();
 		e.shift = shiftIndex(I.cellDist, cellHsize);
 		classify(e, I, known(e.id1), known(e.id2), /*skipFar*/ false);
 		if (isFused(e.kind)) held_[e.at] = { I.geom, I.phys };
-		entries_[i] = e;
+		entryOf(i) = e;
 		nReclassified++;
+	}
+}
+
+// The candidates visited in the step (hits), classified again as a rebuild would take them now:
+// a candidate still (its record updated), or, a contact having begun, an entry of extra_ at its
+// place in the order (the candidate retired).
+void VerletInteractionLoop::reclassifyCandidates()
+{
+	std::vector<unsigned>& all = changedCandidatesAll_;
+	all.clear();
+	for (auto& list : changedCandidates_) {
+		all.insert(all.end(), list.begin(), list.end());
+		list.clear();
+	}
+	if (all.empty()) return;
+	std::sort(all.begin(), all.end());
+	fusedLaws_.clear();
+	const auto& bodies = *scene->bodies;
+	const auto known = [&](Body::id_t id) { return validId(id, bodies.size()) ? rebuildBody(bodies[id]) : RebuildBody(); };
+	const Matrix3r cellHsize = scene->isPeriodic ? scene->cell->hSize : Matrix3r::Zero();
+	for (const unsigned c : all) {
+		CandidatePair& pair = candidates_[c];
+		Interaction&   I    = *snapshot_[pair.at];
+		Entry          e;
+		e.I     = &I;
+		e.at    = pair.at;
+		e.id1   = I.getId1();
+		e.id2   = I.getId2();
+		e.shift = shiftIndex(I.cellDist, cellHsize);
+		classify(e, I, known(e.id1), known(e.id2), /*skipFar*/ false);
+		nReclassified++;
+		if (e.kind == Kind::Candidate) {
+			pair = { e.id1, e.id2, e.shift, e.at, e.reach2 };
+			continue;
+		}
+		if (isFused(e.kind)) held_[e.at] = { I.geom, I.phys };
+		pair.reach2 = -1;
+		retired_++;
+		const auto at = std::lower_bound(extra_.begin(), extra_.end(), e.at, [](const Entry& x, unsigned a) { return x.at < a; });
+		extra_.insert(at, e);
+	}
+}
+
+// The candidates within reach in this step (the functor's test, a hair wider), in list order:
+// each thread takes one contiguous share, so their hits concatenate in order.
+void VerletInteractionLoop::checkCandidates(int threads)
+{
+	hits_.clear();
+	const long nc = static_cast<long>(candidates_.size());
+	if (threadHits_.size() < static_cast<size_t>(threads)) threadHits_.resize(threads);
+	const Vector3r* const      pos    = positions_.data();
+	const Shift* const         shifts = shifts_.data();
+	const CandidatePair* const pairs  = candidates_.data();
+#ifdef YADE_OPENMP
+#pragma omp parallel for schedule(static) num_threads(threads)
+#endif
+	for (int t = 0; t < threads; t++) {
+		std::vector<unsigned>& hits = threadHits_[t];
+		hits.clear();
+		const long end = nc * (t + 1) / threads;
+		for (long c = nc * t / threads; c < end; c++) {
+			const CandidatePair& p = pairs[c];
+			// NaN (an erased body) fails the test and goes to the full visit, which erases.
+			if (p.reach2 - ((pos[p.id2] + shifts[p.shift].shift2) - pos[p.id1]).squaredNorm() < 0) continue;
+			if (p.reach2 >= 0) hits.push_back(static_cast<unsigned>(c)); // not retired
+		}
+	}
+	for (int t = 0; t < threads; t++)
+		hits_.insert(hits_.end(), threadHits_[t].begin(), threadHits_[t].end());
+}
+
+// extra_ and the hits, merged by their position in the container.
+void VerletInteractionLoop::mergeSide()
+{
+	side_.clear();
+	size_t j = 0, h = 0;
+	while (j < extra_.size() || h < hits_.size()) {
+		const bool takeExtra = h == hits_.size() || (j < extra_.size() && extra_[j].at < candidates_[hits_[h]].at);
+		if (takeExtra) {
+			side_.push_back({ extra_[j].at, static_cast<int>(j) });
+			j++;
+		} else {
+			side_.push_back({ candidates_[hits_[h]].at, -static_cast<int>(hits_[h]) - 1 });
+			h++;
+		}
 	}
 }
 
@@ -677,6 +769,7 @@ void VerletInteractionLoop::action()
 	// The entries whose contact began or ended in the last step, now (where a rebuild would take
 	// them: after whatever ran in between, Python included), unless the lists were just rebuilt.
 	reclassify();
+	reclassifyCandidates();
 	quietSteps += quiet;
 	// Fused entries whose interaction was reset (erased from Python, by another engine) go to the
 	// full visit, as InteractionLoop sees them; in a quiet step nothing else has touched them.
@@ -690,8 +783,17 @@ void VerletInteractionLoop::action()
 	const Matrix3r cellHsize = scene->isPeriodic ? scene->cell->hSize : Matrix3r::Zero();
 	for (auto& sh : shifts_)
 		sh.shiftVel = scene->isPeriodic ? scene->cell->intrShiftVel(sh.cellDist) : Vector3r::Zero();
-	const long n       = static_cast<long>(entries_.size());
+	const long n = static_cast<long>(entries_.size());
 	long       visited = 0, checked = 0, nfused = 0, nfacets = 0;
+	// The candidates first (their hits are few), then one pass over the entries with the hits and
+	// extra_ visited at their places.
+	const size_t nbPos = motion_.size();
+	positions_.resize(nbPos);
+	for (size_t id = 0; id < nbPos; id++)
+		positions_[id] = motion_[id].pos;
+	checkCandidates(threads);
+	mergeSide();
+	checked += static_cast<long>(candidates_.size()) - retired_;
 	// Contacts of the cohesive law sum their forces and torques per thread (ForceContainer::addForce
 	// writes shared flags and checks sizes on every call), added to scene->forces after the loop,
 	// in InteractionLoop's order on one thread.
@@ -706,11 +808,20 @@ void VerletInteractionLoop::action()
 	threadForces_.resize(threads);
 	threadTorques_.resize(threads);
 	changed_.resize(threads);
+	changedCandidates_.resize(threads);
 	for (int t = 0; t < threads; t++) {
 		const size_t size = t < firstArray ? 0 : nb;
 		threadForces_[t].resize(size, Vector3r::Zero()); // zeroed by addThreadForces()
 		threadTorques_[t].resize(size, Vector3r::Zero());
 	}
+	// chunks of 512 entries: contiguous runs of the compacted block per thread (static, guided and
+	// chunks of 64 measured alike within this machine's noise); each chunk also visits the side
+	// visits whose position falls in its range.
+	constexpr long chunk  = 512;
+	const long     chunks = std::max<long>(1, (n + chunk - 1) / chunk);
+	const auto     sideFrom = [this](unsigned at) {
+                return std::lower_bound(side_.begin(), side_.end(), at, [](const Side& s, unsigned a) { return s.at < a; });
+	};
 #ifdef YADE_OPENMP
 #pragma omp parallel num_threads(threads)
 #endif
@@ -725,61 +836,93 @@ void VerletInteractionLoop::action()
 		// The law's own go() (contacts visited in full) adds to the same arrays, on this thread,
 		// for the duration of the loop only.
 		FusedLaw::sink = { forces, torques };
-		std::vector<long>& changed = changed_[t];
-#ifdef YADE_OPENMP
-		// chunks of 512 entries: contiguous runs of the compacted block per thread (static, guided and
-		// chunks of 64 measured alike within this machine's noise)
-#pragma omp for schedule(dynamic, 512) reduction(+ : visited, checked, nfused, nfacets) nowait
-#endif
-		for (long i = 0; i < n; i++) {
-			// Fused and facet entries read one field of the interaction (is it still this contact? is it
-			// real?): fetch it ahead, the objects are scattered on the heap.
-			if (i + 16 < n && entries_[i + 16].readsI && (guard || entries_[i + 16].kind == Kind::Facet)) __builtin_prefetch(&entries_[i + 16].I->geom);
-			Entry&     e      = entries_[i];
-			const Kind before = e.kind;
-			switch (e.kind) {
-				case Kind::Fused:
-					if (!guard || (e.I->geom.get() == e.geom && e.I->phys.get() == e.phys)) {
-						nfused++;
-						fused(e, forces, torques);
-						if (e.kind != Kind::Fused) changed.push_back(i); // the contact ended
-						continue;
-					}
-					e.kind = Kind::Full;
-					break;
-				case Kind::Candidate:
-					checked++;
-					// NaN (an erased body) fails the test and goes to the full visit, which erases.
-					if (e.reach2 - ((motion_[e.id2].pos + shifts_[e.shift].shift2) - motion_[e.id1].pos).squaredNorm() < 0) continue;
-					e.kind = Kind::Full;
-					break;
-				case Kind::FusedFacet:
-					if ((!guard || (e.I->geom.get() == e.geom && e.I->phys.get() == e.phys)) && fusedFacet(e, forces, torques)) {
-						nfused++;
-						nfacets++;
-						if (e.kind != Kind::FusedFacet) changed.push_back(i);
-						continue;
-					}
-					e.kind = Kind::Full;
-					break;
-				case Kind::Facet: {
-					checked++;
-					// Real since the rebuild: visited in full. Otherwise the functor is only called
-					// for an overlap, where it makes the contact.
-					Vector3r normal;
-					Real     depth;
-					if (!e.I->isReal() && facetGeometry(e, false, normal, depth) == FacetTest::Apart) continue;
-					break;
-				}
-				case Kind::Full: break;
-			}
-			visited++;
-			const shared_ptr<Interaction>& I = snapshot_[e.at];
+		std::vector<long>&     changed           = changed_[t];
+		std::vector<unsigned>& changedCandidates = changedCandidates_[t];
+		long                   myVisited = 0, myChecked = 0, myFused = 0, myFacets = 0;
+		// One interaction visited in full, as InteractionLoop does; true: to be classified again.
+		const auto full = [&](Kind before, unsigned at) {
+			myVisited++;
+			const shared_ptr<Interaction>& I = snapshot_[at];
 			const bool wasReal = I->isReal(), resolved = static_cast<bool>(I->functorCache.geom);
 			visit(I, cellHsize);
 			// A contact that began or ended, or whose functors were only now found (the cache is
 			// not saved: every contact after O.load): the fast path may take it from the next step on.
-			if (before != Kind::Full || I->iterMadeReal == scene->iter || wasReal != I->isReal() || (!resolved && I->functorCache.geom)) changed.push_back(i);
+			return before != Kind::Full || I->iterMadeReal == scene->iter || wasReal != I->isReal() || (!resolved && I->functorCache.geom);
+		};
+		const auto entry = [&](Entry& e, long tag) {
+			const Kind before = e.kind;
+			switch (e.kind) {
+				case Kind::Fused:
+					if (!guard || (e.I->geom.get() == e.geom && e.I->phys.get() == e.phys)) {
+						myFused++;
+						fused(e, forces, torques);
+						if (e.kind != Kind::Fused) changed.push_back(tag); // the contact ended
+						return;
+					}
+					e.kind = Kind::Full;
+					break;
+				case Kind::Candidate:
+					myChecked++;
+					// NaN (an erased body) fails the test and goes to the full visit, which erases.
+					if (e.reach2 - ((motion_[e.id2].pos + shifts_[e.shift].shift2) - motion_[e.id1].pos).squaredNorm() < 0) return;
+					e.kind = Kind::Full;
+					break;
+				case Kind::FusedFacet:
+					if ((!guard || (e.I->geom.get() == e.geom && e.I->phys.get() == e.phys)) && fusedFacet(e, forces, torques)) {
+						myFused++;
+						myFacets++;
+						if (e.kind != Kind::FusedFacet) changed.push_back(tag);
+						return;
+					}
+					e.kind = Kind::Full;
+					break;
+				case Kind::Facet: {
+					myChecked++;
+					// Real since the rebuild: visited in full. Otherwise the functor is only called
+					// for an overlap, where it makes the contact.
+					Vector3r normal;
+					Real     depth;
+					if (!e.I->isReal() && facetGeometry(e, false, normal, depth) == FacetTest::Apart) return;
+					break;
+				}
+				case Kind::Full: break;
+			}
+			if (full(before, e.at)) changed.push_back(tag);
+		};
+		const auto side = [&](const Side& s) {
+			if (s.index >= 0) entry(extra_[s.index], -static_cast<long>(s.index) - 1);
+			else {
+				const auto c = static_cast<unsigned>(-(s.index + 1));
+				full(Kind::Candidate, candidates_[c].at); // (always true: it was a candidate)
+				changedCandidates.push_back(c);
+			}
+		};
+#ifdef YADE_OPENMP
+#pragma omp for schedule(dynamic, 1) nowait
+#endif
+		for (long c = 0; c < chunks; c++) {
+			const long begin = c * chunk, end = std::min(n, begin + chunk);
+			auto       s     = c == 0 ? side_.begin() : sideFrom(entries_[begin].at);
+			const auto sEnd  = c == chunks - 1 ? side_.end() : sideFrom(entries_[end].at);
+			for (long i = begin; i < end; i++) {
+				// Fused and facet entries read one field of the interaction (is it still this contact? is it
+				// real?): fetch it ahead, the objects are scattered on the heap.
+				if (i + 16 < n && entries_[i + 16].readsI && (guard || entries_[i + 16].kind == Kind::Facet)) __builtin_prefetch(&entries_[i + 16].I->geom);
+				for (; s != sEnd && s->at < entries_[i].at; ++s)
+					side(*s);
+				entry(entries_[i], i);
+			}
+			for (; s != sEnd; ++s)
+				side(*s);
+		}
+#ifdef YADE_OPENMP
+#pragma omp critical
+#endif
+		{
+			visited += myVisited;
+			checked += myChecked;
+			nfused += myFused;
+			nfacets += myFacets;
 		}
 		FusedLaw::sink = {};
 	}

@@ -22,6 +22,8 @@ public:
 private:
 	// One interaction to visit, in the container's order (so forces are summed in the same order
 	// as by InteractionLoop). Kept small (56 bytes): the loop streams through all of them each step.
+	// A rebuild lists the sphere-sphere candidates apart (candidates_); an entry becomes a
+	// Candidate only when its contact ends between rebuilds.
 	enum class Kind : char {
 		Full,      // through the dispatchers, as InteractionLoop
 		Candidate, // sphere-sphere potential contact, checked against the position array first
@@ -57,6 +59,34 @@ private:
 	FusedLaw*      fusedLaw(LawFunctor* f); // f as a FusedLaw, or null (cached for one rebuild)
 	std::vector<std::pair<const LawFunctor*, FusedLaw*>> fusedLaws_;
 	std::vector<Entry>         entries_;
+	// The potential sphere-sphere contacts within reach at the rebuild (most of the list): checked
+	// every step in a pass of their own, apart from the entries, against a compact array of
+	// positions (no entry streamed, no branch on the kind); the rare hits are visited in full at
+	// their place in the container's order, merged with the entries by position (so one thread
+	// stays bit-identical to InteractionLoop).
+	struct CandidatePair {
+		Body::id_t id1, id2;
+		int        shift;
+		unsigned   at;     // index into snapshot_ (the position in the order)
+		Real       reach2; // squared reach of the functor's test, a hair wider; < 0: retired (see extra_)
+	};
+	static_assert(sizeof(CandidatePair) <= 24, "the candidate pass streams through every candidate each step");
+	std::vector<CandidatePair> candidates_;
+	long                   retired_ = 0;  // candidates now in extra_
+	std::vector<Entry>     extra_;        // entries made from candidates since the rebuild (a contact began), by position
+	std::vector<Vector3r>  positions_;    // the bodies' positions of this step, by id (what the candidates read)
+	std::vector<unsigned>  hits_;         // this step's candidates within reach, by position
+	std::vector<std::vector<unsigned>> threadHits_;
+	// This step's visits outside entries_, in the container's order: extra_[index], or the hit
+	// candidate -(index + 1).
+	struct Side {
+		unsigned at;
+		int      index;
+	};
+	std::vector<Side> side_;
+	void              checkCandidates(int threads); // fills hits_
+	void              mergeSide();
+	void              reclassifyCandidates();
 	std::vector<Shift>         shifts_;
 	std::vector<FusedFunctors> fusedFunctors_;
 	std::vector<std::pair<shared_ptr<IGeom>, shared_ptr<IPhys>>> held_; // by container position: fused entries' objects (and, until the next rebuild, those of contacts that ended since)
@@ -74,9 +104,13 @@ private:
 	// Per thread, the entries whose contact began or ended in the step (visited in full, or a
 	// fused contact that ended): at the start of the next step (unless the lists are rebuilt)
 	// they are classified again as a rebuild would then, so they are fused or candidates instead
-	// of visited in full until the next rebuild (bit-identical either way).
+	// of visited in full until the next rebuild (bit-identical either way). entries_[i] as i,
+	// extra_[j] as -(j + 1); the candidates visited (hits) in changedCandidates_.
 	std::vector<std::vector<long>> changed_;
 	std::vector<long>              changedAll_; // their merged list (a member: no allocation per step)
+	std::vector<std::vector<unsigned>> changedCandidates_;
+	std::vector<unsigned>              changedCandidatesAll_;
+	Entry& entryOf(long tag) { return tag >= 0 ? entries_[tag] : extra_[-tag - 1]; }
 	void                           reclassify();
 	void compactFused(); // see the compact attribute
 	std::shared_ptr<void> arena_; // the block of the last compaction (an Arena, in the .cpp)
