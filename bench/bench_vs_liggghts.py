@@ -23,14 +23,18 @@ its markers.
 from __future__ import annotations
 
 import argparse
+import concurrent.futures
 import json
 import os
 import shutil
+import signal
 import statistics
 import subprocess
 import sys
 import time
+from dataclasses import dataclass, field
 from pathlib import Path
+from typing import Callable
 
 REPO = Path(__file__).resolve().parents[1]
 sys.path.insert(0, str(REPO / "scripts"))
@@ -87,15 +91,22 @@ def ours_command(out: Path, duration: float, factor: int, mesh: Path, collider_o
     return cmd
 
 
+def ours_env(threads: int) -> dict:
+    return dict(os.environ, DRUMMIX_THREADS=str(threads), OMP_NUM_THREADS=str(threads))
+
+
 def run_ours(work: Path, threads: int, duration: float, collider_options: dict | None = None, factor: int = 1) -> dict:
     out = work / "ours"
     shutil.rmtree(out, ignore_errors=True)
     cmd = ours_command(out, duration, factor, mesh_for(factor, work.parent), collider_options)
     print("+", " ".join(cmd), f"(DRUMMIX_THREADS={threads})", flush=True)
     t0 = time.time()
-    subprocess.run(cmd, check=True, env=dict(os.environ, DRUMMIX_THREADS=str(threads), OMP_NUM_THREADS=str(threads)),
-                   stdout=subprocess.DEVNULL)
-    wall = time.time() - t0
+    subprocess.run(cmd, check=True, env=ours_env(threads), stdout=subprocess.DEVNULL)
+    return ours_result(out, threads, duration, collider_options, time.time() - t0)
+
+
+def ours_result(out: Path, threads: int, duration: float, collider_options: dict | None, wall: float) -> dict:
+    """The row of a finished run of ours in `out`."""
     s = json.loads((out / "summary.json").read_text())
     steps = int(round(duration / s["dt"]))
     # The collider the run used, as it recorded it (overrides or the scene's default at this commit).
@@ -108,32 +119,169 @@ def run_ours(work: Path, threads: int, duration: float, collider_options: dict |
 
 def run_liggghts(work: Path, procs: int, duration: float, dt: float, bed: Path, verlet_dist: float, factor: int = 1) -> dict:
     d = work / "liggghts"
+    deck, n = liggghts_deck(d, mesh_for(factor, work.parent), duration, dt, bed, verlet_dist, factor)
+    print(f"+ liggghts -in {deck} ({procs} rank{'s' if procs > 1 else ''})", flush=True)
+    return liggghts_result(liggghts.run(deck, procs, log=d / "log.lammps"), n, dt)
+
+
+def liggghts_result(t: liggghts.Timing, particles: int, dt: float) -> dict:
+    return dict(code="liggghts", threads=t.procs, particles=particles, atoms_at_end=t.atoms, steps=t.steps, dt=dt,
+                rotation_seconds=t.loop_seconds, process_seconds=t.wall_seconds, psps=t.particle_steps_per_second)
+
+
+def liggghts_deck(d: Path, mesh: Path, duration: float, dt: float, bed: Path, verlet_dist: float, factor: int = 1) -> tuple[Path, int]:
+    """A fresh folder `d` with the LIGGGHTS input of the benchmark's scene; its deck and atom count."""
     shutil.rmtree(d, ignore_errors=True)
     (d / "dumps").mkdir(parents=True)
     preset = scaled_preset(factor)
     n = liggghts.write_data(d / "bed.data", dict(np.load(bed)), preset, margin=0.05)
-    liggghts.write_ascii_stl(mesh_for(factor, work.parent), d / "drum.stl")
+    liggghts.write_ascii_stl(mesh, d / "drum.stl")
     deck = liggghts.Deck(duration=duration, dt=dt, skin=2 * verlet_dist, record_interval=0.1)
     liggghts.check_same_scene(preset, deck)
     (d / "drum.in").write_text(liggghts.input_deck(preset, deck, d / "bed.data", d / "drum.stl", d / "dumps"))
-    print(f"+ liggghts -in {d / 'drum.in'} ({procs} rank{'s' if procs > 1 else ''})", flush=True)
-    t = liggghts.run(d / "drum.in", procs, log=d / "log.lammps")
-    return dict(code="liggghts", threads=procs, particles=n, atoms_at_end=t.atoms, steps=t.steps, dt=dt,
-                rotation_seconds=t.loop_seconds, process_seconds=t.wall_seconds, psps=t.particle_steps_per_second)
+    return d / "drum.in", n
+
+
+@dataclass
+class Looper:
+    """One code's runs in a pair that shares a CPU: `start(k)` launches its k-th run (pinned, in a
+    session of its own), `finish(k, process, wall)` reads the row of a run that ended cleanly."""
+
+    name: str
+    start: Callable[[int], subprocess.Popen]
+    finish: Callable[[int, subprocess.Popen, float], dict]
+    done: list[dict] = field(default_factory=list)
+
+
+def co_run(loopers: list[Looper], poll: float = 0.5) -> list[dict]:
+    """Run every looper at once and each again whenever it finishes, until each has finished one
+    run; the runs still going then are killed and not counted. So every counted run had the others
+    beside it on the CPU from its start to its end: both codes' clocks run at the shared speed, and
+    any drift of the machine's speed falls on both (the faster code's runs cover the start of the
+    slower one's only: see `coverage`)."""
+    running: dict[str, tuple[int, subprocess.Popen, float]] = {}
+
+    def launch(lp: Looper, k: int) -> None:
+        running[lp.name] = (k, lp.start(k), time.time())
+
+    try:
+        for lp in loopers:
+            launch(lp, 0)
+        while not all(lp.done for lp in loopers):
+            time.sleep(poll)
+            for lp in loopers:
+                k, proc, t0 = running[lp.name]
+                if proc.poll() is None:
+                    continue
+                if proc.returncode != 0:
+                    raise RuntimeError(f"{lp.name}: run {k} failed (exit {proc.returncode})")
+                row = lp.finish(k, proc, time.time() - t0)
+                lp.done.append(dict(row, started=t0, ended=time.time()))
+                if all(x.done for x in loopers):
+                    break
+                launch(lp, k + 1)
+    finally:
+        for _, proc, _ in running.values():
+            if proc.poll() is None:
+                os.killpg(proc.pid, signal.SIGKILL)
+                proc.wait()
+    return [row for lp in loopers for row in lp.done]
+
+
+def coverage(rows: list[dict]) -> float:
+    """The share of the slowest counted run's time that the other code's counted runs covered."""
+    slow = max(rows, key=lambda r: r["ended"] - r["started"])
+    others = [r for r in rows if r["code"] != slow["code"]]
+    span = slow["ended"] - slow["started"]
+    covered = sum(max(0.0, min(r["ended"], slow["ended"]) - max(r["started"], slow["started"])) for r in others)
+    return min(1.0, covered / span) if span > 0 else 1.0
+
+
+def concurrent_rounds(work: Path, rounds: int, duration: float, verlet_dist: float, factor: int, options: dict) -> list[dict]:
+    """--concurrent: a short run of ours settles the bed both codes turn, then the rounds, as many
+    side by side as there are CPUs (round k on the k-th CPU modulo their count)."""
+    settle = run_ours(work / "settle", 1, min(duration, 0.1), options, factor)
+    bed = work / "bed.npz"
+    shutil.copy(settle["bed"], bed)
+    cpus = sorted(os.sched_getaffinity(0))[:2]
+    rows: list[dict] = []
+    for first in range(0, rounds, len(cpus)):
+        batch = range(first, min(rounds, first + len(cpus)))
+        with concurrent.futures.ThreadPoolExecutor(len(cpus)) as pool:
+            futures = [pool.submit(concurrent_round, work, k, cpus[k % len(cpus)], duration, settle["dt"], bed, verlet_dist,
+                                   factor, options) for k in batch]
+            for f in futures:
+                for r in f.result():
+                    rows.append(r)
+                    print(json.dumps(r), flush=True)
+    return rows
+
+
+def pinned(cpu: int, cmd: list[str]) -> list[str]:
+    return ["taskset", "-c", str(cpu), *cmd]
+
+
+def concurrent_round(work: Path, k: int, cpu: int, duration: float, dt: float, bed: Path, verlet_dist: float,
+                     factor: int, options: dict) -> list[dict]:
+    """Round k: ours and LIGGGHTS at once on one CPU (one thread, one rank), each repeated until
+    both have finished a whole run."""
+    d = work / f"round-{k}"
+    mesh = mesh_for(factor, work.parent)
+
+    def start_ours(j: int) -> subprocess.Popen:
+        out = d / f"ours-{j}"
+        shutil.rmtree(out, ignore_errors=True)
+        out.parent.mkdir(parents=True, exist_ok=True)
+        return subprocess.Popen(pinned(cpu, ours_command(out, duration, factor, mesh, options)), env=ours_env(1),
+                                stdout=subprocess.DEVNULL, start_new_session=True)
+
+    def finish_ours(j: int, proc: subprocess.Popen, wall: float) -> dict:
+        return ours_result(d / f"ours-{j}", 1, duration, options, wall)
+
+    atoms: dict[int, int] = {}
+
+    def start_liggghts(j: int) -> subprocess.Popen:
+        deck, atoms[j] = liggghts_deck(d / f"liggghts-{j}", mesh, duration, dt, bed, verlet_dist, factor)
+        out = open(deck.parent / "stdout.txt", "w")
+        try:
+            return subprocess.Popen(pinned(cpu, liggghts.command(deck, 1, deck.parent / "log.lammps")), cwd=deck.parent,
+                                    env=liggghts.ENV, stdout=out, stderr=subprocess.STDOUT, start_new_session=True)
+        finally:
+            out.close()
+
+    def finish_liggghts(j: int, proc: subprocess.Popen, wall: float) -> dict:
+        text = (d / f"liggghts-{j}" / "stdout.txt").read_text(errors="replace")
+        return liggghts_result(liggghts.timing(text, proc.returncode, wall), atoms[j], dt)
+
+    print(f"+ round {k} on CPU {cpu}: ours and LIGGGHTS at once", flush=True)
+    rows = co_run([Looper("drummix", start_ours, finish_ours), Looper("liggghts", start_liggghts, finish_liggghts)])
+    share = coverage(rows)
+    for r in rows:
+        r.update(round=k, cpu=cpu, concurrent=True, coverage=share)
+    return rows
 
 
 def summarise(rows: list[dict], options: dict | None = None) -> dict:
     """Best and median of each code, and ours over LIGGGHTS within each round, for our runs with
     the collider setting `options` (all our rows when None)."""
-    mine = [r for r in rows if r["code"] == "drummix" and (options is None or r.get("collider_options", {}) == options)]
-    theirs = {r["round"]: r["psps"] for r in rows if r["code"] == "liggghts"}
+    mine = per_round([r for r in rows if r["code"] == "drummix" and (options is None or r.get("collider_options", {}) == options)])
+    theirs = per_round([r for r in rows if r["code"] == "liggghts"])
     out = {}
-    for code, v in (("drummix", [r["psps"] for r in mine]), ("liggghts", list(theirs.values()))):
+    for code, v in (("drummix", list(mine.values())), ("liggghts", list(theirs.values()))):
         out[code] = dict(best=max(v), median=statistics.median(v), rounds=len(v))
-    ratios = [r["psps"] / theirs[r["round"]] for r in mine]
+    ratios = [mine[k] / theirs[k] for k in sorted(mine)]
     out["ratio"] = dict(median=statistics.median(ratios), best_over_best=out["drummix"]["best"] / out["liggghts"]["best"],
                         per_round=ratios)
     return out
+
+
+def per_round(rows: list[dict]) -> dict[int, float]:
+    """Each round's rate: the mean over the round's runs (one, or several when the faster code ran
+    again beside the slower one, --concurrent)."""
+    by: dict[int, list[float]] = {}
+    for r in rows:
+        by.setdefault(r["round"], []).append(r["psps"])
+    return {k: statistics.fmean(v) for k, v in sorted(by.items())}
 
 
 def against_default(rows: list[dict], options: dict) -> dict:
@@ -171,18 +319,26 @@ def result_name(threads: int, options: dict, factor: int = 1) -> str:
             + "".join(f"-{k}{v:g}" for k, v in sorted(options.items())) + ".json")
 
 
+def how_text(result: dict) -> str:
+    """How a result's rounds ran: each code in turn, or both at once on one CPU (with the least
+    share of the slower run that the faster code's counted runs covered)."""
+    if not result.get("concurrent"):
+        return "in turn"
+    return f"at once on one CPU (covered ≥ {min(r.get('coverage', 1.0) for r in result['rows']):.0%})"
+
+
 def against_text(a: dict | None) -> str:
     return f"{a['median']:.2f} ({a['min']:.2f}–{a['max']:.2f})" if a else "–"
 
 
 def render(results: list[dict]) -> str:
-    lines = [BEGIN, "", "| threads / ranks | drummix collider | drummix best (median) [p-steps/s] | LIGGGHTS best (median) | ratio median (best/best) | against the default in the same rounds, median (range) | rounds | rotation | commit |",
-             "|---|---|---|---|---|---|---|---|---|"]
+    lines = [BEGIN, "", "| threads / ranks | drummix collider | drummix best (median) [p-steps/s] | LIGGGHTS best (median) | ratio median (best/best) | against the default in the same rounds, median (range) | rounds | how | rotation | commit |",
+             "|---|---|---|---|---|---|---|---|---|---|"]
     for r in (r for r in results if r.get("length_factor", 1) == 1):
         s = r["summary"]
         lines.append(f"| {r['threads']} | {collider_text(r)} | {s['drummix']['best']:.3g} ({s['drummix']['median']:.3g}) | "
                      f"{s['liggghts']['best']:.3g} ({s['liggghts']['median']:.3g}) | {s['ratio']['median']:.2f} "
-                     f"({s['ratio']['best_over_best']:.2f}) | {against_text(r.get('against_default'))} | {s['drummix']['rounds']} | {r['duration']} s | "
+                     f"({s['ratio']['best_over_best']:.2f}) | {against_text(r.get('against_default'))} | {s['drummix']['rounds']} | {how_text(r)} | {r['duration']} s | "
                      f"{r['provenance']['commit'][:7]}{' (dirty)' if r['provenance'].get('dirty') else ''} |")
     commands = sorted({r["provenance"]["command"] for r in results})
     lines += ["", "Command: " + "; ".join(f"`{c}`" for c in commands) + f". Machine: {results[0]['cpu']}. "
@@ -255,7 +411,7 @@ def main(argv: list[str] | None = None) -> int:
     ap = argparse.ArgumentParser(prog="bench_vs_liggghts.py", description=__doc__.split("\n\n")[0])
     ap.add_argument("--duration", type=float, default=10.0, help="simulated rotation per run [s] (default 10)")
     ap.add_argument("--rounds", type=int, default=5, help="interleaved rounds per thread count (default 5)")
-    ap.add_argument("--threads", default="1,2", help="comma-separated thread / rank counts (default 1,2)")
+    ap.add_argument("--threads", default=None, help="comma-separated thread / rank counts (default 1,2; with --concurrent 1)")
     ap.add_argument("--length-factors", default="1",
                     help="comma-separated drum lengths in paper drums (1: 5500 particles; F: F x 5500) (default 1)")
     ap.add_argument("--work", default=str(Path(os.environ.get("DRUMMIX_CACHE", Path.home() / ".cache" / "drummix")) / "bench-liggghts"),
@@ -265,6 +421,10 @@ def main(argv: list[str] | None = None) -> int:
     ap.add_argument("--also-default", action="store_true",
                     help="with --collider-option: every round also runs ours with the default collider, so the setting "
                          "is compared with the default in the same rounds")
+    ap.add_argument("--concurrent", action="store_true",
+                    help="run each round's two codes at the same time on one CPU (one thread against one rank), the "
+                         "faster one again until the slower one has finished, so that both share every drift of the "
+                         "machine's speed; rounds run side by side on the CPUs there are, each CPU taking every other round")
     ap.add_argument("--no-render", action="store_true", help="do not rewrite results/benchmarks.md")
     ap.add_argument("--render-only", action="store_true",
                     help="run nothing: rewrite results/benchmarks.md's table from the results saved in results/bench")
@@ -278,6 +438,7 @@ def main(argv: list[str] | None = None) -> int:
         ap.error(f"--duration {a.duration} (allowed: > 0 s, finite)")
     if a.rounds < 1:
         ap.error(f"--rounds {a.rounds} (allowed: >= 1)")
+    a.threads = a.threads or ("1" if a.concurrent else "1,2")
     counts = positive_list(ap, "--threads", a.threads)
     factors = positive_list(ap, "--length-factors", a.length_factors)
     from drummix.scene import collider_options
@@ -287,6 +448,10 @@ def main(argv: list[str] | None = None) -> int:
         ap.error(str(e))
     if a.also_default and not chosen:
         ap.error("--also-default needs a --collider-option to compare with the default")
+    if a.concurrent and counts != [1]:
+        ap.error(f"--concurrent with --threads {a.threads} (allowed: --threads 1: two codes share one CPU)")
+    if a.concurrent and a.also_default:
+        ap.error("--concurrent and --also-default exclude each other (two codes share a CPU, not three)")
     ensure_liggghts()
     # Taken now: the commit and state of the tree that is measured, not the one at the end.
     prov = dict(provenance([sys.argv[0], *(argv if argv is not None else sys.argv[1:])]), parameters=vars(a))
@@ -298,7 +463,9 @@ def main(argv: list[str] | None = None) -> int:
     for n, factor in ((n, f) for n in counts for f in factors):
         rows: list[dict] = []
         bed = None
-        for k in range(a.rounds):
+        if a.concurrent:
+            rows = concurrent_rounds(work / f"t1-x{factor}", a.rounds, a.duration, verlet_dist, factor, chosen)
+        for k in range(0 if not a.concurrent else a.rounds, a.rounds):
             # Alternate the order so that a drift of the VM's speed does not favour one run.
             order = [("ours", v) for v in variants] + [("liggghts", None)]
             if k % 2 == 1:
@@ -319,7 +486,7 @@ def main(argv: list[str] | None = None) -> int:
                 print(json.dumps(r), flush=True)
         for options in variants:
             res = dict(threads=n, duration=a.duration, rows=rows, summary=summarise(rows, options), cpu=cpu_model(),
-                       provenance=prov, collider_options=options, length_factor=factor)
+                       provenance=prov, collider_options=options, length_factor=factor, concurrent=a.concurrent)
             if options and a.also_default:
                 res["against_default"] = against_default(rows, options)
             atomic_write_json(OUT / result_name(n, options, factor), res)

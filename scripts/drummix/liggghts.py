@@ -124,25 +124,38 @@ class Timing:
         return self.atoms * self.steps / self.loop_seconds
 
 
-def run(deck_file: Path, procs: int = 1, log: Path | None = None, timeout: float | None = None) -> Timing:
-    """Run LIGGGHTS on ``deck_file`` with ``procs`` MPI ranks (1: no mpirun); return its timing.
-    Raises RuntimeError with the log's tail when it fails."""
+def command(deck_file: Path, procs: int = 1, log: Path | None = None) -> list[str]:
+    """The command line of a LIGGGHTS run of ``deck_file`` on ``procs`` MPI ranks (1: no mpirun)."""
     exe = available()
     if exe is None:
         raise RuntimeError("liggghts not found (Debian: apt-get install --no-install-recommends liggghts)")
     cmd = [exe, "-in", str(deck_file), "-echo", "none", "-log", str(log) if log else "none"]
     if procs > 1:
         cmd = ["mpirun", "--allow-run-as-root", "--oversubscribe", "-np", str(procs), "--bind-to", "none"] + cmd
+    return cmd
+
+
+# What LIGGGHTS needs of the environment (one OpenMP thread per rank).
+ENV = {"OMP_NUM_THREADS": "1", "PATH": "/usr/bin:/bin", "HOME": str(Path.home())}
+
+
+def timing(out: str, returncode: int, wall: float) -> Timing:
+    """A finished run's timing from its output; RuntimeError with the output's tail if it failed."""
+    m = LOOP_TIME.search(out)
+    if returncode != 0 or m is None or "ERROR" in out:
+        raise RuntimeError(f"liggghts failed (exit {returncode}):\n{out[-3000:]}")
+    return Timing(float(m.group(1)), wall, int(m.group(2)), int(m.group(3)), int(m.group(4)))
+
+
+def run(deck_file: Path, procs: int = 1, log: Path | None = None, timeout: float | None = None) -> Timing:
+    """Run LIGGGHTS on ``deck_file`` with ``procs`` MPI ranks (1: no mpirun); return its timing.
+    Raises RuntimeError with the log's tail when it fails."""
+    cmd = command(deck_file, procs, log)
     t0 = time.time()
     # errors="replace": after an error LIGGGHTS echoes an uninitialised buffer (random bytes).
     proc = subprocess.run(cmd, capture_output=True, text=True, errors="replace", timeout=timeout, cwd=deck_file.parent,
-                          env={"OMP_NUM_THREADS": "1", "PATH": "/usr/bin:/bin", "HOME": str(Path.home())})
-    wall = time.time() - t0
-    out = proc.stdout + proc.stderr
-    m = LOOP_TIME.search(out)
-    if proc.returncode != 0 or m is None or "ERROR" in out:
-        raise RuntimeError(f"liggghts failed (exit {proc.returncode}):\n{out[-3000:]}")
-    return Timing(float(m.group(1)), wall, int(m.group(2)), int(m.group(3)), int(m.group(4)))
+                          env=ENV)
+    return timing(proc.stdout + proc.stderr, proc.returncode, time.time() - t0)
 
 
 def read_dump(path: Path) -> dict[str, np.ndarray]:

@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import importlib.util
 import json
+import sys
 
 import pytest
 
@@ -162,6 +163,7 @@ def test_malformed_settings_are_refused(capsys, tmp_path):
 # bench/bench_vs_liggghts.py: a collider setting against the default within the same rounds.
 spec_l = importlib.util.spec_from_file_location("bench_vs_liggghts", REPO / "bench" / "bench_vs_liggghts.py")
 vs = importlib.util.module_from_spec(spec_l)
+sys.modules["bench_vs_liggghts"] = vs  # (its dataclasses look their module up by name)
 spec_l.loader.exec_module(vs)
 
 
@@ -272,3 +274,66 @@ def test_render_only_and_no_render_exclude_each_other(capsys):
     with pytest.raises(SystemExit):
         vs.main(["--render-only", "--no-render"])
     assert "--render-only and --no-render exclude each other" in capsys.readouterr().err
+
+
+def sleeper(seconds: float, code: int = 0):
+    """A Looper start function: a process that sleeps, then exits with `code`."""
+    import subprocess
+    import sys
+    return lambda k: subprocess.Popen([sys.executable, "-c", f"import time, sys; time.sleep({seconds}); sys.exit({code})"],
+                                      start_new_session=True)
+
+
+def test_co_run_repeats_the_faster_code_until_the_slower_has_finished(tmp_path):
+    """A 0.2 s code beside a 1.2 s one: the fast one finishes several runs (at least 3 in 1.2 s,
+    allowing 0.5 s of polling and start-up), the slow one exactly one; the fast run still going at
+    the end is killed and not counted, so no process is left and every counted run lasted its
+    full time; coverage of the slow run by the fast ones' runs is most of it."""
+    import os
+    finished = []
+    fast = vs.Looper("liggghts", sleeper(0.2), lambda k, p, wall: finished.append(p) or dict(code="liggghts", run=k, psps=1.0))
+    slow = vs.Looper("drummix", sleeper(1.2), lambda k, p, wall: dict(code="drummix", run=k, psps=1.0))
+    rows = vs.co_run([fast, slow], poll=0.05)
+    assert len(slow.done) == 1 and len(fast.done) >= 3, rows
+    assert all(r["ended"] - r["started"] >= 0.2 for r in rows)
+    assert [r["run"] for r in fast.done] == list(range(len(fast.done)))
+    for p in finished:
+        assert p.returncode == 0
+        with pytest.raises(ProcessLookupError):
+            os.killpg(p.pid, 0)  # the group is gone
+    assert 0.5 < vs.coverage(rows) <= 1.0
+
+
+def test_co_run_stops_both_codes_when_one_fails():
+    """A run that fails names its code and the run; the other code's run is killed at once."""
+    import time
+    t0 = time.time()
+    bad = vs.Looper("liggghts", sleeper(0.1, code=3), lambda k, p, wall: {})
+    long = vs.Looper("drummix", sleeper(30), lambda k, p, wall: {})
+    with pytest.raises(RuntimeError, match="liggghts: run 0 failed \\(exit 3\\)"):
+        vs.co_run([bad, long], poll=0.05)
+    assert time.time() - t0 < 10
+
+
+def test_coverage_and_rounds_of_several_runs_by_hand():
+    """The slow run spans 0-10 s; the fast code's counted runs 0-4 and 4.5-8.5: 8 of 10 s covered.
+    A round with two LIGGGHTS runs (2.0 and 3.0) counts their mean, 2.5, against ours 1.0: 0.4."""
+    rows = [dict(code="drummix", started=0.0, ended=10.0), dict(code="liggghts", started=0.0, ended=4.0),
+            dict(code="liggghts", started=4.5, ended=8.5)]
+    assert vs.coverage(rows) == pytest.approx(0.8)
+    rates = [dict(code="drummix", round=0, psps=1.0), dict(code="liggghts", round=0, psps=2.0),
+             dict(code="liggghts", round=0, psps=3.0)]
+    s = vs.summarise(rates, None)
+    assert s["ratio"]["per_round"] == pytest.approx([0.4]) and s["liggghts"]["median"] == pytest.approx(2.5)
+    assert vs.how_text(dict(concurrent=True, rows=[dict(coverage=0.8), dict(coverage=0.9)])) == "at once on one CPU (covered ≥ 80%)"
+    assert vs.how_text(dict(rows=[])) == "in turn"
+
+
+@pytest.mark.parametrize("argv,message", [
+    (["--concurrent", "--threads", "1,2"], "--concurrent with --threads 1,2 (allowed: --threads 1: two codes share one CPU)"),
+    (["--concurrent", "--collider-option", "maxSweepFactor=3", "--also-default"],
+     "--concurrent and --also-default exclude each other")])
+def test_concurrent_refuses_what_one_cpu_cannot_share(capsys, argv, message):
+    with pytest.raises(SystemExit):
+        vs.main(argv + ["--no-render"])
+    assert message in capsys.readouterr().err
