@@ -200,7 +200,7 @@ def coverage(rows: list[dict]) -> float:
 def concurrent_rounds(work: Path, rounds: int, duration: float, verlet_dist: float, factor: int, options: dict) -> list[dict]:
     """--concurrent: a short run of ours settles the bed both codes turn, then the rounds, as many
     side by side as there are CPUs (round k on the k-th CPU modulo their count)."""
-    settle = run_ours(work / "settle", 1, min(duration, 0.1), options, factor)
+    settle = run_ours(work / "settle", 1, min(duration, 0.2), options, factor)
     bed = work / "bed.npz"
     shutil.copy(settle["bed"], bed)
     cpus = sorted(os.sched_getaffinity(0))[:2]
