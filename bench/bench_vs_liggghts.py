@@ -313,10 +313,11 @@ def collider_text(result: dict) -> str:
     return options_text(recorded[0]) + (" (set)" if options else " (scene default)")
 
 
-def result_name(threads: int, options: dict, factor: int = 1) -> str:
-    """The JSON of one thread count, collider setting and drum length (the default's keeps its old name)."""
+def result_name(threads: int, options: dict, factor: int = 1, concurrent: bool = False) -> str:
+    """The JSON of one thread count, collider setting, drum length and method (the default's keeps
+    its old name)."""
     return (f"liggghts-{threads}" + (f"-x{factor}" if factor != 1 else "")
-            + "".join(f"-{k}{v:g}" for k, v in sorted(options.items())) + ".json")
+            + "".join(f"-{k}{v:g}" for k, v in sorted(options.items())) + ("-concurrent" if concurrent else "") + ".json")
 
 
 def how_text(result: dict) -> str:
@@ -343,7 +344,8 @@ def render(results: list[dict]) -> str:
     commands = sorted({r["provenance"]["command"] for r in results})
     lines += ["", "Command: " + "; ".join(f"`{c}`" for c in commands) + f". Machine: {results[0]['cpu']}. "
               "Particle-steps per second over the rotation by each code's own clock; ratio: drummix over "
-              "LIGGGHTS in the same round."]
+              "LIGGGHTS in the same round. Rounds run at once on one CPU give each code about half its speed "
+              "alone: their ratio is the figure, not their rates."]
     lines += scaling_table(results) + ["", END]
     return "\n".join(lines)
 
@@ -396,7 +398,7 @@ def update_markdown(results: list[dict], saved_dir: Path, md: Path) -> None:
     """Rewrite md's table from every result saved in saved_dir (each row names its own commit and
     command), with this run's results in place of saved ones of the same key."""
     key = lambda r: (r["threads"], r.get("length_factor", 1), options_text(r.get("collider_options", {})) != "default",  # noqa: E731
-                     options_text(r.get("collider_options", {})))
+                     options_text(r.get("collider_options", {})), bool(r.get("concurrent")))
     saved = {key(r): r for r in (json.loads(f.read_text()) for f in sorted(saved_dir.glob("liggghts-*.json")))}
     saved.update({key(r): r for r in results})
     text = md.read_text() if md.exists() else ""
@@ -489,7 +491,7 @@ def main(argv: list[str] | None = None) -> int:
                        provenance=prov, collider_options=options, length_factor=factor, concurrent=a.concurrent)
             if options and a.also_default:
                 res["against_default"] = against_default(rows, options)
-            atomic_write_json(OUT / result_name(n, options, factor), res)
+            atomic_write_json(OUT / result_name(n, options, factor, a.concurrent), res)
             results.append(res)
             print(json.dumps(dict(collider=options_text(options), **res["summary"])), flush=True)
     if not a.no_render:

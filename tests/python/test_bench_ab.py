@@ -327,6 +327,8 @@ def test_coverage_and_rounds_of_several_runs_by_hand():
     assert s["ratio"]["per_round"] == pytest.approx([0.4]) and s["liggghts"]["median"] == pytest.approx(2.5)
     assert vs.how_text(dict(concurrent=True, rows=[dict(coverage=0.8), dict(coverage=0.9)])) == "at once on one CPU (covered ≥ 80%)"
     assert vs.how_text(dict(rows=[])) == "in turn"
+    # kept apart from the in-turn results of the same setting
+    assert vs.result_name(1, {}, 1, concurrent=True) == "liggghts-1-concurrent.json" and vs.result_name(1, {}) == "liggghts-1.json"
 
 
 @pytest.mark.parametrize("argv,message", [
