@@ -7,7 +7,11 @@ test. LIGGGHTS is installed from Debian when missing (needs root), without its r
 paraview (which would remove the VTK packages YADE's build needs).
 
     /usr/bin/python3 bench/bench_vs_liggghts.py [--duration 10] [--rounds 5] [--threads 1,2]
-                                                [--length-factors 1,4,16]
+                                                [--length-factors 1,4,16] [--concurrent]
+
+--concurrent (one thread against one rank) runs each round's two codes at the same time on one
+CPU, which this VM needs: its speed drifts by up to 1.8x between runs minutes apart, and two
+processes sharing a CPU in millisecond slices see the same drift.
 
 --length-factors runs the scaling series too: drums F times as long (the same radius, baffles
 and fill: F x 5500 particles, 3F rings of facets along the axis so that the facets keep their
