@@ -280,36 +280,50 @@ bool VerletInteractionLoop::classify(Entry& e, Interaction& I, const RebuildBody
 	return true;
 }
 
+namespace {
+	// The per-thread lists of one step, merged in order (and emptied): `all` is a member, so that
+	// a step allocates nothing.
+	template <class T> void mergeSorted(std::vector<std::vector<T>>& lists, std::vector<T>& all)
+	{
+		all.clear();
+		for (auto& list : lists) {
+			all.insert(all.end(), list.begin(), list.end());
+			list.clear();
+		}
+		std::sort(all.begin(), all.end());
+	}
+}
+
+// The entry a rebuild would make now of the interaction at container position `at`, from the
+// bodies as they are now (not the rebuild's gathered copy: Python may have changed them since);
+// a fused contact's objects are held from here on.
+VerletInteractionLoop::Entry VerletInteractionLoop::entryNow(unsigned at, const Matrix3r& cellHsize)
+{
+	const auto&  bodies = *scene->bodies;
+	const auto   known  = [&](Body::id_t id) { return validId(id, bodies.size()) ? rebuildBody(bodies[id]) : RebuildBody(); };
+	Interaction& I      = *snapshot_[at];
+	Entry        e;
+	e.I     = &I;
+	e.at    = at;
+	e.id1   = I.getId1(); // as a rebuild reads them: the visit may have swapped the bodies
+	e.id2   = I.getId2();
+	e.shift = shiftIndex(I.cellDist, cellHsize);
+	classify(e, I, known(e.id1), known(e.id2), /*skipFar*/ false);
+	if (isFused(e.kind)) held_[at] = { I.geom, I.phys };
+	nReclassified++;
+	return e;
+}
+
 // Entries whose contact began or ended in the step (see changed_), classified again as a rebuild
-// would take them now, in list order; a new fused contact's objects are held from here on.
+// would take them now, in list order.
 void VerletInteractionLoop::reclassify()
 {
-	std::vector<long>& all = changedAll_;
-	all.clear();
-	for (auto& list : changed_) {
-		all.insert(all.end(), list.begin(), list.end());
-		list.clear();
-	}
-	if (all.empty()) return;
-	std::sort(all.begin(), all.end());
+	mergeSorted(changed_, changedAll_);
+	if (changedAll_.empty()) return;
 	fusedLaws_.clear(); // the law functors may have changed since the rebuild (a freed one's address reused)
-	const auto& bodies = *scene->bodies;
-	// Read from the bodies now (not the rebuild's gathered copy): Python may have changed them since.
-	const auto known = [&](Body::id_t id) { return validId(id, bodies.size()) ? rebuildBody(bodies[id]) : RebuildBody(); };
 	const Matrix3r cellHsize = scene->isPeriodic ? scene->cell->hSize : Matrix3r::Zero();
-	for (const long i : all) {
-		Interaction& I = *snapshot_[entryOf(i).at];
-		Entry        e;
-		e.I   = &I;
-		e.at  = entryOf(i).at;
-		e.id1 = I.getId1(); // as a rebuild reads them: the visit may have swapped the bodies
-		e.id2 = I.getId2();
-		e.shift = shiftIndex(I.cellDist, cellHsize);
-		classify(e, I, known(e.id1), known(e.id2), /*skipFar*/ false);
-		if (isFused(e.kind)) held_[e.at] = { I.geom, I.phys };
-		entryOf(i) = e;
-		nReclassified++;
-	}
+	for (const long i : changedAll_)
+		entryOf(i) = entryNow(entryOf(i).at, cellHsize);
 }
 
 // The candidates visited in the step (hits), classified again as a rebuild would take them now:
@@ -317,34 +331,17 @@ void VerletInteractionLoop::reclassify()
 // place in the order (the candidate retired).
 void VerletInteractionLoop::reclassifyCandidates()
 {
-	std::vector<unsigned>& all = changedCandidatesAll_;
-	all.clear();
-	for (auto& list : changedCandidates_) {
-		all.insert(all.end(), list.begin(), list.end());
-		list.clear();
-	}
-	if (all.empty()) return;
-	std::sort(all.begin(), all.end());
+	mergeSorted(changedCandidates_, changedCandidatesAll_);
+	if (changedCandidatesAll_.empty()) return;
 	fusedLaws_.clear();
-	const auto& bodies = *scene->bodies;
-	const auto known = [&](Body::id_t id) { return validId(id, bodies.size()) ? rebuildBody(bodies[id]) : RebuildBody(); };
 	const Matrix3r cellHsize = scene->isPeriodic ? scene->cell->hSize : Matrix3r::Zero();
-	for (const unsigned c : all) {
+	for (const unsigned c : changedCandidatesAll_) {
 		CandidatePair& pair = candidates_[c];
-		Interaction&   I    = *snapshot_[pair.at];
-		Entry          e;
-		e.I     = &I;
-		e.at    = pair.at;
-		e.id1   = I.getId1();
-		e.id2   = I.getId2();
-		e.shift = shiftIndex(I.cellDist, cellHsize);
-		classify(e, I, known(e.id1), known(e.id2), /*skipFar*/ false);
-		nReclassified++;
+		const Entry    e    = entryNow(pair.at, cellHsize);
 		if (e.kind == Kind::Candidate) {
 			pair = { e.id1, e.id2, e.shift, e.at, e.reach2 };
 			continue;
 		}
-		if (isFused(e.kind)) held_[e.at] = { I.geom, I.phys };
 		pair.reach2 = -1;
 		retired_++;
 		const auto at = std::lower_bound(extra_.begin(), extra_.end(), e.at, [](const Entry& x, unsigned a) { return x.at < a; });
