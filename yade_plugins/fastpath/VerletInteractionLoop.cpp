@@ -905,6 +905,16 @@ void VerletInteractionLoop::action()
 				// Fused and facet entries read one field of the interaction (is it still this contact? is it
 				// real?): fetch it ahead, the objects are scattered on the heap.
 				if (i + 16 < n && entries_[i + 16].readsI && (guard || entries_[i + 16].kind == Kind::Facet)) __builtin_prefetch(&entries_[i + 16].I->geom);
+				// A fused contact's geometry and physics (several cache lines each, all read and
+				// written): asked for a few contacts ahead, for writing.
+				if (i + 4 < n && isFused(entries_[i + 4].kind)) {
+					const char* g = reinterpret_cast<const char*>(entries_[i + 4].geom);
+					const char* p = reinterpret_cast<const char*>(entries_[i + 4].phys);
+					for (size_t o = 0; o < sizeof(ScGeom); o += 64)
+						__builtin_prefetch(g + o, 1);
+					for (size_t o = 0; o < 384; o += 64)
+						__builtin_prefetch(p + o, 1);
+				}
 				for (; s != sEnd && s->at < entries_[i].at; ++s)
 					side(*s);
 				entry(entries_[i], i);
