@@ -906,7 +906,9 @@ void VerletInteractionLoop::action()
 				// real?): fetch it ahead, the objects are scattered on the heap.
 				if (i + 16 < n && entries_[i + 16].readsI && (guard || entries_[i + 16].kind == Kind::Facet)) __builtin_prefetch(&entries_[i + 16].I->geom);
 				// A fused contact's geometry and physics (several cache lines each, all read and
-				// written): asked for a few contacts ahead, for writing.
+				// written): asked for a few contacts ahead, for writing. The physics class is the
+				// law's, unknown here: 384 bytes cover ours; lines past a smaller one are the next
+				// contact's (the compacted block is in visit order).
 				if (i + 4 < n && isFused(entries_[i + 4].kind)) {
 					const char* g = reinterpret_cast<const char*>(entries_[i + 4].geom);
 					const char* p = reinterpret_cast<const char*>(entries_[i + 4].phys);
