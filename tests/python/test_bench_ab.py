@@ -285,14 +285,15 @@ def sleeper(seconds: float, code: int = 0):
 
 
 def test_co_run_repeats_the_faster_code_until_the_slower_has_finished(tmp_path):
-    """A 0.2 s code beside a 1.2 s one: the fast one finishes several runs (at least 3 in 1.2 s,
-    allowing 0.5 s of polling and start-up), the slow one exactly one; the fast run still going at
-    the end is killed and not counted, so no process is left and every counted run lasted its
-    full time; coverage of the slow run by the fast ones' runs is most of it."""
+    """A 0.2 s code beside a 2 s one: the fast one finishes several runs (at least 3 in 2 s,
+    allowing up to 0.45 s a run for Python's start-up and polling on a loaded machine), the slow
+    one exactly one; the fast run still going at the end is killed and not counted, so no process
+    is left and every counted run lasted its full time; the fast ones' counted runs cover more
+    than half of the slow run (all but the killed last one and the relaunch gaps)."""
     import os
     finished = []
     fast = vs.Looper("liggghts", sleeper(0.2), lambda k, p, wall: finished.append(p) or dict(code="liggghts", run=k, psps=1.0))
-    slow = vs.Looper("drummix", sleeper(1.2), lambda k, p, wall: dict(code="drummix", run=k, psps=1.0))
+    slow = vs.Looper("drummix", sleeper(2.0), lambda k, p, wall: dict(code="drummix", run=k, psps=1.0))
     rows = vs.co_run([fast, slow], poll=0.05)
     assert len(slow.done) == 1 and len(fast.done) >= 3, rows
     assert all(r["ended"] - r["started"] >= 0.2 for r in rows)
