@@ -213,7 +213,7 @@ void VerletInteractionLoop::rebuild(bool skipFar)
 			else
 				held_[i] = { I->geom, I->phys };
 		}
-		if (e.kind == Kind::Candidate) candidates_.push_back({ e.id1, e.id2, e.shift, e.at, e.reach2 });
+		if (e.kind == Kind::Candidate) candidates_.push_back(candidateOf(e));
 		else
 			entries_.push_back(e);
 	}
@@ -339,7 +339,7 @@ void VerletInteractionLoop::reclassifyCandidates()
 		CandidatePair& pair = candidates_[c];
 		const Entry    e    = entryNow(pair.at, cellHsize);
 		if (e.kind == Kind::Candidate) {
-			pair = { e.id1, e.id2, e.shift, e.at, e.reach2 };
+			pair = candidateOf(e);
 			continue;
 		}
 		pair.reach2 = -1;
@@ -368,9 +368,8 @@ void VerletInteractionLoop::checkCandidates(int threads)
 		const long end = nc * (t + 1) / threads;
 		for (long c = nc * t / threads; c < end; c++) {
 			const CandidatePair& p = pairs[c];
-			// NaN (an erased body) fails the test and goes to the full visit, which erases.
-			if (p.reach2 - ((pos[p.id2] + shifts[p.shift].shift2) - pos[p.id1]).squaredNorm() < 0) continue;
-			if (p.reach2 >= 0) hits.push_back(static_cast<unsigned>(c)); // not retired
+			if (withinReach(p.reach2, pos[p.id1], pos[p.id2], shifts[p.shift].shift2) && p.reach2 >= 0) // (< 0: retired)
+				hits.push_back(static_cast<unsigned>(c));
 		}
 	}
 	for (int t = 0; t < threads; t++)
@@ -860,8 +859,7 @@ void VerletInteractionLoop::action()
 					break;
 				case Kind::Candidate:
 					myChecked++;
-					// NaN (an erased body) fails the test and goes to the full visit, which erases.
-					if (e.reach2 - ((motion_[e.id2].pos + shifts_[e.shift].shift2) - motion_[e.id1].pos).squaredNorm() < 0) return;
+					if (!withinReach(e.reach2, motion_[e.id1].pos, motion_[e.id2].pos, shifts_[e.shift].shift2)) return;
 					e.kind = Kind::Full;
 					break;
 				case Kind::FusedFacet:

@@ -45,6 +45,12 @@ private:
 	};
 	static_assert(sizeof(Entry) <= 56, "the loop streams through every entry each step: keep them small");
 	static bool isFused(Kind k) { return k == Kind::Fused || k == Kind::FusedFacet; }
+	// A candidate's test (the functor's, a hair wider): false only for a pair certainly apart, so
+	// NaN (an erased body) counts as within reach and goes to the full visit, which erases.
+	static bool withinReach(Real reach2, const Vector3r& pos1, const Vector3r& pos2, const Vector3r& shift2)
+	{
+		return !(reach2 - ((pos2 + shift2) - pos1).squaredNorm() < 0);
+	}
 	struct Shift {
 		Vector3i cellDist;
 		Vector3r shift2;   // position of body 2's image relative to body 2
@@ -71,6 +77,7 @@ private:
 		Real       reach2; // squared reach of the functor's test, a hair wider; < 0: retired (see extra_)
 	};
 	static_assert(sizeof(CandidatePair) <= 24, "the candidate pass streams through every candidate each step");
+	static CandidatePair candidateOf(const Entry& e) { return { e.id1, e.id2, e.shift, e.at, e.reach2 }; }
 	std::vector<CandidatePair> candidates_;
 	long                   retired_ = 0;  // candidates now in extra_
 	std::vector<Entry>     extra_;        // entries made from candidates since the rebuild (a contact began), by position
