@@ -298,7 +298,7 @@ def run(args: argparse.Namespace) -> dict:
                 stepping += time.time() - t_run
         t = ds.time()
         s = ds.state()
-        esc = ds.escaped()
+        esc = ds.escaped(state=s)
         row = dict(record=rec, time=t, revolutions=ds.revolutions(), kinetic_energy=scene.kinetic_energy(ds),
                    particles=len(ds.particle_ids), escaped=esc,
                    **bed_metrics(s["x"], s["z"], s["vx"], s["vz"], s["color"], grid, settings, preset.drum_radius,

@@ -9,7 +9,7 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass, field
-from typing import Callable
+from typing import Callable, Sequence
 
 import numpy as np
 
@@ -59,16 +59,15 @@ class DrumScene:
 
     def state(self) -> dict[str, np.ndarray]:
         """Particle centres, velocities and colours, in the drum frame (x, z about the axis)."""
-        from yade import O
-        pos = np.array([O.bodies[i].state.pos for i in self.particle_ids])
-        vel = np.array([O.bodies[i].state.vel for i in self.particle_ids])
-        return dict(x=pos[:, 0] - self.center[0], y=pos[:, 1], z=pos[:, 2] - self.center[2],
-                    vx=vel[:, 0], vy=vel[:, 1], vz=vel[:, 2], color=self.colors.copy())
+        m = particle_motions(self.particle_ids, ("pos", "vel"))
+        return dict(x=m[:, 0] - self.center[0], y=m[:, 1], z=m[:, 2] - self.center[2],
+                    vx=m[:, 3], vy=m[:, 4], vz=m[:, 5], color=self.colors.copy())
 
-    def escaped(self, tolerance: float | None = None) -> int:
+    def escaped(self, tolerance: float | None = None, state: dict[str, np.ndarray] | None = None) -> int:
         """Particles whose centre is farther from the axis than R - r + tolerance (default r/2),
-        or, with end walls, outside [0, L]: they have left the drum."""
-        s = self.state()
+        or, with end walls, outside [0, L]: they have left the drum. ``state``: this scene's
+        ``state()`` of the current step, when the caller has it already."""
+        s = self.state() if state is None else state
         r = 0.5 * self.preset.particle_diameter
         tol = 0.5 * r if tolerance is None else tolerance
         out = np.hypot(s["x"], s["z"]) > self.radius - r + tol
@@ -410,6 +409,16 @@ def swap_collider(kind: str):
     engines[i] = new
     O.engines = engines
     return new
+
+
+def particle_motions(ids: Sequence[int], fields: Sequence[str]) -> np.ndarray:
+    """The bodies' State vectors ``fields`` (e.g. "pos", "vel") side by side, one row per id.
+    Components are read by index into one flat list: converting each Vector3 whole (np.array of
+    a list of them) took ~5x as long, ~80 ms a record for 5500 particles."""
+    from yade import O
+    states = [O.bodies[i].state for i in ids]
+    flat = [c for s in states for name in fields for v in (getattr(s, name),) for c in (v[0], v[1], v[2])]
+    return np.array(flat, dtype=float).reshape(len(states), 3 * len(fields))
 
 
 def kinetic_energy(ds: DrumScene, rotational: bool = True) -> float:

@@ -26,6 +26,10 @@ def test_short_run_keeps_every_particle(yade_case, periodic):
     r = yade_case("drum_cases", "short_run", n=120, periodic=periodic, duration=1.5)
     assert r["n"] == 120
     assert r["escaped"] == 0
+    # the recorder's state: bit for bit the bodies' positions and velocities, and escaped()
+    # counts from the state it is given (one particle put outside: 1) instead of reading again
+    assert r["state_exact"]
+    assert r["escaped_now"] == 0 and r["escaped_given"] == 1
     assert r["revolutions"] == pytest.approx(r["time"] * 20 / 60, rel=1e-9)
     assert r["time"] == pytest.approx(1.5, abs=0.01)
     assert r["interactions"] > 120  # a settled, touching bed

@@ -89,7 +89,16 @@ def case_short_run(p):
         if ds.time() > p.get("settle_window", 0.5):
             angles.append(angle_of_repose(s["x"], s["z"], 0.0, R, 0.007, span=0.5))
     s = ds.state()
-    return dict(escaped=escaped, lifted=lifted, time=ds.time(), z_top0=z_top0, z_bed=z_bed, angle=float(np.nanmedian(angles)) if angles else None,
+    # state() reads components one by one (scene.particle_motions): the same numbers as the
+    # bodies' vectors taken whole, in the drum frame; escaped() counts from a state it is given
+    pos = np.array([tuple(O.bodies[i].state.pos) for i in ds.particle_ids])
+    vel = np.array([tuple(O.bodies[i].state.vel) for i in ds.particle_ids])
+    expected = dict(x=pos[:, 0] - ds.center[0], y=pos[:, 1], z=pos[:, 2] - ds.center[2], vx=vel[:, 0], vy=vel[:, 1], vz=vel[:, 2])
+    state_exact = all(np.array_equal(s[k], v) for k, v in expected.items())
+    thrown = {k: v.copy() for k, v in s.items()}
+    thrown["x"][0] = 10 * R  # one particle far outside the drum, in the given state only
+    return dict(escaped=escaped, lifted=lifted, state_exact=state_exact, escaped_given=ds.escaped(state=thrown),
+                escaped_now=ds.escaped(), time=ds.time(), z_top0=z_top0, z_bed=z_bed, angle=float(np.nanmedian(angles)) if angles else None,
                 angles=angles, fill=ds.fill_fraction, n=len(ds.particle_ids), revolutions=ds.revolutions(),
                 y_min=float(s["y"].min()), y_max=float(s["y"].max()), settle_time=ds.settle_time,
                 interactions=len([i for i in O.interactions if i.isReal]))
