@@ -22,7 +22,7 @@ our run's `wall_time_rotation`, LIGGGHTS' "Loop time"), best and median over rou
 ratio ours / LIGGGHTS per round (median and best). The rotation starts from the bed our first run
 settled (its `states/state_00000.npz`), so both codes turn the same particles from the same places.
 Writes results/bench/liggghts-<threads>.json and the section of results/benchmarks.md between
-its markers.
+its markers (with --out DIR: the JSONs in DIR only, for trial runs).
 """
 from __future__ import annotations
 
@@ -431,6 +431,10 @@ def main(argv: list[str] | None = None) -> int:
                     help="run each round's two codes at the same time on one CPU (one thread against one rank), the "
                          "faster one again until the slower one has finished, so that both share every drift of the "
                          "machine's speed; rounds run side by side on the CPUs there are, each CPU taking every other round")
+    ap.add_argument("--out", default=str(OUT),
+                    help="folder for the result JSONs (default results/bench); any other folder leaves "
+                         "results/benchmarks.md as it is (a trial run, e.g. a short --duration, then never "
+                         "replaces a committed result)")
     ap.add_argument("--no-render", action="store_true", help="do not rewrite results/benchmarks.md")
     ap.add_argument("--render-only", action="store_true",
                     help="run nothing: rewrite results/benchmarks.md's table from the results saved in results/bench")
@@ -440,6 +444,8 @@ def main(argv: list[str] | None = None) -> int:
             ap.error("--render-only and --no-render exclude each other")
         update_markdown([], OUT, REPO / "results" / "benchmarks.md")
         return 0
+    out_dir = Path(a.out).resolve()
+    render = not a.no_render and out_dir == OUT.resolve()
     if not (a.duration > 0) or a.duration == float("inf"):
         ap.error(f"--duration {a.duration} (allowed: > 0 s, finite)")
     if a.rounds < 1:
@@ -495,10 +501,11 @@ def main(argv: list[str] | None = None) -> int:
                        provenance=prov, collider_options=options, length_factor=factor, concurrent=a.concurrent)
             if options and a.also_default:
                 res["against_default"] = against_default(rows, options)
-            atomic_write_json(OUT / result_name(n, options, factor, a.concurrent), res)
+            out_dir.mkdir(parents=True, exist_ok=True)
+            atomic_write_json(out_dir / result_name(n, options, factor, a.concurrent), res)
             results.append(res)
             print(json.dumps(dict(collider=options_text(options), **res["summary"])), flush=True)
-    if not a.no_render:
+    if render:
         update_markdown(results, OUT, REPO / "results" / "benchmarks.md")
     return 0
 

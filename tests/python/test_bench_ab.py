@@ -5,6 +5,7 @@ from __future__ import annotations
 import importlib.util
 import json
 import sys
+from pathlib import Path
 
 import pytest
 
@@ -340,3 +341,30 @@ def test_concurrent_refuses_what_one_cpu_cannot_share(capsys, argv, message):
     with pytest.raises(SystemExit):
         vs.main(argv + ["--no-render"])
     assert message in capsys.readouterr().err
+
+
+def test_out_keeps_trial_results_away_from_the_committed_ones(monkeypatch, tmp_path):
+    """--out DIR (faked runs: no code is started): the result JSON goes to DIR, and neither
+    results/bench nor results/benchmarks.md is touched (compared byte for byte); the default
+    folder would be rewritten (checked by where the JSON would go, with writing faked)."""
+    def fake_ours(work, threads, duration, options, factor):
+        bed = tmp_path / "bed.npz"
+        bed.write_bytes(b"")
+        return dict(code="drummix", collider_options=dict(options or {}), threads=threads, psps=1.0, dt=1e-5, bed=str(bed))
+
+    monkeypatch.setattr(vs, "ensure_liggghts", lambda: None)
+    monkeypatch.setattr(vs, "run_ours", fake_ours)
+    monkeypatch.setattr(vs, "run_liggghts", lambda *a, **k: dict(code="liggghts", threads=1, psps=2.0))
+    committed = {p: p.read_bytes() for p in [REPO / "results" / "benchmarks.md", *sorted((REPO / "results" / "bench").glob("*.json"))]}
+    out = tmp_path / "trial"
+    argv = ["--duration", "0.1", "--rounds", "1", "--threads", "1", "--work", str(tmp_path / "work")]
+    assert vs.main(argv + ["--out", str(out)]) == 0
+    written = json.loads((out / "liggghts-1.json").read_text())
+    assert written["summary"]["ratio"]["median"] == pytest.approx(0.5)
+    assert {p: p.read_bytes() for p in committed} == committed
+    assert sorted((REPO / "results" / "bench").glob("*.json")) == sorted(p for p in committed if p.suffix == ".json")
+    targets = []
+    monkeypatch.setattr(vs, "atomic_write_json", lambda path, obj: targets.append(Path(path)))
+    monkeypatch.setattr(vs, "update_markdown", lambda *a: targets.append("benchmarks.md"))
+    assert vs.main(argv) == 0
+    assert targets == [vs.OUT / "liggghts-1.json", "benchmarks.md"]
