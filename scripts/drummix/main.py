@@ -197,11 +197,13 @@ CHECKPOINT_META = "checkpoint.json"
 
 def save_checkpoint(out: Path, ds, state: dict) -> None:
     """O.save to a new file, then point checkpoint.json at it (renamed last, so a kill at any
-    moment leaves a consistent pair), then drop the previous file."""
+    moment leaves a consistent pair), then drop the previous file. YADE's binary format without
+    compression: 0.5 s to save and load the 5500-particle drum against 1.7 s as .yade.bz2 (twice
+    the size, ~7 MB, one file per run); checkpoints written as .yade.bz2 before still load."""
     from yade import O
-    name = f"checkpoint-{state['next_record']:05d}.yade.bz2"
-    O.save(str(out / (name + ".tmp.bz2")))
-    os.replace(out / (name + ".tmp.bz2"), out / name)
+    name = f"checkpoint-{state['next_record']:05d}.yade"
+    O.save(str(out / f"checkpoint-{state['next_record']:05d}.tmp.yade"))  # (O.save picks the format by the ending)
+    os.replace(out / f"checkpoint-{state['next_record']:05d}.tmp.yade", out / name)
     old = None
     meta_path = out / CHECKPOINT_META
     if meta_path.exists():
