@@ -368,3 +368,25 @@ def test_out_keeps_trial_results_away_from_the_committed_ones(monkeypatch, tmp_p
     monkeypatch.setattr(vs, "update_markdown", lambda *a: targets.append("benchmarks.md"))
     assert vs.main(argv) == 0
     assert targets == [vs.OUT / "liggghts-1.json", "benchmarks.md"]
+
+
+def test_loop_counters_along_a_tiny_run(tmp_path):
+    """bench/loop_counters.py on a tiny baffled drum (300 particles, 3 rows of 0.05 s): one row
+    per interval at the right times; the collider ran and the loop rebuilt its lists in each;
+    every real contact (sphere and facet) was computed in the fused pass (the drum scene's law
+    and functors are all fusable); its provenance names the command and commit; a bad --every is refused by name."""
+    out = tmp_path / "c.csv"
+    tiny = ["--particles", "300", "--radius", "0.07", "--length", "0.03", "--duration", "0.15", "--baffle-ratio", "0.5"]
+    r = run_yade_script(REPO / "bench" / "loop_counters.py", "--every", "0.05", "--csv", str(out), *tiny)
+    assert r.returncode == 0, r.stderr[-2000:]
+    import csv
+    rows = list(csv.DictReader(out.open()))
+    assert [round(float(x["time"]), 2) for x in rows] == [0.05, 0.1, 0.15]
+    for x in rows:
+        assert int(x["collider_runs"]) >= 1 and int(x["rebuilds"]) >= 1
+        assert int(x["fused_last_step"]) == int(x["real_sphere"]) + int(x["real_facet"]) > 0
+        assert float(x["particle_steps_per_second"]) > 0
+    prov = json.loads((tmp_path / "c.provenance.json").read_text())
+    assert prov["command"].startswith("bench/loop_counters.py --every 0.05") and prov["commit"] and prov["dt"] > 0
+    bad = run_yade_script(REPO / "bench" / "loop_counters.py", "--every", "0", "--csv", str(out), *tiny)
+    assert bad.returncode != 0 and "--every 0.0 (allowed: > 0 s)" in bad.stderr
