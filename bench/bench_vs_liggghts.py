@@ -442,6 +442,8 @@ def main(argv: list[str] | None = None) -> int:
     if a.render_only:
         if a.no_render:
             ap.error("--render-only and --no-render exclude each other")
+        if Path(a.out).resolve() != OUT.resolve():
+            ap.error(f"--render-only renders results/benchmarks.md from {OUT.relative_to(REPO)} only (got --out {a.out})")
         update_markdown([], OUT, REPO / "results" / "benchmarks.md")
         return 0
     out_dir = Path(a.out).resolve()

@@ -7,8 +7,9 @@ default; e.g. `--mesh meshes/periodic/drum_R200_L60_nb4_lb0.500.stl --rolling-mo
 is the LIGGGHTS benchmark's scene), turns it for --duration seconds and writes one CSV row per
 --every seconds of rotation: the wall time of those steps and particle-steps per second, the
 collider's runs and the loop's rebuilds in them, and at the interval's end the real and
-potential sphere and facet contacts, the contacts fused and the candidates checked in the last
-step, the contacts taken again (begun or ended) and visited in full. No recording, no files
+potential sphere and facet contacts, the contacts fused, the candidates checked and the
+interactions visited in full in the last step, the potential pairs left out at the last rebuild
+(`skipped_at_rebuild`), and the contacts taken again (begun or ended) during the interval. No recording, no files
 besides the CSV and, beside it, OUT.provenance.json (command, commit, CPU, dt), each written to
 a temporary file, then renamed.
 """
@@ -55,13 +56,17 @@ def main_(argv: list[str]) -> int:
     if not (mine.every > 0):
         own.error(f"--every {mine.every} (allowed: > 0 s)")
     args = main.parser().parse_args(rest)
-    main.check_args(args)
-    preset = main.preset_from(args)
-    scene.validate(preset, measured_dt_limit=not args.dt_unchecked)
+    try:  # a bad option is named (ParameterError, ValueError), as by bin/drummix run
+        main.check_args(args)
+        preset = main.preset_from(args)
+        scene.validate(preset, measured_dt_limit=not args.dt_unchecked)
+        colliding = scene.collider_options(args.collider_option)
+    except ValueError as exc:
+        own.error(str(exc))
     if args.mesh:
         scene.load_mesh(args.mesh, scene.geometry_of(preset), preset.periodic, args.mesh_scale)
     ds = scene.build(preset, mesh_file=args.mesh, mesh_scale=args.mesh_scale, measured_dt_limit=not args.dt_unchecked,
-                     collider_options=scene.collider_options(args.collider_option))
+                     collider_options=colliding)
     loop, collider = engine("VerletInteractionLoop"), engine("GridCollider")
     spheres = set(ds.particle_ids)
     steps = max(1, int(round(mine.every / ds.dt)))

@@ -414,7 +414,8 @@ def swap_collider(kind: str):
 def particle_motions(ids: Sequence[int], fields: Sequence[str]) -> np.ndarray:
     """The bodies' State vectors ``fields`` (e.g. "pos", "vel") side by side, one row per id.
     Components are read by index into one flat list: converting each Vector3 whole (np.array of
-    a list of them) took ~5x as long, ~80 ms a record for 5500 particles."""
+    a list of them, positions and velocities) took ~4x as long: 109 ms a record for 5500
+    particles against ~25 ms."""
     from yade import O
     states = [O.bodies[i].state for i in ids]
     flat = [c for s in states for name in fields for v in (getattr(s, name),) for c in (v[0], v[1], v[2])]

@@ -5,7 +5,6 @@ from __future__ import annotations
 import importlib.util
 import json
 import sys
-from pathlib import Path
 
 import pytest
 
@@ -344,37 +343,44 @@ def test_concurrent_refuses_what_one_cpu_cannot_share(capsys, argv, message):
 
 
 def test_out_keeps_trial_results_away_from_the_committed_ones(monkeypatch, tmp_path):
-    """--out DIR (faked runs: no code is started): the result JSON goes to DIR, and neither
-    results/bench nor results/benchmarks.md is touched (compared byte for byte); the default
-    folder would be rewritten (checked by where the JSON would go, with writing faked)."""
+    """--out DIR (faked runs: no code is started; the committed folder is a stand-in, so a
+    regression cannot touch results/): the result JSON goes to DIR, nothing to the committed
+    folder, and benchmarks.md is not rendered; without --out both happen; --render-only with
+    another --out is refused by name."""
     def fake_ours(work, threads, duration, options, factor):
         bed = tmp_path / "bed.npz"
         bed.write_bytes(b"")
         return dict(code="drummix", collider_options=dict(options or {}), threads=threads, psps=1.0, dt=1e-5, bed=str(bed))
 
+    committed = tmp_path / "committed"
+    rendered = []
+    monkeypatch.setattr(vs, "OUT", committed)
     monkeypatch.setattr(vs, "ensure_liggghts", lambda: None)
     monkeypatch.setattr(vs, "run_ours", fake_ours)
     monkeypatch.setattr(vs, "run_liggghts", lambda *a, **k: dict(code="liggghts", threads=1, psps=2.0))
-    committed = {p: p.read_bytes() for p in [REPO / "results" / "benchmarks.md", *sorted((REPO / "results" / "bench").glob("*.json"))]}
+    monkeypatch.setattr(vs, "update_markdown", lambda results, folder, md: rendered.append(folder))
     out = tmp_path / "trial"
     argv = ["--duration", "0.1", "--rounds", "1", "--threads", "1", "--work", str(tmp_path / "work")]
     assert vs.main(argv + ["--out", str(out)]) == 0
-    written = json.loads((out / "liggghts-1.json").read_text())
-    assert written["summary"]["ratio"]["median"] == pytest.approx(0.5)
-    assert {p: p.read_bytes() for p in committed} == committed
-    assert sorted((REPO / "results" / "bench").glob("*.json")) == sorted(p for p in committed if p.suffix == ".json")
-    targets = []
-    monkeypatch.setattr(vs, "atomic_write_json", lambda path, obj: targets.append(Path(path)))
-    monkeypatch.setattr(vs, "update_markdown", lambda *a: targets.append("benchmarks.md"))
+    assert json.loads((out / "liggghts-1.json").read_text())["summary"]["ratio"]["median"] == pytest.approx(0.5)
+    assert not committed.exists() and rendered == []
     assert vs.main(argv) == 0
-    assert targets == [vs.OUT / "liggghts-1.json", "benchmarks.md"]
+    assert (committed / "liggghts-1.json").exists() and rendered == [committed]
+
+
+def test_render_only_refuses_another_out(capsys, monkeypatch, tmp_path):
+    monkeypatch.setattr(vs, "update_markdown", lambda *a: pytest.fail("rendered"))
+    with pytest.raises(SystemExit):
+        vs.main(["--render-only", "--out", str(tmp_path)])
+    assert "--render-only renders results/benchmarks.md from results/bench only" in capsys.readouterr().err
 
 
 def test_loop_counters_along_a_tiny_run(tmp_path):
     """bench/loop_counters.py on a tiny baffled drum (300 particles, 3 rows of 0.05 s): one row
     per interval at the right times; the collider ran and the loop rebuilt its lists in each;
     every real contact (sphere and facet) was computed in the fused pass (the drum scene's law
-    and functors are all fusable); its provenance names the command and commit; a bad --every is refused by name."""
+    and functors are all fusable); its provenance names the command and commit; a bad --every or collider option is refused by
+    name, without a traceback."""
     out = tmp_path / "c.csv"
     tiny = ["--particles", "300", "--radius", "0.07", "--length", "0.03", "--duration", "0.15", "--baffle-ratio", "0.5"]
     r = run_yade_script(REPO / "bench" / "loop_counters.py", "--every", "0.05", "--csv", str(out), *tiny)
@@ -390,3 +396,5 @@ def test_loop_counters_along_a_tiny_run(tmp_path):
     assert prov["command"].startswith("bench/loop_counters.py --every 0.05") and prov["commit"] and prov["dt"] > 0
     bad = run_yade_script(REPO / "bench" / "loop_counters.py", "--every", "0", "--csv", str(out), *tiny)
     assert bad.returncode != 0 and "--every 0.0 (allowed: > 0 s)" in bad.stderr
+    bad = run_yade_script(REPO / "bench" / "loop_counters.py", "--csv", str(out), *tiny, "--collider-option", "nosuch=1")
+    assert bad.returncode != 0 and "nosuch" in bad.stderr and "Traceback" not in bad.stderr
