@@ -439,14 +439,14 @@ def main(argv: list[str] | None = None) -> int:
     ap.add_argument("--render-only", action="store_true",
                     help="run nothing: rewrite results/benchmarks.md's table from the results saved in results/bench")
     a = ap.parse_args(argv)
+    out_dir = Path(a.out).resolve()
     if a.render_only:
         if a.no_render:
             ap.error("--render-only and --no-render exclude each other")
-        if Path(a.out).resolve() != OUT.resolve():
+        if out_dir != OUT.resolve():
             ap.error(f"--render-only renders results/benchmarks.md from {OUT.relative_to(REPO)} only (got --out {a.out})")
         update_markdown([], OUT, REPO / "results" / "benchmarks.md")
         return 0
-    out_dir = Path(a.out).resolve()
     render = not a.no_render and out_dir == OUT.resolve()
     if not (a.duration > 0) or a.duration == float("inf"):
         ap.error(f"--duration {a.duration} (allowed: > 0 s, finite)")

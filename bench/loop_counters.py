@@ -16,8 +16,6 @@ a temporary file, then renamed.
 from __future__ import annotations
 
 import argparse
-import csv
-import io
 import sys
 import time
 from pathlib import Path
@@ -25,18 +23,11 @@ from pathlib import Path
 from yade import O
 
 from drummix import main, scene
-from drummix.recorder import atomic_write_bytes, atomic_write_json, cpu_model, provenance
+from drummix.recorder import CsvSeries, atomic_write_json, cpu_model, provenance
 
 COLUMNS = ["time", "wall", "particle_steps_per_second", "collider_runs", "rebuilds", "real_sphere", "potential_sphere",
            "real_facet", "potential_facet", "fused_last_step", "checked_last_step", "skipped_at_rebuild", "reclassified",
            "visited_last_step"]
-
-
-def engine(name: str):
-    found = [e for e in O.engines if type(e).__name__ == name]
-    if not found:
-        raise SystemExit(f"loop_counters.py: no {name} in the scene's engines (drum scenes use it)")
-    return found[0]
 
 
 def contact_counts(spheres: set[int]) -> dict[str, int]:
@@ -57,17 +48,16 @@ def main_(argv: list[str]) -> int:
         own.error(f"--every {mine.every} (allowed: > 0 s)")
     args = main.parser().parse_args(rest)
     try:  # a bad option is named (ParameterError, ValueError), as by bin/drummix run
-        main.check_args(args)
-        preset = main.preset_from(args)
-        scene.validate(preset, measured_dt_limit=not args.dt_unchecked)
+        preset = main.validated_preset(args)
         colliding = scene.collider_options(args.collider_option)
     except ValueError as exc:
         own.error(str(exc))
-    if args.mesh:
-        scene.load_mesh(args.mesh, scene.geometry_of(preset), preset.periodic, args.mesh_scale)
     ds = scene.build(preset, mesh_file=args.mesh, mesh_scale=args.mesh_scale, measured_dt_limit=not args.dt_unchecked,
                      collider_options=colliding)
-    loop, collider = engine("VerletInteractionLoop"), engine("GridCollider")
+    try:
+        loop, collider = scene.engine_named("VerletInteractionLoop"), scene.engine_named("GridCollider")
+    except LookupError as exc:
+        raise SystemExit(f"loop_counters.py: {exc} (drum scenes use it)")
     spheres = set(ds.particle_ids)
     steps = max(1, int(round(mine.every / ds.dt)))
     rows = []
@@ -82,12 +72,8 @@ def main_(argv: list[str]) -> int:
                          skipped_at_rebuild=loop.nSkipped, reclassified=loop.nReclassified - reclassified0,
                          visited_last_step=loop.nVisited))
         print(",".join(f"{rows[-1][c]:.4g}" for c in COLUMNS), flush=True)
-    text = io.StringIO()
-    w = csv.DictWriter(text, COLUMNS)
-    w.writeheader()
-    w.writerows(rows)
     mine.csv.parent.mkdir(parents=True, exist_ok=True)
-    atomic_write_bytes(mine.csv, text.getvalue().encode())
+    CsvSeries.rewrite(mine.csv, COLUMNS, rows)
     atomic_write_json(mine.csv.with_suffix(".provenance.json"), dict(prov, cpu=cpu_model(), threads=O.numThreads, dt=ds.dt))
     return 0
 

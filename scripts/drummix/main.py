@@ -201,9 +201,10 @@ def save_checkpoint(out: Path, ds, state: dict) -> None:
     compression: 0.5 s to save and load the 5500-particle drum against 1.7 s as .yade.bz2 (twice
     the size, ~7 MB, one file per run); checkpoints written as .yade.bz2 before still load."""
     from yade import O
-    name = f"checkpoint-{state['next_record']:05d}.yade"
-    O.save(str(out / f"checkpoint-{state['next_record']:05d}.tmp.yade"))  # (O.save picks the format by the ending)
-    os.replace(out / f"checkpoint-{state['next_record']:05d}.tmp.yade", out / name)
+    stem = f"checkpoint-{state['next_record']:05d}"
+    name = stem + ".yade"
+    O.save(str(out / (stem + ".tmp.yade")))  # (O.save picks the format by the ending)
+    os.replace(out / (stem + ".tmp.yade"), out / name)
     old = None
     meta_path = out / CHECKPOINT_META
     if meta_path.exists():
@@ -224,7 +225,7 @@ def load_checkpoint(out: Path, preset):
         return None
     m = json.loads(meta_path.read_text())
     O.load(str(out / m["file"]))
-    drum = next(e for e in O.engines if e.__class__.__name__ == "DrumRotationEngine")
+    drum = scene.engine_named("DrumRotationEngine")
     geometry = scene.geometry_of(preset)
     ds = scene.DrumScene(preset, geometry, tuple(drum.center), m["particle_ids"], m["facet_ids"], m["baffle_ids"], drum,
                          m["dt"], t0=m["t0"], colors=np.array(m["colors"], dtype=int), settle_time=m["settle_time"],
@@ -232,14 +233,22 @@ def load_checkpoint(out: Path, preset):
     return ds, m
 
 
-def run(args: argparse.Namespace) -> dict:
-    from yade import O
+def validated_preset(args: argparse.Namespace) -> DrumPreset:
+    """The run's preset, every option and the mesh checked before anything is built or written
+    (a bad one raises ParameterError / ValueError naming it)."""
     from . import scene
     check_args(args)
     preset = preset_from(args)
-    scene.validate(preset, measured_dt_limit=not args.dt_unchecked)  # before anything is built or written
+    scene.validate(preset, measured_dt_limit=not args.dt_unchecked)
     if args.mesh:
         scene.load_mesh(args.mesh, scene.geometry_of(preset), preset.periodic, args.mesh_scale)
+    return preset
+
+
+def run(args: argparse.Namespace) -> dict:
+    from yade import O
+    from . import scene
+    preset = validated_preset(args)
     out = Path(args.out)
     if (out / "summary.json").exists() and args.resume:
         return json.loads((out / "summary.json").read_text())  # finished before: nothing to do
@@ -331,7 +340,7 @@ def run(args: argparse.Namespace) -> dict:
             # killed-and-resumed run identical to an uninterrupted one (O.load rebuilds the
             # collider and interaction order, which changes round-off).
             O.load(str(out / json.loads((out / CHECKPOINT_META).read_text())["file"]))
-            ds.engine = next(e for e in O.engines if e.__class__.__name__ == "DrumRotationEngine")
+            ds.engine = scene.engine_named("DrumRotationEngine")
     wall = time.time() - wall0
     summary = finish(out, args, meta, wall, (O.iter - iter0) * len(ds.particle_ids) / wall, loop["build_wall"], ds,
                      stepping=stepping)

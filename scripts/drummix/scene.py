@@ -411,6 +411,15 @@ def swap_collider(kind: str):
     return new
 
 
+def engine_named(name: str):
+    """The first engine of class ``name`` in O.engines (LookupError if there is none)."""
+    from yade import O
+    for e in O.engines:
+        if type(e).__name__ == name:
+            return e
+    raise LookupError(f"no {name} in O.engines")
+
+
 def particle_motions(ids: Sequence[int], fields: Sequence[str]) -> np.ndarray:
     """The bodies' State vectors ``fields`` (e.g. "pos", "vel") side by side, one row per id.
     Components are read by index into one flat list: converting each Vector3 whole (np.array of
