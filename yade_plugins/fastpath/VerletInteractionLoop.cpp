@@ -11,6 +11,7 @@
 #include <algorithm>
 #include <boost/smart_ptr/make_shared.hpp>
 #include <cmath>
+#include <cstdint>
 #include <limits>
 #include <typeinfo>
 #ifdef YADE_OPENMP
@@ -29,6 +30,13 @@ namespace {
 	}
 	// The functors whose arithmetic the list repeats: exactly these classes, not subclasses.
 	template <class T, class B> T* exactly(B* f) { return f && typeid(*f) == typeid(T) ? static_cast<T*>(f) : nullptr; }
+	// Ask for every cache line of [p, p + bytes), for writing (a hint: no effect on results).
+	inline void prefetchLines(const void* p, size_t bytes)
+	{
+		const auto first = reinterpret_cast<uintptr_t>(p) & ~uintptr_t(63);
+		for (uintptr_t l = first, end = reinterpret_cast<uintptr_t>(p) + bytes; l < end; l += 64)
+			__builtin_prefetch(reinterpret_cast<const void*>(l), 1);
+	}
 
 }
 
@@ -164,6 +172,7 @@ void VerletInteractionLoop::rebuild(bool skipFar)
 	entries_.clear();
 	shifts_.clear();
 	fusedFunctors_.clear();
+	physBytes_ = 0;
 	fusedLaws_.clear(); // (a freed law's address may be reused by another functor)
 	detectionFactors_.clear();
 	for (auto& list : changed_)
@@ -435,7 +444,10 @@ unsigned short VerletInteractionLoop::functorsIndex(const FusedFunctors& f)
 	size_t k = 0;
 	while (k < fusedFunctors_.size() && (fusedFunctors_[k].ss != f.ss || fusedFunctors_[k].fs != f.fs || fusedFunctors_[k].law != f.law))
 		k++;
-	if (k == fusedFunctors_.size()) fusedFunctors_.push_back(f);
+	if (k == fusedFunctors_.size()) {
+		fusedFunctors_.push_back(f);
+		if (f.law) physBytes_ = std::max(physBytes_, f.law->physBytes());
+	}
 	return static_cast<unsigned short>(k);
 }
 
@@ -904,16 +916,10 @@ void VerletInteractionLoop::action()
 				// real?): fetch it ahead, the objects are scattered on the heap.
 				if (i + 16 < n && entries_[i + 16].readsI && (guard || entries_[i + 16].kind == Kind::Facet)) __builtin_prefetch(&entries_[i + 16].I->geom);
 				// A fused contact's geometry and physics (several cache lines each, all read and
-				// written): asked for a few contacts ahead, for writing. The physics class is the
-				// law's, unknown here: 384 bytes cover ours; lines past a smaller one are the next
-				// contact's (the compacted block is in visit order).
+				// written): asked for a few contacts ahead, for writing, every line of them.
 				if (i + 4 < n && isFused(entries_[i + 4].kind)) {
-					const char* g = reinterpret_cast<const char*>(entries_[i + 4].geom);
-					const char* p = reinterpret_cast<const char*>(entries_[i + 4].phys);
-					for (size_t o = 0; o < sizeof(ScGeom); o += 64)
-						__builtin_prefetch(g + o, 1);
-					for (size_t o = 0; o < 384; o += 64)
-						__builtin_prefetch(p + o, 1);
+					prefetchLines(entries_[i + 4].geom, sizeof(ScGeom));
+					prefetchLines(entries_[i + 4].phys, physBytes_);
 				}
 				for (; s != sEnd && s->at < entries_[i].at; ++s)
 					side(*s);

@@ -96,6 +96,7 @@ private:
 	void              reclassifyCandidates();
 	std::vector<Shift>         shifts_;
 	std::vector<FusedFunctors> fusedFunctors_;
+	size_t                     physBytes_ = 0; // the largest FusedLaw::physBytes() among fusedFunctors_' laws
 	std::vector<std::pair<shared_ptr<IGeom>, shared_ptr<IPhys>>> held_; // by container position: fused entries' objects (and, until the next rebuild, those of contacts that ended since)
 	// Per body, what a rebuild reads (gathered at its start).
 	struct RebuildBody {

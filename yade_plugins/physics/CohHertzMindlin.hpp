@@ -117,6 +117,7 @@ public:
 	bool              contact(ScGeom* g, IPhys* p, const Pair& b) override; // the law itself, on an up-to-date ScGeom
 	void              finishStep(Scene* scene, const BodyArrays* bodies) override; // rolling torques per body (kernels/rolling_friction.hpp)
 	shared_ptr<IPhys> copyPhys(const IPhys& p, const std::shared_ptr<drummix::Arena>& arena) const override;
+	size_t            physBytes() const override { return sizeof(CohHertzMindlinPhys); }
 	void postLoad(Law2_ScGeom_CohHertzMindlinPhys_CohHertzMindlin&);
 	FUNCTOR2D(ScGeom, CohHertzMindlinPhys);
 	drummix::kernels::AreaLaw area_ = drummix::kernels::AreaLaw::EdemV1;

@@ -64,6 +64,9 @@ public:
 	// An exact copy of a physics object contact() takes, allocated in the arena (the loop keeps
 	// its contacts' objects side by side, in the order it visits them).
 	virtual shared_ptr<IPhys> copyPhys(const IPhys& p, const std::shared_ptr<drummix::Arena>& arena) const = 0;
+	// Size of the largest physics object contact() takes (a loop fetches that much of each
+	// contact's physics ahead of it) [bytes].
+	virtual size_t physBytes() const = 0;
 
 	// finishStep() of every FusedLaw among a dispatcher's law functors.
 	static void finishSteps(Scene* scene, const LawDispatcher& laws, const BodyArrays* bodies)
