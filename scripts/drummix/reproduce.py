@@ -4,11 +4,13 @@ one row by row: a committed result checked on another machine, build or commit.
 
     bin/drummix reproduce results/study/cases/k4500_lb0.500_nb4_rpm10_s1 --until 2
 
-The run gets every recorded option and, explicitly, the collider settings the run recorded
-(so a run made when the scene's collider defaults were other ones is re-run with its own:
-those settings change the summation order, hence the trajectory's rounding). One thread runs
-bit for bit like one thread: rows then agree to every printed digit. Exit status 0 when every
-compared row is identical, 1 when one differs (the largest differences named), 2 on bad input."""
+The re-run gets every recorded option and, explicitly, the collider settings the run recorded
+(a run made when the scene's collider defaults were other ones is re-run with its own: those
+settings change the order in which forces are summed, hence the trajectory's rounding). With
+the same physics code and build flags, a one-thread run repeats bit for bit, so the rows agree
+to every printed digit. Exit status: 0 every compared row identical; 1 a row differs (the
+largest differences named); 2 bad input, a recorded setting this checkout does not know, or a
+re-run that failed."""
 from __future__ import annotations
 
 import argparse
@@ -27,38 +29,58 @@ from .recorder import read_rows
 
 REPO = Path(__file__).resolve().parents[2]
 
+Difference = tuple[float, int, str, str, str]  # (relative difference, record, column, recorded, new)
 
-def rerun_flags(params: dict[str, Any], out: Path, until: float) -> list[str]:
-    """run_drum.py's command line that repeats the run recorded in params (a params.json) up to
-    ``until`` seconds of rotation, into ``out``."""
-    from .scene import COLLIDER_OPTIONS
+
+def collider_flags(params: dict[str, Any]) -> list[str]:
+    """The recorded collider settings as --collider-option values; a setting this checkout does
+    not know is refused (ParameterError), and so is a record without the settings it now has
+    (the re-run would silently take today's defaults for them)."""
+    from .scene import COLLIDER_OPTIONS, collider_options
+    collider = {k: v for k, v in (params.get("collider") or {}).items() if k != "class"}
+    unknown = sorted(set(collider) - set(COLLIDER_OPTIONS))
+    missing = sorted(set(COLLIDER_OPTIONS) - set(collider))
+    if unknown:
+        raise ParameterError(f"collider settings {', '.join(unknown)} recorded, which this checkout does not know "
+                             f"(allowed: {', '.join(COLLIDER_OPTIONS)})")
+    if missing:
+        raise ParameterError(f"collider settings {', '.join(missing)} not recorded (allowed: a record of every one; "
+                             "the re-run would take today's defaults for them)")
+    values = [f"{k}={collider[k]!r}" for k in COLLIDER_OPTIONS]
+    collider_options(values)  # their ranges, before any run
+    return values
+
+
+def rerun_flags(params: dict[str, Any], out: Path, duration: float) -> list[str]:
+    """run_drum.py's command line that repeats the run recorded in params (a params.json) for
+    ``duration`` seconds of rotation, into ``out``."""
     from .slurm import option_flags
     options = dict(params["parameters"])
-    collider = params.get("collider") or {}
-    options["collider_option"] = [f"{k}={collider[k]!r}" for k in COLLIDER_OPTIONS if k in collider]
-    options.update(out=str(out), duration=until, quiet=True, resume=False)
+    options["collider_option"] = collider_flags(params)
+    options.update(out=str(out), duration=duration, quiet=True, resume=False)
     return option_flags(options)
 
 
 @dataclass
 class Comparison:
-    rows: int = 0                      # rows compared (time <= until in both)
-    identical: int = 0                 # rows equal in every column, as text
-    worst: list[tuple[float, int, str, str, str]] = field(default_factory=list)  # (rel. difference, row, column, recorded, new)
+    """Two time series compared row by row up to a record."""
+    rows: int = 0                     # rows compared (the longer series' count up to the record)
+    identical: int = 0                # rows equal in every column, as printed
+    worst: list[Difference] = field(default_factory=list)
 
     @property
     def same(self) -> bool:
         return self.rows > 0 and self.identical == self.rows
 
 
-def compare(recorded: list[dict[str, str]], new: list[dict[str, str]], limit: float) -> Comparison:
-    """Rows of the two series with a time up to ``limit`` seconds, column by column (the recorded columns)."""
-    c = Comparison()
-    a = [r for r in recorded if float(r["time"]) <= limit]
-    b = [r for r in new if float(r["time"]) <= limit]
-    diffs = []
-    for i, (ra, rb) in enumerate(zip(a, b)):
-        c.rows += 1
+def compare(recorded: list[dict[str, str]], new: list[dict[str, str]], last_record: int) -> Comparison:
+    """Rows 0 .. last_record (by the ``record`` column) of both series, column by column (the
+    recorded columns); a row missing from either counts as different."""
+    a = [r for r in recorded if int(r["record"]) <= last_record]
+    b = [r for r in new if int(r["record"]) <= last_record]
+    c = Comparison(rows=max(len(a), len(b)))
+    diffs: list[Difference] = []
+    for ra, rb in zip(a, b):
         same = True
         for col, va in ra.items():
             vb = rb.get(col)
@@ -70,65 +92,70 @@ def compare(recorded: list[dict[str, str]], new: list[dict[str, str]], limit: fl
                 d = abs(fa - fb) / max(abs(fa), abs(fb), 1e-300)
             except (TypeError, ValueError):
                 d = math.inf
-            diffs.append((d, i, col, va, str(vb)))
+            diffs.append((math.inf if math.isnan(d) else d, int(ra["record"]), col, va, str(vb)))
         c.identical += same
-    if len(a) != len(b):  # a shorter series: its missing rows differ
-        c.rows = max(len(a), len(b))
-        diffs.append((math.inf, min(len(a), len(b)), "(rows)", str(len(a)), str(len(b))))
-    c.worst = sorted(diffs, reverse=True)[:5]
+    if len(a) != len(b):
+        diffs.append((math.inf, min(len(a), len(b)), "(rows)", f"{len(a)} rows", f"{len(b)} rows"))
+    c.worst = sorted(diffs, key=lambda x: x[0], reverse=True)[:5]
     return c
 
 
 def parser() -> argparse.ArgumentParser:
+    """The command line of ``bin/drummix reproduce``."""
     p = argparse.ArgumentParser(prog="drummix reproduce", description=__doc__.split("\n\n")[0])
     p.add_argument("run", type=Path, help="folder of a finished run (params.json, timeseries.csv)")
-    p.add_argument("--until", type=float, default=2.0, help="seconds of rotation to re-run and compare (default 2)")
+    p.add_argument("--until", type=float, default=2.0,
+                   help="seconds of rotation to re-run and compare: the records up to it (default 2)")
     p.add_argument("--work", type=Path, default=None, help="folder for the new run (default: a temporary one, removed)")
     p.add_argument("--threads", type=int, default=None, help="OpenMP threads (default: those the run recorded)")
     return p
 
 
 def main(argv: list[str] | None = None) -> int:
+    """Check the arguments and the record, re-run, compare; the exit status of the module docstring."""
     ap = parser()
     args = ap.parse_args(argv)
     try:
-        params_path, series_path = args.run / "params.json", args.run / "timeseries.csv"
-        for f in (params_path, series_path):
-            check_range("run", str(args.run), f.exists(), f"a finished run's folder (no {f.name} there)")
-        params = json.loads(params_path.read_text())
-        recorded = read_rows(series_path)
-        recorded_until = float(recorded[-1]["time"]) if recorded else 0.0
-        check_range("until", args.until, math.isfinite(args.until) and 0 < args.until <= recorded_until,
-                    f"0 < until <= {recorded_until:.6g} s (the recorded series' last row)")
+        for name in ("params.json", "timeseries.csv"):
+            if not (args.run / name).exists():
+                raise ParameterError(f"run={str(args.run)!r} is not a finished run's folder (no {name} there)")
+        params = json.loads((args.run / "params.json").read_text())
+        recorded = read_rows(args.run / "timeseries.csv")
+        interval = float(params["parameters"]["record_interval"])
+        last_recorded = int(recorded[-1]["record"]) if recorded else 0
+        # As run_drum.py counts its records: rows 0 .. floor(duration / interval).
+        last = int(math.floor(args.until / interval + 1e-9)) if math.isfinite(args.until) else -1
+        check_range("until", args.until, 1 <= last <= last_recorded,
+                    f"{interval:g} to {last_recorded * interval:g} s (from one record to the recorded series' last)")
         threads = args.threads if args.threads is not None else int(params.get("threads", 1))
         check_range("threads", threads, threads >= 1, ">= 1")
         work = args.work.resolve() if args.work else None
-        # A row is recorded at the first step past each multiple of the interval: compare the rows
-        # to half an interval past `until`, and run a little beyond (its final row falls outside).
-        interval = float(params["parameters"].get("record_interval", 0.1))
-        limit, past = args.until + 0.5 * interval, args.until + 0.75 * interval
-        rerun_flags(params, Path("check"), past)  # an option this checkout does not know: refused here
-    except (ParameterError, ValueError, KeyError) as exc:
+        rerun_flags(params, Path("check"), args.until)  # every option known and in range, before any run
+    except (ParameterError, ValueError, KeyError, TypeError, OSError) as exc:
         ap.exit(2, f"error: {exc}\n")
+    if not (REPO / "build" / "yade.env").exists():
+        subprocess.run(["bash", str(REPO / "scripts" / "setup.sh")], check=True)
     with tempfile.TemporaryDirectory() as tmp:
         out = (work or Path(tmp)) / "rerun"
-        flags = rerun_flags(params, out, past)
+        flags = rerun_flags(params, out, args.until)
         cmd = [str(REPO / "bin" / "yade"), "-n", "-j", str(threads), "-x", str(REPO / "scripts" / "run_drum.py"), *flags]
-        print(f"re-running {args.run} to {args.until:g} s: {' '.join(cmd[5:])}", flush=True)
-        proc = subprocess.run(cmd, stdin=subprocess.DEVNULL, capture_output=True, text=True,
-                              env=dict(os.environ, OMP_NUM_THREADS=str(threads)))
-        if proc.returncode != 0:
-            print(proc.stderr[-3000:], file=sys.stderr)
-            print(f"error: the re-run failed (exit {proc.returncode})", file=sys.stderr)
+        print(f"re-running {args.run} to record {last} ({args.until:g} s): {' '.join(cmd[5:])}", flush=True)
+        try:
+            proc = subprocess.run(cmd, stdin=subprocess.DEVNULL, capture_output=True, text=True,
+                                  env=dict(os.environ, OMP_NUM_THREADS=str(threads)))
+            if proc.returncode != 0:
+                raise RuntimeError(f"the re-run failed (exit {proc.returncode}):\n{proc.stderr[-3000:]}")
+            c = compare(recorded, read_rows(out / "timeseries.csv"), last)
+        except (RuntimeError, OSError, ValueError, KeyError) as exc:
+            print(f"error: {exc}", file=sys.stderr)
             return 2
-        c = compare(recorded, read_rows(out / "timeseries.csv"), limit)
-    ran = f"recorded at {params.get('commit', '?')[:7]}"
+    ran = f"recorded at {str(params.get('commit', '?'))[:7]}"
     if c.same:
         print(f"identical: {c.rows} rows to {args.until:g} s, every column ({ran})")
         return 0
     print(f"different: {c.identical} of {c.rows} rows identical ({ran}); largest differences:")
-    for d, row, col, va, vb in c.worst:
-        print(f"  row {row} {col}: recorded {va}, now {vb} (relative {d:.3g})")
+    for d, record, col, va, vb in c.worst:
+        print(f"  record {record} {col}: recorded {va}, now {vb} (relative {d:.3g})")
     return 1
 
 

@@ -12,24 +12,27 @@ from conftest import REPO
 
 from drummix.reproduce import compare, rerun_flags
 
-ROWS = [{"record": str(i), "time": f"{0.1 * i:.9g}", "lacey": f"{0.1 + 0.01 * i:.9g}"} for i in range(6)]
+# Row times as recorded: the first step past each multiple of the interval, drifting.
+ROWS = [{"record": str(i), "time": f"{0.1000344 * i:.9g}", "lacey": f"{0.1 + 0.01 * i:.9g}"} for i in range(6)]
 
 
 def test_compare_counts_identical_rows_and_names_the_largest_differences():
-    """Rows up to `until` are compared as printed text; a changed value is named with its row,
-    column and relative difference; a series cut short is never 'the same'."""
-    assert compare(ROWS, [dict(r) for r in ROWS], 0.3).same
-    c = compare(ROWS, [dict(r) for r in ROWS], 0.3)
-    assert (c.rows, c.identical) == (4, 4)  # t = 0, 0.1, 0.2, 0.3
+    """Records 0 .. last are compared as printed text; a changed value is named with its record,
+    column and relative difference; a series cut short is never 'the same'; a NaN against a
+    number is an infinite difference, not one that sorts anywhere."""
+    c = compare(ROWS, [dict(r) for r in ROWS], 3)
+    assert c.same and (c.rows, c.identical) == (4, 4)  # records 0 .. 3, whatever their times
     changed = [dict(r) for r in ROWS]
     changed[2]["lacey"] = "0.1200001"
-    c = compare(ROWS, changed, 0.3)
+    c = compare(ROWS, changed, 3)
     assert not c.same and (c.rows, c.identical) == (4, 3)
-    d, row, col, was, now = c.worst[0]
-    assert (row, col, was, now) == (2, "lacey", "0.12", "0.1200001") and abs(d - 1e-7 / 0.1200001) < 1e-12
-    assert compare(ROWS, changed, 0.1).same  # the change lies past `until`
-    c = compare(ROWS, ROWS[:3], 0.3)
+    d, record, col, was, now = c.worst[0]
+    assert (record, col, was, now) == (2, "lacey", "0.12", "0.1200001") and abs(d - 1e-7 / 0.1200001) < 1e-12
+    assert compare(ROWS, changed, 1).same  # the change lies past the last compared record
+    c = compare(ROWS, ROWS[:3], 3)
     assert not c.same and c.rows == 4 and c.worst[0][2] == "(rows)"
+    changed[1]["lacey"] = "nan"
+    assert compare(ROWS, changed, 3).worst[0][:3] == (float("inf"), 1, "lacey")
 
 
 def test_rerun_flags_repeat_the_recorded_options_and_collider_settings():
@@ -37,6 +40,7 @@ def test_rerun_flags_repeat_the_recorded_options_and_collider_settings():
     doubles: repr round-trips), and its own output folder, duration, no resumption."""
     params = json.loads((REPO / "results" / "study" / "cases" / "k4500_lb0.500_nb4_rpm10_s1" / "params.json").read_text())
     flags = rerun_flags(params, Path("/x/out"), 2.05)
+    assert len([f for f in flags if f == "--collider-option"]) == 6  # every recorded setting
     pairs = {flags[i]: flags[i + 1] for i in range(len(flags) - 1) if flags[i].startswith("--") and not flags[i + 1].startswith("--")}
     assert pairs["--cohesion"] == "4500.0" and pairs["--baffle-ratio"] == "0.5" and pairs["--seed"] == "1"
     assert pairs["--out"] == "/x/out" and pairs["--duration"] == "2.05"
@@ -54,8 +58,9 @@ def reproduce(*args: str) -> subprocess.CompletedProcess:
 def test_a_tiny_run_is_reproduced_bit_for_bit_and_a_tampered_one_is_not(tmp_path):
     """A tiny drum run (80 particles, 0.4 s, a collider setting off the scene's default) re-run
     from its params.json: every row to 0.3 s identical as printed (one thread: bit for bit).
-    The same with one value of its recorded series changed in the last digit: exit 1, the row
-    and column named. A run folder without params.json, or `until` past the series: exit 2."""
+    The same with one value of its recorded series changed in the last digit: exit 1, the record
+    and column named. Exit 2 before any run: a folder without params.json, `until` past the
+    series, a recorded collider setting this checkout does not know or one it lacks."""
     run = tmp_path / "run"
     cmd = [str(REPO / "bin" / "drummix"), "run", "--radius", "0.05", "--length", "0.03", "--particles", "80", "--rpm", "20",
            "--baffles", "2", "--baffle-ratio", "0.5", "--duration", "0.4", "--vtk-interval", "0", "--snapshot-interval", "1",
@@ -77,7 +82,13 @@ def test_a_tiny_run_is_reproduced_bit_for_bit_and_a_tampered_one_is_not(tmp_path
         w.writeheader()
         w.writerows(rows)
     r = reproduce(str(tampered), "--until", "0.3")
-    assert r.returncode == 1 and "3 of 4 rows identical" in r.stdout and "row 3 kinetic_energy" in r.stdout, r.stdout
+    assert r.returncode == 1 and "3 of 4 rows identical" in r.stdout and "record 3 kinetic_energy" in r.stdout, r.stdout
+    params = json.loads((run / "params.json").read_text())
+    for change, named in (({"coarseGrid": 1.0}, "coarseGrid"), ({"minSweepDistFactor": None}, "minSweepDistFactor")):
+        other = dict(params, collider={k: v for k, v in {**params["collider"], **change}.items() if v is not None})
+        (tampered / "params.json").write_text(json.dumps(other))
+        r = reproduce(str(tampered), "--until", "0.3")
+        assert r.returncode == 2 and named in r.stderr and "re-running" not in r.stdout, (r.stdout, r.stderr)
     (tampered / "params.json").unlink()
     r = reproduce(str(tampered))
     assert r.returncode == 2 and "params.json" in r.stderr, r.stderr
