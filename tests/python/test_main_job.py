@@ -41,7 +41,7 @@ def test_drummix_commands_need_no_build_except_run(tmp_path):
     env["PATH"] = "/usr/local/bin:/usr/bin:/bin"  # whatever python3 comes first, the launcher takes Debian's
     for args, expect in ((["--help"], "usage: bin/drummix COMMAND"), (["run", "--help"], "--rolling-model"),
                          (["campaign", "--help"], "status"), (["timestep", "--help"], "report"),
-                         (["postprocess", "--help"], "usage")):
+                         (["postprocess", "--help"], "usage"), (["reproduce", "--help"], "--until")):
         p = subprocess.run([str(fake / "bin" / "drummix"), *args], capture_output=True, text=True, cwd=tmp_path, env=env)
         assert p.returncode == 0 and expect in p.stdout, (args, p.stdout[-500:], p.stderr[-500:])
     assert not (fake / "build").exists()
