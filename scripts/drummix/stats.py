@@ -7,7 +7,8 @@ It is never averaged as the cap. An estimate keeps the interval's bounds:
 - all seeds mixed: mean +- t(0.975, n-1) s / sqrt(n) (n >= 2; with n = 1 the interval is unbounded);
 - some censored: the lower bound is the t-interval's with the censored values set to the cap
   (each true value is larger, so it is meant as a cautious bound, not a guaranteed one), at
-  least 0; the upper bound is infinite;
+  least 0; the upper bound is infinite; the mean of those values is a hard lower bound of the
+  seeds' mean, and is what the text shows first (with two seeds the interval's bound is often 0);
 - all censored: [cap, inf).
 
 A comparison "A is faster than B" is *supported* when A's upper bound is below B's lower bound,
@@ -33,12 +34,16 @@ class Estimate:
     high: float
     n: int
     censored: int = 0
+    at_least: float | None = None  # censored runs: the mean with each at its cap (the seeds' mean is larger)
 
     def text(self, unit: str = "s", digits: int = 1) -> str:
         f = f"{{:.{digits}f}}"
         u = f" {unit}" if unit else ""
         if self.n == 0:
             return "no runs"
+        if self.mean is None and self.at_least is not None and self.censored < self.n:
+            return (f"mean > {f.format(self.at_least)}{u} ({self.censored} of {self.n} not mixed by the cap; "
+                    f"95 % lower bound {f.format(self.low)})")
         if self.mean is None:
             return f"> {f.format(self.low)}{u} ({self.censored} of {self.n} not mixed by the cap)"
         if math.isinf(self.high):
@@ -72,7 +77,7 @@ def censored_interval(values: Sequence[float | None], cap: float | Sequence[floa
     if k == n:
         return Estimate(None, min(caps), math.inf, n, k)
     filled = [c if v is None else float(v) for v, c in zip(values, caps)]
-    return Estimate(None, max(t_interval(filled, confidence).low, 0.0), math.inf, n, k)
+    return Estimate(None, max(t_interval(filled, confidence).low, 0.0), math.inf, n, k, sum(filled) / n)
 
 
 SUPPORTED, CONTRADICTED, INCONCLUSIVE = "supported", "contradicted", "inconclusive"

@@ -22,7 +22,11 @@ def test_censored_runs_are_never_averaged_as_the_cap():
     e = stats.censored_interval([5.0, None, 7.0], cap=10.0)
     assert e.mean is None and e.censored == 1 and math.isinf(e.high)
     assert e.low == pytest.approx(stats.t_interval([5.0, 10.0, 7.0]).low)
-    assert e.text().startswith("> ") and "1 of 3 not mixed" in e.text()
+    # the seeds' mean is above (5 + 10 + 7) / 3 = 7.33 whatever the censored run's true value
+    assert e.at_least == pytest.approx(22 / 3)
+    assert e.text().startswith("mean > 7.3 s") and "1 of 3 not mixed" in e.text() and "lower bound" in e.text()
+    two = stats.censored_interval([49.4, None], cap=60.0)  # the study's k = 0 case: the t bound is 0
+    assert two.low == 0.0 and "mean > 54.7 s" in two.text()
     allc = stats.censored_interval([None, None], cap=60.0)
     assert (allc.low, allc.high, allc.mean) == (60.0, math.inf, None)
 
