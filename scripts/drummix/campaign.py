@@ -603,7 +603,7 @@ def figures(sweep: Sweep, where: dict[str, Path], results: Path, rows: list[dict
     from . import plots
     plt = plots.pyplot()
     # t_R against L_b/R per cohesion: mean and 95 % interval over seeds; censored cases as
-    # triangles at their lower bound (> cap for the unmixed runs), never as the cap.
+    # triangles at the hard lower bound of their mean (the unmixed runs at the cap), never as the cap.
     fig, ax = plt.subplots(figsize=(6, 4))
     for k in sweep.cohesion:
         xs, ys, lo, hi, cens_x, cens_y = [], [], [], [], [], []
@@ -614,7 +614,7 @@ def figures(sweep: Sweep, where: dict[str, Path], results: Path, rows: list[dict
             t = e["t_mix"]
             if t.mean is None:
                 cens_x.append(r)
-                cens_y.append(t.low)
+                cens_y.append(t.at_least if t.at_least is not None else t.low)
                 continue
             xs.append(r)
             ys.append(t.mean)
@@ -633,7 +633,7 @@ def figures(sweep: Sweep, where: dict[str, Path], results: Path, rows: list[dict
     ax.set_xlabel("baffle length $L_b/R$ [-]")
     ax.set_ylabel("mixing time $t_R$ (Lacey $\\geq$ %g) [s]" % sweep.threshold)
     ax.grid(alpha=0.3)
-    ax.legend(fontsize=8, title="bars: 95 % over seeds; triangles: lower bound, not all mixed by the cap (dotted)",
+    ax.legend(fontsize=8, title="bars: 95 % over seeds; triangles: not all mixed by the cap (dotted), the mean's lower bound",
               title_fontsize=6)
     plots.save(fig, results / "t_mix_vs_baffle_length.png")
     # M(t): mean over seeds with the band of their range, per case

@@ -100,3 +100,16 @@ def test_censored_lower_bounds_are_per_run_and_never_negative():
     e = stats.censored_interval([1.0, None], cap=[60.0, 25.0])  # the second run lasted 25 s
     assert e.low >= 0.0 and e.mean is None
     assert stats.censored_interval([None, None], cap=[40.0, 25.0]).low == 25.0
+
+
+def test_censored_cases_rank_by_their_means_lower_bound():
+    """Among cases not all mixed, the one whose mean is bounded lower ranks first; the t bound (0
+    with two seeds, a tie broken by the shorter baffle) must not decide: here 0.125 (40 and > 60,
+    mean > 50) beats 0 (50 and > 60, mean > 55)."""
+    from drummix.claims import _best
+    est = {(0.0, 0.0): {"t_mix": stats.censored_interval([50.0, None], cap=60.0)},
+           (0.0, 0.125): {"t_mix": stats.censored_interval([40.0, None], cap=60.0)}}
+    assert est[(0.0, 0.0)]["t_mix"].low == est[(0.0, 0.125)]["t_mix"].low == 0.0
+    assert _best(est, 0.0, [0.0, 0.125], "t_mix") == 0.125
+    est[(0.0, 0.25)] = {"t_mix": stats.censored_interval([58.0, 59.0], cap=60.0)}
+    assert _best(est, 0.0, [0.0, 0.125, 0.25], "t_mix") == 0.25  # a mixed case before any censored one
