@@ -614,7 +614,7 @@ def figures(sweep: Sweep, where: dict[str, Path], results: Path, rows: list[dict
             t = e["t_mix"]
             if t.mean is None:
                 cens_x.append(r)
-                cens_y.append(t.at_least if t.at_least is not None else t.low)
+                cens_y.append(t.least)
                 continue
             xs.append(r)
             ys.append(t.mean)

@@ -60,11 +60,8 @@ def difference(a: Estimate, b: Estimate) -> Estimate:
 
 def _best(est: dict, k: float, ratios: list[float], q: str) -> float | None:
     """The ratio with the lowest mean (censored cases last, by their mean's lower bound)."""
-    def key(e):
-        if e.mean is not None:
-            return (0, e.mean)
-        return (1, e.at_least if e.at_least is not None else e.low)
-    cands = [(*key(est[(k, r)][q]), r) for r in ratios if (k, r) in est]
+    cands = [(0, e.mean, r) if e.mean is not None else (1, e.least, r)
+             for r in ratios if (k, r) in est for e in [est[(k, r)][q]]]
     return min(cands)[2] if cands else None
 
 

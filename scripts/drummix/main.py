@@ -96,6 +96,11 @@ def parser() -> argparse.ArgumentParser:
     return p
 
 
+def last_record(duration: float, interval: float) -> int:
+    """The last record of a run of ``duration`` seconds (records 0 .. this, one every ``interval``)."""
+    return int(math.floor(duration / interval + 1e-9))
+
+
 def preset_from(args: argparse.Namespace) -> DrumPreset:
     particle = ParticleMaterial(cohesion=args.cohesion)
     wall_overrides = {k: v for k, v in dict(restitution=args.wall_restitution, static_friction=args.wall_friction,
@@ -295,7 +300,7 @@ def run(args: argparse.Namespace) -> dict:
     series = CsvSeries(out / "timeseries.csv", COLUMNS)
     progress = Progress(args.duration, args.quiet, len(ds.particle_ids))
     steps_per_record = max(1, int(round(args.record_interval / ds.dt)))
-    n_records = int(math.floor(args.duration / args.record_interval + 1e-9))
+    n_records = last_record(args.duration, args.record_interval)
     if not args.no_states:
         (out / "states").mkdir(exist_ok=True)
     wall0, iter0 = time.time() - loop["wall"], O.iter - loop["steps"]

@@ -113,31 +113,29 @@ def parser() -> argparse.ArgumentParser:
 
 def main(argv: list[str] | None = None) -> int:
     """Check the arguments and the record, re-run, compare; the exit status of the module docstring."""
+    from .main import last_record
     ap = parser()
     args = ap.parse_args(argv)
-    try:
-        for name in ("params.json", "timeseries.csv"):
-            if not (args.run / name).exists():
-                raise ParameterError(f"run={str(args.run)!r} is not a finished run's folder (no {name} there)")
-        params = json.loads((args.run / "params.json").read_text())
-        recorded = read_rows(args.run / "timeseries.csv")
-        interval = float(params["parameters"]["record_interval"])
-        last_recorded = int(recorded[-1]["record"]) if recorded else 0
-        # As run_drum.py counts its records: rows 0 .. floor(duration / interval).
-        last = int(math.floor(args.until / interval + 1e-9)) if math.isfinite(args.until) else -1
-        check_range("until", args.until, 1 <= last <= last_recorded,
-                    f"{interval:g} to {last_recorded * interval:g} s (from one record to the recorded series' last)")
-        threads = args.threads if args.threads is not None else int(params.get("threads", 1))
-        check_range("threads", threads, threads >= 1, ">= 1")
-        work = args.work.resolve() if args.work else None
-        rerun_flags(params, Path("check"), args.until)  # every option known and in range, before any run
-    except (ParameterError, ValueError, KeyError, TypeError, OSError) as exc:
-        ap.exit(2, f"error: {exc}\n")
-    if not (REPO / "build" / "yade.env").exists():
-        subprocess.run(["bash", str(REPO / "scripts" / "setup.sh")], check=True)
     with tempfile.TemporaryDirectory() as tmp:
-        out = (work or Path(tmp)) / "rerun"
-        flags = rerun_flags(params, out, args.until)
+        try:
+            for name in ("params.json", "timeseries.csv"):
+                if not (args.run / name).exists():
+                    raise ParameterError(f"run={str(args.run)!r} is not a finished run's folder (no {name} there)")
+            params = json.loads((args.run / "params.json").read_text())
+            recorded = read_rows(args.run / "timeseries.csv")
+            interval = float(params["parameters"]["record_interval"])
+            last_recorded = int(recorded[-1]["record"]) if recorded else 0
+            last = last_record(args.until, interval) if math.isfinite(args.until) else -1
+            check_range("until", args.until, 1 <= last <= last_recorded,
+                        f"{interval:g} to {last_recorded * interval:g} s (from one record to the recorded series' last)")
+            threads = args.threads if args.threads is not None else int(params.get("threads", 1))
+            check_range("threads", threads, threads >= 1, ">= 1")
+            out = (args.work.resolve() if args.work else Path(tmp)) / "rerun"
+            flags = rerun_flags(params, out, args.until)  # every option known and in range, before any run
+        except (ParameterError, ValueError, KeyError, TypeError, OSError) as exc:
+            ap.exit(2, f"error: {exc}\n")
+        if not (REPO / "build" / "yade.env").exists():
+            subprocess.run(["bash", str(REPO / "scripts" / "setup.sh")], check=True)
         cmd = [str(REPO / "bin" / "yade"), "-n", "-j", str(threads), "-x", str(REPO / "scripts" / "run_drum.py"), *flags]
         print(f"re-running {args.run} to record {last} ({args.until:g} s): {' '.join(cmd[5:])}", flush=True)
         try:

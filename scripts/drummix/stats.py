@@ -36,6 +36,12 @@ class Estimate:
     censored: int = 0
     at_least: float | None = None  # censored runs: the mean with each at its cap (the seeds' mean is larger)
 
+    @property
+    def least(self) -> float:
+        """What the mean is known to reach at least: with censored runs the mean with each at its
+        cap, else the interval's lower bound."""
+        return self.at_least if self.at_least is not None else self.low
+
     def text(self, unit: str = "s", digits: int = 1) -> str:
         f = f"{{:.{digits}f}}"
         u = f" {unit}" if unit else ""

@@ -13,6 +13,9 @@ import pytest
 REPO = Path(__file__).resolve().parents[2]
 YADE = REPO / "bin" / "yade"
 CASES = Path(__file__).resolve().parent / "cases"
+# A tiny drum run's options (run_drum.py): 100 particles, 0.4 s, records every 0.1 s.
+TINY = ["--radius", "0.05", "--length", "0.03", "--particles", "100", "--rpm", "20", "--duration", "0.4",
+        "--record-interval", "0.1", "--snapshot-interval", "0.2", "--vtk-interval", "0.2", "--quiet"]
 sys.path.insert(0, str(REPO / "scripts"))
 
 

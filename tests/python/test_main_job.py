@@ -10,11 +10,9 @@ from pathlib import Path
 
 import pytest
 
-from conftest import REPO, run_yade_script
+from conftest import REPO, TINY, run_yade_script
 
 SCRIPT = REPO / "scripts" / "run_drum.py"
-TINY = ["--radius", "0.05", "--length", "0.03", "--particles", "100", "--rpm", "20", "--duration", "0.4",
-        "--record-interval", "0.1", "--snapshot-interval", "0.2", "--vtk-interval", "0.2", "--quiet"]
 
 
 def test_launcher_without_a_build_says_what_to_run(tmp_path):

@@ -8,7 +8,7 @@ import shutil
 import subprocess
 from pathlib import Path
 
-from conftest import REPO
+from conftest import REPO, TINY
 
 from drummix.reproduce import compare, rerun_flags
 
@@ -56,15 +56,13 @@ def reproduce(*args: str) -> subprocess.CompletedProcess:
 
 
 def test_a_tiny_run_is_reproduced_bit_for_bit_and_a_tampered_one_is_not(tmp_path):
-    """A tiny drum run (80 particles, 0.4 s, a collider setting off the scene's default) re-run
+    """A tiny drum run (100 particles, 0.4 s, a collider setting off the scene's default) re-run
     from its params.json: every row to 0.3 s identical as printed (one thread: bit for bit).
     The same with one value of its recorded series changed in the last digit: exit 1, the record
     and column named. Exit 2 before any run: a folder without params.json, `until` past the
     series, a recorded collider setting this checkout does not know or one it lacks."""
     run = tmp_path / "run"
-    cmd = [str(REPO / "bin" / "drummix"), "run", "--radius", "0.05", "--length", "0.03", "--particles", "80", "--rpm", "20",
-           "--baffles", "2", "--baffle-ratio", "0.5", "--duration", "0.4", "--vtk-interval", "0", "--snapshot-interval", "1",
-           "--collider-option", "minSweepDistFactor=0.2", "--quiet", "--out", str(run)]
+    cmd = [str(REPO / "bin" / "drummix"), "run", *TINY, "--collider-option", "minSweepDistFactor=0.2", "--out", str(run)]
     p = subprocess.run(cmd, capture_output=True, text=True, timeout=600, env=dict(os.environ, DRUMMIX_THREADS="1"),
                        stdin=subprocess.DEVNULL)
     assert p.returncode == 0, p.stderr[-3000:]
