@@ -35,17 +35,30 @@ def available() -> str | None:
     return shutil.which(LIGGGHTS)
 
 
-def write_data(path: Path, state: dict, preset: DrumPreset, margin: float) -> int:
+MOTION = ("vx", "vy", "vz", "wx", "wy", "wz")
+
+
+def write_data(path: Path, state: dict, preset: DrumPreset, margin: float, motion: bool = False) -> int:
     """A LAMMPS data file (atom_style granular: id type diameter density x y z) of the bed in
-    ``state`` (drum frame: the axis along y through x = z = 0), periodic on y in [0, L)."""
+    ``state`` (drum frame: the axis along y through x = z = 0), periodic on y in [0, L).
+    Diameters from ``state["radius"]`` if given, else the preset's. ``motion``: also each atom's
+    velocity and spin (``state``'s vx vy vz wx wy wz [m/s, rad/s], all six required), to take up
+    a moving bed; otherwise LIGGGHTS starts every atom at rest."""
     x, y, z = (np.asarray(state[k], dtype=float) for k in ("x", "y", "z"))
     L = preset.drum_length
     y = np.mod(y, L)
     h = preset.drum_radius + margin
-    d, rho = preset.particle_diameter, preset.particle.density
+    d = 2 * np.asarray(state["radius"], dtype=float) if "radius" in state else np.full(len(x), preset.particle_diameter)
+    rho = preset.particle.density
     lines = ["drummix bed for LIGGGHTS", "", f"{len(x)} atoms", "2 atom types", "",
              f"{-h:.17g} {h:.17g} xlo xhi", f"0 {L:.17g} ylo yhi", f"{-h:.17g} {h:.17g} zlo zhi", "", "Atoms", ""]
-    lines += [f"{i + 1} {PARTICLE_TYPE} {d:.17g} {rho:.17g} {x[i]:.17g} {y[i]:.17g} {z[i]:.17g}" for i in range(len(x))]
+    lines += [f"{i + 1} {PARTICLE_TYPE} {d[i]:.17g} {rho:.17g} {x[i]:.17g} {y[i]:.17g} {z[i]:.17g}" for i in range(len(x))]
+    if motion:
+        missing = [k for k in MOTION if k not in state]
+        if missing:
+            raise ValueError(f"write_data: motion=True needs {', '.join(MOTION)} in the state; missing {', '.join(missing)}")
+        v = np.column_stack([np.asarray(state[k], dtype=float) for k in MOTION])
+        lines += ["", "Velocities", ""] + [f"{i + 1} " + " ".join(f"{c:.17g}" for c in v[i]) for i in range(len(x))]
     tmp = path.with_suffix(".tmp")
     tmp.write_text("\n".join(lines) + "\n")
     tmp.replace(path)

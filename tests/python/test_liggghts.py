@@ -100,3 +100,32 @@ def test_bed_series_from_dumps_uses_drummix_indices(tmp_path):
     direct = indices(Grid.covering(0.0, 0.0, 0.2, 0.021), IndexSettings(cell_size=0.021, n_min=1), bed["x"], bed["z"], colors)
     assert rows[0]["lacey"] == pytest.approx(direct["lacey"], abs=1e-12)
     assert all(r["particles"] == 72 for r in rows)
+
+
+@pytest.mark.skipif(L.available() is None, reason="liggghts not installed")
+def test_moving_bed_taken_up_with_its_velocities(tmp_path):
+    """A bed written with motion=True starts with its velocities: 5 steps of free fall (no contact
+    yet) keep vx and vy and change vz by -g t (velocity Verlet). A state without the spins is
+    refused, naming them."""
+    p = paper_preset(4500.0, rolling_model="relative")
+    bed = small_bed()
+    n = len(bed["x"])
+    rng = np.random.default_rng(1)
+    # Relative speeds <= 0.02 m/s close the 0.35 mm gaps by at most 0.01 mm in 5 steps, and the
+    # baffle beside the block (0.175 mm away, at 0.19 m/s) comes 0.1 mm closer: no contact yet.
+    bed |= dict(vx=rng.uniform(-0.01, 0.01, n), vy=rng.uniform(-0.01, 0.01, n), vz=rng.uniform(0.0, 0.01, n),
+                wx=np.zeros(n), wy=np.full(n, 3.0), wz=np.zeros(n), radius=np.full(n, 0.0035))
+    L.write_data(tmp_path / "bed.data", bed, p, margin=0.05, motion=True)
+    text = (tmp_path / "bed.data").read_text().splitlines()
+    assert len(text) - text.index("Velocities") - 2 == n
+    L.write_ascii_stl(MESH, tmp_path / "drum.stl")
+    dt = 1e-4
+    (tmp_path / "dumps").mkdir()
+    deck = L.Deck(duration=5 * dt, dt=dt, skin=0.00175, record_interval=5 * dt)
+    (tmp_path / "drum.in").write_text(L.input_deck(p, deck, tmp_path / "bed.data", tmp_path / "drum.stl", tmp_path / "dumps"))
+    L.run(tmp_path / "drum.in", 1, timeout=300)
+    first, last = (L.read_dump(f) for _, f in L.dump_times(tmp_path / "dumps", dt))
+    assert np.allclose(first["vx"], bed["vx"], rtol=1e-12) and np.allclose(last["vy"], bed["vy"], rtol=1e-12)
+    assert np.allclose(last["vz"], bed["vz"] - 9.81 * 5 * dt, rtol=0, atol=1e-15)  # rounding of the 5 additions
+    with pytest.raises(ValueError, match="missing wx, wy, wz"):
+        L.write_data(tmp_path / "b.data", {k: v for k, v in bed.items() if not k.startswith("w")}, p, 0.05, motion=True)

@@ -1,0 +1,208 @@
+#!/usr/bin/python3
+"""Instructions a step, counted by callgrind, of drummix and LIGGGHTS 3.8 taking up the same
+instant of the same drum: where each code's work goes. Not a test, and not a speed: counts are
+exact and do not drift with the VM (this one has no hardware counters and its speed drifts by up
+to 1.8x); what they leave out (cache misses, instructions' cost) the timed benchmarks measure.
+
+    /usr/bin/python3 bench/count_vs_liggghts.py --state STATE.yade [--steps 60] [--warmup 100]
+                                                 [--out results/bench/count-vs-liggghts.json]
+
+The saved scene (an `O.save` of a drum run: spheres, facets, our law) is exported
+(`bench/export_scene.py`: every sphere's radius, position, velocity and spin, every facet where
+it stands at that instant) and read by LIGGGHTS with the same materials, cohesion, rolling model
+(`relative` = `cdt`, required), time step and skin (twice our verletDist) as
+`bench/bench_vs_liggghts.py`. LIGGGHTS starts with no contact history; both codes take --warmup
+steps uncounted, then --steps counted, on one thread / one rank. Ours: `bench/window.py` under
+callgrind, collecting inside `Scene::moveToNextTimeStep` once the warm-up is done; LIGGGHTS:
+collecting inside its `run` commands, the warm-up run alone subtracted (count_liggghts). Needs valgrind (Debian `valgrind`) and liggghts.
+Run it on an idle machine: it takes two cores' worth of minutes at most, but a campaign beside it
+would be slowed for nothing.
+"""
+from __future__ import annotations
+
+import argparse
+import json
+import os
+import re
+import shutil
+import subprocess
+import sys
+import tempfile
+import time
+from pathlib import Path
+
+REPO = Path(__file__).resolve().parents[1]
+sys.path.insert(0, str(REPO / "scripts"))
+import numpy as np  # noqa: E402
+
+from drummix import liggghts  # noqa: E402
+from drummix.presets import DrumPreset, ParticleMaterial  # noqa: E402
+from drummix.recorder import atomic_write_json, cpu_model, provenance  # noqa: E402
+
+PYTHON = "/usr/bin/python3"  # YADE's interpreter (bin/yade is a script: valgrind runs the interpreter)
+TOP = 15
+
+
+def export(state: Path, work: Path) -> dict:
+    cmd = [str(REPO / "bin" / "yade"), "-n", "-j", "1", "-x", str(REPO / "bench" / "export_scene.py"), str(state), str(work)]
+    out = subprocess.run(cmd, capture_output=True, text=True)
+    if out.returncode != 0:
+        raise RuntimeError(f"{' '.join(cmd)} failed ({out.returncode}):\n{out.stderr[-2000:]}")
+    return json.loads((work / "scene.json").read_text())
+
+
+def annotate(dump: Path) -> tuple[int, dict[str, int]]:
+    """Total instructions of a callgrind dump and every function's own (exclusive) count."""
+    out = subprocess.run(["callgrind_annotate", "--inclusive=no", "--threshold=100", str(dump)], capture_output=True,
+                         text=True, check=True).stdout
+    total = re.search(r"^\s*([\d,]+)\s+\(100\.0%\)\s+PROGRAM TOTALS", out, re.M)
+    if total is None:
+        raise RuntimeError(f"callgrind_annotate {dump}: no program total in\n{out[:2000]}")
+    counts: dict[str, int] = {}
+    for m in re.finditer(r"^\s*([\d,]+)\s+\(\s*[\d.]+%\)\s+(\S.*?)\s*$", out, re.M):
+        if "PROGRAM TOTALS" in m.group(2):
+            continue
+        name = m.group(2).split(":", 1)[1] if ":" in m.group(2) else m.group(2)  # drop "file:" (or "???:")
+        name = name.split(" [")[0]
+        counts[name] = counts.get(name, 0) + int(m.group(1).replace(",", ""))
+    return int(total.group(1).replace(",", "")), counts
+
+
+def top(total: int, counts: dict[str, int]) -> list[dict]:
+    """The TOP functions by their own count, with their share of ``total``."""
+    rows = sorted(counts.items(), key=lambda kv: -kv[1])[:TOP]
+    return [dict(function=f, instructions=n, share=n / total) for f, n in rows]
+
+
+def yade_under_valgrind() -> tuple[str, dict]:
+    """YADE's own launcher (a Python script) and the environment bin/yade gives it: bin/yade is a
+    shell wrapper, which valgrind would trace instead of YADE."""
+    env_file = REPO / "build" / "yade.env"
+    values = dict(ln.split("=", 1) for ln in env_file.read_text().splitlines() if "=" in ln)
+    overlay = values["DRUMMIX_OVERLAY"]
+    env = dict(os.environ, YADE_PREFIX=overlay, PYTHONPATH=str(REPO / "scripts"))
+    return str(Path(overlay) / "bin" / "yade"), env
+
+
+def count_ours(state: Path, steps: int, warmup: int, work: Path) -> dict:
+    out_file, barrier = work / "ours.callgrind", work / "ours.go"
+    exe, env = yade_under_valgrind()
+    cmd = ["valgrind", "--tool=callgrind", "--instr-atstart=no", f"--callgrind-out-file={out_file}",
+           "--toggle-collect=yade::Scene::moveToNextTimeStep*", PYTHON, exe, "-n", "-j", "1", "-x",
+           str(REPO / "bench" / "window.py"), str(state), str(steps), str(warmup), f"--barrier={barrier}"]
+    print("+", " ".join(cmd), flush=True)
+    proc = subprocess.Popen(cmd, stdout=subprocess.PIPE, stderr=subprocess.DEVNULL, text=True, env=env)
+    lines = []
+    for line in proc.stdout:  # the warm-up runs uninstrumented; counting starts at "ready"
+        lines.append(line)
+        if line.strip() == "ready":
+            subprocess.run(["callgrind_control", "-i", "on", str(proc.pid)], check=True, capture_output=True)
+            barrier.touch()
+            break
+    lines += proc.stdout.readlines()
+    if proc.wait() != 0 or not any(ln.startswith("{") for ln in lines):
+        raise RuntimeError(f"{' '.join(cmd)} failed ({proc.returncode}):\n{''.join(lines)[-2000:]}")
+    total, counts = annotate(out_file)
+    return dict(code="drummix", steps=steps, warmup=warmup, instructions=total, top=top(total, counts))
+
+
+def liggghts_deck(scene: dict, work: Path, steps: int, warmup: int) -> tuple[Path, dict]:
+    if scene["rolling_model"] != "relative":
+        raise SystemExit(f"count_vs_liggghts: the saved scene's rollingModel is {scene['rolling_model']!r}; "
+                         "LIGGGHTS' cdt is our 'relative' (needed)")
+    preset = DrumPreset(drum_radius=scene["drum_radius"], drum_length=scene["drum_length"], n_particles=scene["spheres"],
+                        rpm=scene["rpm"], particle=ParticleMaterial(**scene["particle"]), wall=ParticleMaterial(**scene["wall"]),
+                        rolling_model="relative")
+    d = work / "liggghts"
+    d.mkdir()
+    bed = dict(np.load(work / "scene.npz"))
+    liggghts.write_data(d / "bed.data", bed, preset, margin=0.05, motion=True)
+    shutil.copy(work / "drum.stl", d / "drum.stl")
+    # LIGGGHTS' skin is a gap between two spheres, our verletDist enlarges each one's bounds: twice it.
+    deck = liggghts.Deck(duration=(warmup + steps) * scene["dt"], dt=scene["dt"], skin=2 * scene["verlet_dist"], record_interval=0)
+    liggghts.check_same_scene(preset, deck)
+    text = liggghts.input_deck(preset, deck, d / "bed.data", d / "drum.stl", None)
+    last = f"run {warmup + steps}\n"
+    assert text.endswith(last), text[-200:]
+    # Contacts (contact/atom counts each pair at both atoms) printed at the end of each run.
+    text = text[: -len(last)].replace("thermo_style custom step atoms ke",
+                                      "compute cn all contact/atom\ncompute nc all reduce sum c_cn\n"
+                                      "thermo_style custom step atoms ke c_nc")
+    text += f"run {warmup}\nrun {steps}\n"
+    (d / "drum.in").write_text(text)
+    return d / "drum.in", dict(skin=deck.skin, cohesion=preset.particle.cohesion, rpm=preset.rpm)
+
+
+def count_liggghts(deck: Path, steps: int, warmup: int, work: Path) -> dict:
+    """Two runs under callgrind, collecting inside LIGGGHTS' run commands: the deck (run --warmup,
+    then run --steps) and the same deck without its last run. Both take the same first steps to
+    the last bit, so the difference is exactly the counted run, set-up of its run command included
+    (one neighbour build and force computation: it is not a step of the warm run's kind)."""
+    full = deck.read_text()
+    last = f"run {steps}\n"
+    assert full.endswith(last)
+    (deck.parent / "warmup.in").write_text(full[: -len(last)])
+    results = []
+    for name in ("warmup.in", deck.name):
+        out_file = work / f"liggghts-{name}.callgrind"
+        cmd = ["valgrind", "--tool=callgrind", f"--callgrind-out-file={out_file}", "--collect-atstart=no",
+               "--toggle-collect=LAMMPS_NS::Verlet::run*", *liggghts.command(deck.parent / name, 1, deck.parent / "log.lammps")]
+        print("+", " ".join(cmd), flush=True)
+        out = subprocess.run(cmd, capture_output=True, text=True, errors="replace", cwd=deck.parent, env=liggghts.ENV)
+        if out.returncode != 0 or "ERROR" in out.stdout:
+            raise RuntimeError(f"liggghts under callgrind failed ({out.returncode}):\n{(out.stdout + out.stderr)[-3000:]}")
+        results.append((annotate(out_file), out.stdout))
+    (t0, c0), _ = results[0]
+    (t1, c1), stdout = results[1]
+    diff = {f: n - c0.get(f, 0) for f, n in c1.items()}
+    contacts = [float(m.group(1)) / 2 for m in re.finditer(r"^\s*\d+\s+\d+\s+\S+\s+(\S+)\s*$", stdout, re.M)]
+    return dict(code="liggghts", steps=steps, warmup=warmup, instructions=t1 - t0, top=top(t1 - t0, diff),
+                contacts_at_run_ends=contacts)
+
+
+def main(argv: list[str] | None = None) -> int:
+    ap = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
+    ap.add_argument("--state", type=Path, required=True, help="a saved drum scene (O.save), rolling model 'relative'")
+    ap.add_argument("--steps", type=int, default=60, help="steps counted (>= 10)")
+    ap.add_argument("--warmup", type=int, default=100, help="steps before counting (>= 1)")
+    ap.add_argument("--out", type=Path, help="JSON to write (default: print only)")
+    a = ap.parse_args(argv)
+    if a.steps < 10:
+        ap.error(f"--steps {a.steps}: at least 10")
+    if a.warmup < 1:
+        ap.error(f"--warmup {a.warmup}: at least 1")
+    if not a.state.is_file():
+        ap.error(f"--state {a.state}: no such file")
+    for tool in ("valgrind", "callgrind_annotate", "callgrind_control"):
+        if shutil.which(tool) is None:
+            sys.exit(f"count_vs_liggghts: {tool} not found (Debian: apt-get install valgrind)")
+    if liggghts.available() is None:
+        sys.exit("count_vs_liggghts: liggghts not found (Debian: apt-get install --no-install-recommends liggghts)")
+    t0 = time.time()
+    with tempfile.TemporaryDirectory(prefix="count-vs-liggghts-") as tmp:
+        work = Path(tmp)
+        scene = export(a.state.resolve(), work)
+        deck, settings = liggghts_deck(scene, work, a.steps, a.warmup)
+        ours = count_ours(a.state.resolve(), a.steps, a.warmup, work)
+        theirs = count_liggghts(deck, a.steps, a.warmup, work)
+    n = scene["spheres"]
+    for r in (ours, theirs):
+        r["per_step"] = r["instructions"] / r["steps"]
+        r["per_particle_step"] = r["per_step"] / n
+    result = dict(provenance=provenance(sys.argv if argv is None else ["bench/count_vs_liggghts.py", *argv]),
+                  cpu=cpu_model(), scene={k: v for k, v in scene.items() if k != "state"} | dict(state=str(a.state)),
+                  liggghts_settings=settings, ours=ours, liggghts=theirs,
+                  ratio_instructions_ours_per_liggghts=ours["per_step"] / theirs["per_step"], wall_seconds=time.time() - t0)
+    for r in (ours, theirs):
+        print(f"{r['code']:9s} {r['per_step'] / 1e6:6.2f} M instructions a step, {r['per_particle_step']:6.0f} a particle-step")
+        for t in r["top"][:8]:
+            print(f"    {t['share'] * 100:5.1f} %  {t['function'][:110]}")
+    print(f"ours / LIGGGHTS: {result['ratio_instructions_ours_per_liggghts']:.2f}x the instructions a step")
+    if a.out:
+        atomic_write_json(a.out, result)
+        print(f"wrote {a.out}")
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())

@@ -1,0 +1,97 @@
+"""bench/count_vs_liggghts.py and bench/export_scene.py: a saved drum taken up by LIGGGHTS at the
+same instant, and both codes' instructions counted (the count itself is not a test; one tiny
+drum runs end to end)."""
+from __future__ import annotations
+
+import importlib.util
+import json
+import shutil
+
+import numpy as np
+import pytest
+
+from conftest import REPO, run_yade_script
+from drummix import liggghts
+
+spec = importlib.util.spec_from_file_location("count_vs_liggghts", REPO / "bench" / "count_vs_liggghts.py")
+cv = importlib.util.module_from_spec(spec)
+spec.loader.exec_module(cv)
+
+needs_liggghts = pytest.mark.skipif(liggghts.available() is None, reason="liggghts not installed (scripts/test.sh installs it)")
+
+
+@pytest.fixture(scope="module")
+def tiny_drum(tmp_path_factory):
+    """A tiny periodic drum (R 0.07 m, L 0.035 m, 300 spheres, k = 4500 J/m^3, relative rolling),
+    settled, then 200 steps into its rotation, saved."""
+    tmp_path = tmp_path_factory.mktemp("drum")
+    make, state = tmp_path / "make.py", tmp_path / "drum.yade"
+    make.write_text(f"""
+from yade import O
+from drummix import scene
+from drummix.presets import paper_preset
+p = paper_preset(4500.0, rolling_model="relative").with_overrides(drum_radius=0.07, drum_length=0.035, n_particles=300)
+ds = scene.build(p)
+scene.start_rotation(ds)
+O.run(200, True)
+O.save({str(state)!r})
+""")
+    proc = run_yade_script(make)
+    assert proc.returncode == 0 and state.exists(), proc.stderr[-2000:]
+    return state
+
+
+@needs_liggghts
+def test_the_exported_instant_is_read_by_liggghts(tiny_drum, tmp_path):
+    """The export holds the saved scene's drum, materials and motion; the deck written from it
+    reads the moving bed (Velocities) and runs its two runs, printing contacts at each end."""
+    scene = cv.export(tiny_drum, tmp_path)
+    assert scene["spheres"] == 300 and scene["facets"] > 0 and scene["rolling_model"] == "relative"
+    assert scene["particle"]["cohesion"] == 4500.0 and scene["rpm"] == 10.0
+    assert scene["drum_length"] == pytest.approx(0.035, rel=1e-12)
+    assert scene["drum_radius"] == pytest.approx(0.07, rel=1e-3)  # the polygon's vertices lie on R
+    assert scene["verlet_dist"] > 0
+    bed = np.load(tmp_path / "scene.npz")
+    assert len(bed["x"]) == 300 and np.abs(bed["vz"]).max() > 0  # the cloud is falling
+    stl = (tmp_path / "drum.stl").read_text()
+    assert stl.count("vertex ") == 3 * scene["facets"]
+    deck, settings = cv.liggghts_deck(scene, tmp_path, steps=20, warmup=5)
+    assert settings["skin"] == pytest.approx(2 * scene["verlet_dist"])
+    text = deck.read_text()
+    assert text.endswith("run 5\nrun 20\n") and "c_nc" in text
+    assert "Velocities" in (deck.parent / "bed.data").read_text()
+    t = liggghts.run(deck, 1, timeout=300)
+    assert t.atoms == 300 and t.steps == 5  # the first run's timing line
+
+
+@needs_liggghts
+@pytest.mark.skipif(shutil.which("valgrind") is None, reason="valgrind not installed")
+def test_counts_end_to_end(tiny_drum, tmp_path):
+    """Both codes counted over 10 steps of the tiny drum: instructions a step and a particle-step,
+    each code's top functions (shares of its total, in decreasing order), the ratio, provenance."""
+    out = tmp_path / "count.json"
+    assert cv.main(["--state", str(tiny_drum), "--steps", "10", "--warmup", "2", "--out", str(out)]) == 0
+    r = json.loads(out.read_text())
+    for code in ("ours", "liggghts"):
+        c = r[code]
+        assert c["steps"] == 10 and c["instructions"] > 0
+        assert c["per_particle_step"] == pytest.approx(c["instructions"] / 10 / 300)
+        shares = [t["share"] for t in c["top"]]
+        assert shares and shares == sorted(shares, reverse=True) and sum(shares) <= 1.0
+    assert r["ratio_instructions_ours_per_liggghts"] == pytest.approx(r["ours"]["per_step"] / r["liggghts"]["per_step"])
+    assert r["liggghts"]["contacts_at_run_ends"] and r["scene"]["spheres"] == 300
+    assert r["provenance"]["command"].startswith("bench/count_vs_liggghts.py --state")
+
+
+@pytest.mark.parametrize("argv,message", [(["--steps", "5"], "--steps 5: at least 10"),
+                                          (["--warmup", "0"], "--warmup 0: at least 1"),
+                                          ([], "no such file")])
+def test_bad_arguments_are_refused_by_name(argv, message, capsys, tmp_path):
+    with pytest.raises(SystemExit):
+        cv.main(["--state", str(tmp_path / "none.yade"), *argv])
+    assert message in capsys.readouterr().err
+
+
+def test_a_scene_with_the_standard_rolling_model_is_refused(tmp_path):
+    with pytest.raises(SystemExit, match="rollingModel is 'standard'"):
+        cv.liggghts_deck(dict(rolling_model="standard"), tmp_path, steps=10, warmup=1)
