@@ -5,7 +5,7 @@ exact and do not drift with the VM (this one has no hardware counters and its sp
 to 1.8x); what they leave out (cache misses, instructions' cost) the timed benchmarks measure.
 
     /usr/bin/python3 bench/count_vs_liggghts.py --state STATE.yade [--steps 60] [--warmup 100]
-                                                 [--out results/bench/count-vs-liggghts.json]
+        [--time-steps 3000 --rounds 3 --cpu 1] [--out results/bench/count-vs-liggghts.json]
 
 The saved scene (an `O.save` of a drum run: spheres, facets, our law) is exported
 (`bench/export_scene.py`: every sphere's radius, position, velocity and spin, every facet where
@@ -15,8 +15,9 @@ it stands at that instant) and read by LIGGGHTS with the same materials, cohesio
 steps uncounted, then --steps counted, on one thread / one rank. Ours: `bench/window.py` under
 callgrind, collecting inside `Scene::moveToNextTimeStep` once the warm-up is done; LIGGGHTS:
 collecting inside its `run` commands, the warm-up run alone subtracted (count_liggghts). Needs valgrind (Debian `valgrind`) and liggghts.
-Run it on an idle machine: it takes two cores' worth of minutes at most, but a campaign beside it
-would be slowed for nothing.
+--time-steps N also times both codes natively on that window (N steps after the warm-up, one
+after the other on one CPU, alternating; a ratio within each round), to set the counts beside
+the speeds. Run it on an idle machine.
 """
 from __future__ import annotations
 
@@ -160,17 +161,57 @@ def count_liggghts(deck: Path, steps: int, warmup: int, work: Path) -> dict:
                 contacts_at_run_ends=contacts)
 
 
+def time_both(state: Path, deck: Path, steps: int, warmup: int, rounds: int, cpu: int) -> list[dict]:
+    """Both codes timed natively on the same window (--warmup steps, then `steps` timed), one after
+    the other on one CPU, alternating which goes first: the rates and the ratio within each round
+    (this VM's speed drifts over minutes; back-to-back windows of seconds see nearly the same)."""
+    full = deck.read_text()
+    timed = deck.parent / "timed.in"
+    timed.write_text(full[: full.rindex("run ")] + f"run {steps}\n")
+    window = [str(REPO / "bin" / "yade"), "-n", "-j", "1", "-x", str(REPO / "bench" / "window.py"), str(state), str(steps), str(warmup)]
+    rows = []
+    for k in range(rounds):
+        rates = {}
+        for code in (("drummix", "liggghts") if k % 2 == 0 else ("liggghts", "drummix")):
+            if code == "drummix":
+                out = subprocess.run(["taskset", "-c", str(cpu), *window], capture_output=True, text=True)
+                lines = [ln for ln in out.stdout.splitlines() if ln.startswith("{")]
+                if out.returncode != 0 or not lines:
+                    raise RuntimeError(f"window.py failed ({out.returncode}):\n{out.stderr[-2000:]}")
+                rates[code] = json.loads(lines[-1])["particle_steps_per_second"]
+            else:
+                out = subprocess.run(["taskset", "-c", str(cpu), *liggghts.command(timed, 1, None)], capture_output=True, text=True,
+                                     errors="replace", cwd=deck.parent, env=liggghts.ENV)
+                runs = list(liggghts.LOOP_TIME.finditer(out.stdout))
+                if out.returncode != 0 or len(runs) != 2 or int(runs[1].group(3)) != steps:
+                    raise RuntimeError(f"liggghts failed ({out.returncode}):\n{(out.stdout + out.stderr)[-2000:]}")
+                rates[code] = int(runs[1].group(4)) * steps / float(runs[1].group(1))
+        rows.append(dict(round=k, **{f"{c}_particle_steps_per_second": v for c, v in rates.items()},
+                         ratio_ours_per_liggghts=rates["drummix"] / rates["liggghts"]))
+        print(f"round {k}: drummix {rates['drummix']:.3g}, LIGGGHTS {rates['liggghts']:.3g} particle-steps/s: "
+              f"{rows[-1]['ratio_ours_per_liggghts']:.2f}x", flush=True)
+    return rows
+
+
 def main(argv: list[str] | None = None) -> int:
     ap = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
     ap.add_argument("--state", type=Path, required=True, help="a saved drum scene (O.save), rolling model 'relative'")
     ap.add_argument("--steps", type=int, default=60, help="steps counted (>= 10)")
     ap.add_argument("--warmup", type=int, default=100, help="steps before counting (>= 1)")
+    ap.add_argument("--time-steps", type=int, default=0,
+                    help="also time both codes natively over this many steps of the same window (0: no timing)")
+    ap.add_argument("--rounds", type=int, default=3, help="timing rounds, alternating which code goes first (>= 1)")
+    ap.add_argument("--cpu", type=int, default=1, help="the CPU both timed codes are pinned to")
     ap.add_argument("--out", type=Path, help="JSON to write (default: print only)")
     a = ap.parse_args(argv)
     if a.steps < 10:
         ap.error(f"--steps {a.steps}: at least 10")
     if a.warmup < 1:
         ap.error(f"--warmup {a.warmup}: at least 1")
+    if a.time_steps < 0 or 0 < a.time_steps < 100:
+        ap.error(f"--time-steps {a.time_steps}: 0 (no timing) or at least 100")
+    if a.rounds < 1:
+        ap.error(f"--rounds {a.rounds}: at least 1")
     if not a.state.is_file():
         ap.error(f"--state {a.state}: no such file")
     for tool in ("valgrind", "callgrind_annotate", "callgrind_control"):
@@ -185,6 +226,7 @@ def main(argv: list[str] | None = None) -> int:
         deck, settings = liggghts_deck(scene, work, a.steps, a.warmup)
         ours = count_ours(a.state.resolve(), a.steps, a.warmup, work)
         theirs = count_liggghts(deck, a.steps, a.warmup, work)
+        timing = time_both(a.state.resolve(), deck, a.time_steps, a.warmup, a.rounds, a.cpu) if a.time_steps else []
     n = scene["spheres"]
     for r in (ours, theirs):
         r["per_step"] = r["instructions"] / r["steps"]
@@ -192,7 +234,8 @@ def main(argv: list[str] | None = None) -> int:
     result = dict(provenance=provenance(sys.argv if argv is None else ["bench/count_vs_liggghts.py", *argv]),
                   cpu=cpu_model(), scene={k: v for k, v in scene.items() if k != "state"} | dict(state=str(a.state)),
                   liggghts_settings=settings, ours=ours, liggghts=theirs,
-                  ratio_instructions_ours_per_liggghts=ours["per_step"] / theirs["per_step"], wall_seconds=time.time() - t0)
+                  ratio_instructions_ours_per_liggghts=ours["per_step"] / theirs["per_step"], timing=timing,
+                  wall_seconds=time.time() - t0)
     for r in (ours, theirs):
         print(f"{r['code']:9s} {r['per_step'] / 1e6:6.2f} M instructions a step, {r['per_particle_step']:6.0f} a particle-step")
         for t in r["top"][:8]:
