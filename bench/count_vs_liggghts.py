@@ -52,27 +52,53 @@ def export(state: Path, work: Path) -> dict:
     return json.loads((work / "scene.json").read_text())
 
 
-def annotate(dump: Path) -> tuple[int, dict[str, int]]:
-    """Total instructions of a callgrind dump and every function's own (exclusive) count."""
-    out = subprocess.run(["callgrind_annotate", "--inclusive=no", "--threshold=100", str(dump)], capture_output=True,
-                         text=True, check=True).stdout
-    total = re.search(r"^\s*([\d,]+)\s+\(100\.0%\)\s+PROGRAM TOTALS", out, re.M)
-    if total is None:
-        raise RuntimeError(f"callgrind_annotate {dump}: no program total in\n{out[:2000]}")
-    counts: dict[str, int] = {}
-    for m in re.finditer(r"^\s*([\d,]+)\s+\(\s*[\d.]+%\)\s+(\S.*?)\s*$", out, re.M):
-        if "PROGRAM TOTALS" in m.group(2):
+# With --cache-sim: this machine's caches as the guest sees them (AMD EPYC, Zen 5: L1d 48 KiB
+# 12-way; each core's own L2 1 MiB 16-way, simulated as callgrind's last level, since the L3 is
+# shared with whatever else runs); callgrind's defaults would take the VM's reported 512 MiB L3.
+CACHE_SIM = ["--cache-sim=yes", "--branch-sim=yes", "--D1=49152,12,64", "--LL=1048576,16,64"]
+# Summed events: L1 data misses, L2 (simulated last level) data misses, mispredicted branches.
+DERIVED = {"D1_misses": ("D1mr", "D1mw"), "L2_misses": ("DLmr", "DLmw"), "mispredicted_branches": ("Bcm", "Bim")}
+
+
+def annotate(dump: Path) -> tuple[dict[str, int], dict[str, dict[str, int]]]:
+    """A callgrind dump's totals by event (Ir, and with --cache-sim the cache and branch events)
+    and every function's own (exclusive) counts."""
+    out = subprocess.run(["callgrind_annotate", "--inclusive=no", "--threshold=100", "--auto=no", str(dump)],
+                         capture_output=True, text=True, check=True).stdout
+    shown = re.search(r"^Events shown:\s+(.+)$", out, re.M)
+    if shown is None:
+        raise RuntimeError(f"callgrind_annotate {dump}: no event list in\n{out[:2000]}")
+    events = shown.group(1).split()
+    cell = r"\s*(?:([\d,]+)(?:\s+\(\s*[\d.]+%\))?|(\.))"
+    line = re.compile(r"^" + cell * len(events) + r"\s+(\S.*?)\s*$", re.M)
+    totals: dict[str, int] | None = None
+    counts: dict[str, dict[str, int]] = {}
+    for m in line.finditer(out):
+        values = {e: int((m.group(1 + 2 * k) or "0").replace(",", "")) for k, e in enumerate(events)}
+        label = m.group(1 + 2 * len(events))
+        if "PROGRAM TOTALS" in label:
+            totals = values
             continue
-        name = m.group(2).split(":", 1)[1] if ":" in m.group(2) else m.group(2)  # drop "file:" (or "???:")
-        name = name.split(" [")[0]
-        counts[name] = counts.get(name, 0) + int(m.group(1).replace(",", ""))
-    return int(total.group(1).replace(",", "")), counts
+        name = (label.split(":", 1)[1] if ":" in label else label).split(" [")[0]  # drop "file:" and "[object]"
+        row = counts.setdefault(name, dict.fromkeys(events, 0))
+        for e, v in values.items():
+            row[e] += v
+    if totals is None:
+        raise RuntimeError(f"callgrind_annotate {dump}: no program total in\n{out[:2000]}")
+    return totals, counts
 
 
-def top(total: int, counts: dict[str, int]) -> list[dict]:
-    """The TOP functions by their own count, with their share of ``total``."""
-    rows = sorted(counts.items(), key=lambda kv: -kv[1])[:TOP]
-    return [dict(function=f, instructions=n, share=n / total) for f, n in rows]
+def summed(c: dict[str, int]) -> dict[str, int]:
+    """Instructions and, where simulated, the summed miss and misprediction counts."""
+    out = {"instructions": c["Ir"]}
+    out.update({k: sum(c[e] for e in es) for k, es in DERIVED.items() if all(e in c for e in es)})
+    return out
+
+
+def top(total: dict[str, int], counts: dict[str, dict[str, int]]) -> list[dict]:
+    """The TOP functions by their own instruction count, with their share of the total."""
+    rows = sorted(counts.items(), key=lambda kv: -kv[1]["Ir"])[:TOP]
+    return [dict(function=f, share=c["Ir"] / total["Ir"], **summed(c)) for f, c in rows]
 
 
 def yade_under_valgrind() -> tuple[str, dict]:
@@ -85,10 +111,10 @@ def yade_under_valgrind() -> tuple[str, dict]:
     return str(Path(overlay) / "bin" / "yade"), env
 
 
-def count_ours(state: Path, steps: int, warmup: int, work: Path) -> dict:
+def count_ours(state: Path, steps: int, warmup: int, work: Path, sim: list[str]) -> dict:
     out_file, barrier = work / "ours.callgrind", work / "ours.go"
     exe, env = yade_under_valgrind()
-    cmd = ["valgrind", "--tool=callgrind", "--instr-atstart=no", f"--callgrind-out-file={out_file}",
+    cmd = ["valgrind", "--tool=callgrind", *sim, "--instr-atstart=no", f"--callgrind-out-file={out_file}",
            "--toggle-collect=yade::Scene::moveToNextTimeStep*", PYTHON, exe, "-n", "-j", "1", "-x",
            str(REPO / "bench" / "window.py"), str(state), str(steps), str(warmup), f"--barrier={barrier}"]
     print("+", " ".join(cmd), flush=True)
@@ -104,7 +130,7 @@ def count_ours(state: Path, steps: int, warmup: int, work: Path) -> dict:
     if proc.wait() != 0 or not any(ln.startswith("{") for ln in lines):
         raise RuntimeError(f"{' '.join(cmd)} failed ({proc.returncode}):\n{''.join(lines)[-2000:]}")
     total, counts = annotate(out_file)
-    return dict(code="drummix", steps=steps, warmup=warmup, instructions=total, top=top(total, counts))
+    return dict(code="drummix", steps=steps, warmup=warmup, **summed(total), top=top(total, counts))
 
 
 def liggghts_deck(scene: dict, work: Path, steps: int, warmup: int) -> tuple[Path, dict]:
@@ -134,7 +160,7 @@ def liggghts_deck(scene: dict, work: Path, steps: int, warmup: int) -> tuple[Pat
     return d / "drum.in", dict(skin=deck.skin, cohesion=preset.particle.cohesion, rpm=preset.rpm)
 
 
-def count_liggghts(deck: Path, steps: int, warmup: int, work: Path) -> dict:
+def count_liggghts(deck: Path, steps: int, warmup: int, work: Path, sim: list[str]) -> dict:
     """Two runs under callgrind, collecting inside LIGGGHTS' run commands: the deck (run --warmup,
     then run --steps) and the same deck without its last run. Both take the same first steps to
     the last bit, so the difference is exactly the counted run, set-up of its run command included
@@ -146,7 +172,7 @@ def count_liggghts(deck: Path, steps: int, warmup: int, work: Path) -> dict:
     results = []
     for name in ("warmup.in", deck.name):
         out_file = work / f"liggghts-{name}.callgrind"
-        cmd = ["valgrind", "--tool=callgrind", f"--callgrind-out-file={out_file}", "--collect-atstart=no",
+        cmd = ["valgrind", "--tool=callgrind", *sim, f"--callgrind-out-file={out_file}", "--collect-atstart=no",
                "--toggle-collect=LAMMPS_NS::Verlet::run*", *liggghts.command(deck.parent / name, 1, deck.parent / "log.lammps")]
         print("+", " ".join(cmd), flush=True)
         out = subprocess.run(cmd, capture_output=True, text=True, errors="replace", cwd=deck.parent, env=liggghts.ENV)
@@ -155,9 +181,10 @@ def count_liggghts(deck: Path, steps: int, warmup: int, work: Path) -> dict:
         results.append((annotate(out_file), out.stdout))
     (t0, c0), _ = results[0]
     (t1, c1), stdout = results[1]
-    diff = {f: n - c0.get(f, 0) for f, n in c1.items()}
+    total = {e: n - t0[e] for e, n in t1.items()}
+    diff = {f: {e: n - c0.get(f, {}).get(e, 0) for e, n in c.items()} for f, c in c1.items()}
     contacts = [float(m.group(1)) / 2 for m in re.finditer(r"^\s*\d+\s+\d+\s+\S+\s+(\S+)\s*$", stdout, re.M)]
-    return dict(code="liggghts", steps=steps, warmup=warmup, instructions=t1 - t0, top=top(t1 - t0, diff),
+    return dict(code="liggghts", steps=steps, warmup=warmup, **summed(total), top=top(total, diff),
                 contacts_at_run_ends=contacts)
 
 
@@ -198,6 +225,8 @@ def main(argv: list[str] | None = None) -> int:
     ap.add_argument("--state", type=Path, required=True, help="a saved drum scene (O.save), rolling model 'relative'")
     ap.add_argument("--steps", type=int, default=60, help="steps counted (>= 10)")
     ap.add_argument("--warmup", type=int, default=100, help="steps before counting (>= 1)")
+    ap.add_argument("--cache-sim", action="store_true",
+                    help="also simulate the caches and branch predictor (callgrind; ~2x slower): misses a step")
     ap.add_argument("--time-steps", type=int, default=0,
                     help="also time both codes natively over this many steps of the same window (0: no timing)")
     ap.add_argument("--rounds", type=int, default=3, help="timing rounds, alternating which code goes first (>= 1)")
@@ -224,20 +253,23 @@ def main(argv: list[str] | None = None) -> int:
         work = Path(tmp)
         scene = export(a.state.resolve(), work)
         deck, settings = liggghts_deck(scene, work, a.steps, a.warmup)
-        ours = count_ours(a.state.resolve(), a.steps, a.warmup, work)
-        theirs = count_liggghts(deck, a.steps, a.warmup, work)
+        sim = CACHE_SIM if a.cache_sim else []
+        ours = count_ours(a.state.resolve(), a.steps, a.warmup, work, sim)
+        theirs = count_liggghts(deck, a.steps, a.warmup, work, sim)
         timing = time_both(a.state.resolve(), deck, a.time_steps, a.warmup, a.rounds, a.cpu) if a.time_steps else []
     n = scene["spheres"]
     for r in (ours, theirs):
         r["per_step"] = r["instructions"] / r["steps"]
         r["per_particle_step"] = r["per_step"] / n
+        r["per_step_events"] = {k: r[k] / r["steps"] for k in ("instructions", *DERIVED) if k in r}
     result = dict(provenance=provenance(sys.argv if argv is None else ["bench/count_vs_liggghts.py", *argv]),
                   cpu=cpu_model(), scene={k: v for k, v in scene.items() if k != "state"} | dict(state=str(a.state)),
                   liggghts_settings=settings, ours=ours, liggghts=theirs,
                   ratio_instructions_ours_per_liggghts=ours["per_step"] / theirs["per_step"], timing=timing,
                   wall_seconds=time.time() - t0)
     for r in (ours, theirs):
-        print(f"{r['code']:9s} {r['per_step'] / 1e6:6.2f} M instructions a step, {r['per_particle_step']:6.0f} a particle-step")
+        print(f"{r['code']:9s} {r['per_step'] / 1e6:6.2f} M instructions a step, {r['per_particle_step']:6.0f} a particle-step"
+              + "".join(f", {v / 1e3:.1f} k {k.replace('_', ' ')}" for k, v in r["per_step_events"].items() if k != "instructions"))
         for t in r["top"][:8]:
             print(f"    {t['share'] * 100:5.1f} %  {t['function'][:110]}")
     print(f"ours / LIGGGHTS: {result['ratio_instructions_ours_per_liggghts']:.2f}x the instructions a step")

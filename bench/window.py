@@ -5,6 +5,8 @@
 # Options for two windows run at the same time (ab_builds.py --concurrent): --barrier=PATH prints
 # "ready" after the warm-up and starts timing once PATH exists; --seconds=S runs chunks of 50
 # steps until S seconds have passed (the steps argument is then the least number of steps).
+# --save=PATH saves the scene after the warm-up (a long warm-up ages the process's heap; a fresh
+# process loading PATH starts from the same instant with objects allocated anew).
 import ast
 import hashlib
 import json
@@ -17,8 +19,8 @@ from yade import O
 state, steps, warmup = sys.argv[1], int(sys.argv[2]), int(sys.argv[3])
 flags = [a for a in sys.argv[4:] if a.startswith("--")]
 options = dict(a[2:].split("=", 1) for a in flags if "=" in a)
-if len(options) != len(flags) or set(options) - {"barrier", "seconds"}:
-    raise SystemExit(f"window.py: options {flags} (allowed: --barrier=PATH, --seconds=S)")
+if len(options) != len(flags) or set(options) - {"barrier", "seconds", "save"}:
+    raise SystemExit(f"window.py: options {flags} (allowed: --barrier=PATH, --seconds=S, --save=PATH)")
 O.load(state)
 # Further arguments Class.attribute=value: set on every engine of that class (e.g. a collider setting).
 for setting in (a for a in sys.argv[4:] if not a.startswith("--")):
@@ -32,6 +34,10 @@ for setting in (a for a in sys.argv[4:] if not a.startswith("--")):
 if warmup > 0:  # (O.run(0) would run without end)
     O.run(warmup, True)  # the lists and caches of the build under test, not the saved ones
 spheres = sum(1 for b in O.bodies if b and type(b.shape).__name__ == "Sphere")
+if "save" in options:  # the scene after the warm-up, for a fresh process to take up (renamed last: complete when seen)
+    tmp = options["save"] + ".part.yade"
+    O.save(tmp)
+    os.replace(tmp, options["save"])
 if "barrier" in options:
     print("ready", flush=True)
     while not os.path.exists(options["barrier"]):

@@ -68,16 +68,20 @@ def test_the_exported_instant_is_read_by_liggghts(tiny_drum, tmp_path):
 @pytest.mark.skipif(shutil.which("valgrind") is None, reason="valgrind not installed")
 def test_counts_end_to_end(tiny_drum, tmp_path):
     """Both codes counted over 10 steps of the tiny drum: instructions a step and a particle-step,
-    each code's top functions (shares of its total, in decreasing order), the ratio, provenance;
-    and timed natively over 100 steps of the same window (one round: both rates and their ratio)."""
+    each code's top functions (shares of its total, in decreasing order), the ratio, provenance,
+    with the simulated cache and branch misses; and timed natively over 100 steps of the same
+    window (one round: both rates and their ratio)."""
     out = tmp_path / "count.json"
-    assert cv.main(["--state", str(tiny_drum), "--steps", "10", "--warmup", "2", "--time-steps", "100", "--rounds", "1",
+    assert cv.main(["--state", str(tiny_drum), "--steps", "10", "--warmup", "2", "--time-steps", "100", "--rounds", "1", "--cache-sim",
                     "--cpu", "0", "--out", str(out)]) == 0
     r = json.loads(out.read_text())
     for code in ("ours", "liggghts"):
         c = r[code]
         assert c["steps"] == 10 and c["instructions"] > 0
         assert c["per_particle_step"] == pytest.approx(c["instructions"] / 10 / 300)
+        assert c["D1_misses"] > c["L2_misses"] >= 0 and c["mispredicted_branches"] > 0
+        assert c["per_step_events"]["D1_misses"] == pytest.approx(c["D1_misses"] / 10)
+        assert all("D1_misses" in t for t in c["top"])
         shares = [t["share"] for t in c["top"]]
         assert shares and shares == sorted(shares, reverse=True) and sum(shares) <= 1.0
     assert r["ratio_instructions_ours_per_liggghts"] == pytest.approx(r["ours"]["per_step"] / r["liggghts"]["per_step"])
@@ -102,3 +106,21 @@ def test_bad_arguments_are_refused_by_name(argv, message, capsys, tmp_path):
 def test_a_scene_with_the_standard_rolling_model_is_refused(tmp_path):
     with pytest.raises(SystemExit, match="rollingModel is 'standard'"):
         cv.liggghts_deck(dict(rolling_model="standard"), tmp_path, steps=10, warmup=1)
+
+
+@pytest.mark.skipif(shutil.which("valgrind") is None, reason="valgrind not installed")
+@pytest.mark.parametrize("sim", [[], cv.CACHE_SIM])
+def test_annotate_reads_every_event_and_function(sim, tmp_path):
+    """callgrind's own output of a short program, read back: the functions' own counts add up to
+    the program's total for every event, to 1e-4 or 3 events (callgrind_annotate's lines can leave a
+    few events out of its total: 2 of 131 525 instructions with the cache simulation, seen here;
+    a line the parser missed would lose far more)."""
+    dump = tmp_path / "cg.out"
+    import subprocess
+    subprocess.run(["valgrind", "--tool=callgrind", *sim, f"--callgrind-out-file={dump}", "/bin/true"], check=True,
+                   capture_output=True)
+    totals, counts = cv.annotate(dump)
+    assert set(totals) == ({"Ir"} if not sim else {"Ir", "Dr", "Dw", "I1mr", "D1mr", "D1mw", "ILmr", "DLmr", "DLmw", "Bc", "Bcm", "Bi", "Bim"})
+    for e, n in totals.items():
+        assert sum(c[e] for c in counts.values()) == pytest.approx(n, rel=1e-4, abs=3), e
+    assert totals["Ir"] > 10_000 and len(counts) > 10
