@@ -122,6 +122,16 @@ def test_concurrent_windows_end_to_end(tiny_state, tmp_path):
     assert [w["settings"] for w in windows if w["build"] == "a"] == [[]] * 2
 
 
+def test_a_window_saved_after_its_warm_up_is_taken_up_at_that_instant(tiny_state, tmp_path):
+    """window.py --save: the scene after 30 warm-up steps, loaded by another window with no
+    warm-up, runs on to the same end as the first window (20 more steps): the same digest."""
+    saved = tmp_path / "aged.yade"
+    first = ab.window(REPO, tiny_state, 20, 30, ["--save=" + str(saved)])
+    assert saved.exists() and not list(tmp_path.glob("*.part.yade"))
+    again = ab.window(REPO, saved, 20, 0)
+    assert again["digest"] == first["digest"]
+
+
 @pytest.mark.parametrize("value", ["0", "-1", "inf"])
 def test_bad_concurrent_durations_are_refused(capsys, tmp_path, value):
     state = tmp_path / "s.yade"
