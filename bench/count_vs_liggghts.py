@@ -5,7 +5,8 @@ exact and do not drift with the VM (this one has no hardware counters and its sp
 to 1.8x); what they leave out (cache misses, instructions' cost) the timed benchmarks measure.
 
     /usr/bin/python3 bench/count_vs_liggghts.py --state STATE.yade [--steps 60] [--warmup 100]
-        [--time-steps 3000 --rounds 3 --cpu 1] [--out results/bench/count-vs-liggghts.json]
+        [--cache-sim] [--time-steps 3000] [--concurrent-seconds 20] [--rounds 3 --cpu 1]
+        [--out results/bench/count-vs-liggghts.json]
 
 The saved scene (an `O.save` of a drum run: spheres, facets, our law) is exported
 (`bench/export_scene.py`: every sphere's radius, position, velocity and spin, every facet where
@@ -17,7 +18,9 @@ callgrind, collecting inside `Scene::moveToNextTimeStep` once the warm-up is don
 collecting inside its `run` commands, the warm-up run alone subtracted (count_liggghts). Needs valgrind (Debian `valgrind`) and liggghts.
 --time-steps N also times both codes natively on that window (N steps after the warm-up, one
 after the other on one CPU, alternating; a ratio within each round), to set the counts beside
-the speeds. Run it on an idle machine.
+the speeds; --concurrent-seconds S runs them at the same time on one CPU for S seconds instead
+(the method of bench_vs_liggghts.py --concurrent), to show what that method costs each code.
+Run it on an idle machine.
 """
 from __future__ import annotations
 
@@ -220,6 +223,69 @@ def time_both(state: Path, deck: Path, steps: int, warmup: int, rounds: int, cpu
     return rows
 
 
+def concurrent_both(state: Path, deck: Path, seconds: float, warmup: int, rounds: int, cpu: int, atoms: int) -> list[dict]:
+    """Both codes on the same window at the same time on one CPU, as bench_vs_liggghts.py
+    --concurrent and ab_builds.py --concurrent measure (the kernel interleaves them in slices of
+    milliseconds): after --warmup steps each waits at a barrier, then runs for `seconds` of wall
+    time (ours: window.py in chunks of 50 steps; LIGGGHTS: one long run, its progress read from
+    thermo lines every 250 steps up to our end). Set beside time_both, it shows what sharing a
+    CPU costs each code."""
+    full = deck.read_text()
+    wait, ready, go = deck.parent / "wait.sh", deck.parent / "liggghts.ready", deck.parent / "go"
+    wait.write_text(f"touch {ready}\nwhile [ ! -f {go} ]; do sleep 0.005; done\n")
+    shared = deck.parent / "shared.in"
+    shared.write_text(full[: full.rindex("run ")] + f"shell sh {wait}\nthermo 250\nthermo_style custom step cpu\n"
+                      "thermo_modify flush yes\nrun 100000000\n")
+    window = [str(REPO / "bin" / "yade"), "-n", "-j", "1", "-x", str(REPO / "bench" / "window.py"), str(state), "50", str(warmup),
+              f"--barrier={go}", f"--seconds={seconds}"]
+    rows = []
+    for k in range(rounds):
+        for f in (ready, go):
+            f.unlink(missing_ok=True)
+        # Progress from the log file, which thermo_modify flush writes through (the screen output
+        # is buffered and lost when the run is killed).
+        log = deck.parent / "shared.log"
+        log.unlink(missing_ok=True)
+        start_liggghts = lambda: subprocess.Popen(["taskset", "-c", str(cpu), *liggghts.command(shared, 1, log)],  # noqa: E731
+                                                  stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL, cwd=deck.parent,
+                                                  env=liggghts.ENV, start_new_session=True)
+        start_ours = lambda: subprocess.Popen(["taskset", "-c", str(cpu), *window], stdout=subprocess.PIPE,  # noqa: E731
+                                              stderr=subprocess.DEVNULL, text=True)
+        lig, ours = (start_liggghts(), start_ours()) if k % 2 == 0 else (None, start_ours())
+        if lig is None:
+            lig = start_liggghts()
+        try:
+            for line in ours.stdout:  # YADE's banner first
+                if line.strip() == "ready":
+                    break
+            else:
+                raise RuntimeError(f"window.py ended before its barrier ({ours.wait()})")
+            while not ready.exists():
+                if lig.poll() is not None:
+                    raise RuntimeError(f"liggghts ended before its barrier:\n{log.read_text()[-2000:]}")
+                time.sleep(0.005)
+            go.touch()
+            lines = [ln for ln in ours.stdout.read().splitlines() if ln.startswith("{")]
+            if ours.wait() != 0 or not lines:
+                raise RuntimeError(f"window.py failed ({ours.returncode})")
+            mine = json.loads(lines[-1])
+        finally:
+            os.killpg(lig.pid, 9)
+            lig.wait()
+        marks = [(int(m.group(1)), float(m.group(2))) for m in re.finditer(r"^\s*(\d+)\s+([\d.eE+-]+)\s*$", log.read_text(), re.M)]
+        inside = [m for m in marks if m[1] <= mine["wall"]]
+        if len(inside) < 2:
+            raise RuntimeError(f"liggghts printed {len(inside)} progress lines within our {mine['wall']:.1f} s:\n"
+                               f"{log.read_text()[-1500:]}")
+        theirs = atoms * (inside[-1][0] - inside[0][0]) / (inside[-1][1] - inside[0][1])
+        rows.append(dict(round=k, seconds=mine["wall"], drummix_particle_steps_per_second=mine["particle_steps_per_second"],
+                         liggghts_particle_steps_per_second=theirs,
+                         ratio_ours_per_liggghts=mine["particle_steps_per_second"] / theirs))
+        print(f"round {k} (one CPU at once): drummix {mine['particle_steps_per_second']:.3g}, LIGGGHTS {theirs:.3g} "
+              f"particle-steps/s: {rows[-1]['ratio_ours_per_liggghts']:.2f}x", flush=True)
+    return rows
+
+
 def main(argv: list[str] | None = None) -> int:
     ap = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
     ap.add_argument("--state", type=Path, required=True, help="a saved drum scene (O.save), rolling model 'relative'")
@@ -229,6 +295,9 @@ def main(argv: list[str] | None = None) -> int:
                     help="also simulate the caches and branch predictor (callgrind; ~2x slower): misses a step")
     ap.add_argument("--time-steps", type=int, default=0,
                     help="also time both codes natively over this many steps of the same window (0: no timing)")
+    ap.add_argument("--concurrent-seconds", type=float, default=0.0,
+                    help="also run both codes on the same window at the same time on one CPU for this many seconds "
+                         "(the concurrent benchmarks' method; 0: not)")
     ap.add_argument("--rounds", type=int, default=3, help="timing rounds, alternating which code goes first (>= 1)")
     ap.add_argument("--cpu", type=int, default=1, help="the CPU both timed codes are pinned to")
     ap.add_argument("--out", type=Path, help="JSON to write (default: print only)")
@@ -239,6 +308,8 @@ def main(argv: list[str] | None = None) -> int:
         ap.error(f"--warmup {a.warmup}: at least 1")
     if a.time_steps < 0 or 0 < a.time_steps < 100:
         ap.error(f"--time-steps {a.time_steps}: 0 (no timing) or at least 100")
+    if not (a.concurrent_seconds == 0 or 1 <= a.concurrent_seconds < 3600):
+        ap.error(f"--concurrent-seconds {a.concurrent_seconds}: 0 (not) or 1 to 3600 s")
     if a.rounds < 1:
         ap.error(f"--rounds {a.rounds}: at least 1")
     if not a.state.is_file():
@@ -257,6 +328,8 @@ def main(argv: list[str] | None = None) -> int:
         ours = count_ours(a.state.resolve(), a.steps, a.warmup, work, sim)
         theirs = count_liggghts(deck, a.steps, a.warmup, work, sim)
         timing = time_both(a.state.resolve(), deck, a.time_steps, a.warmup, a.rounds, a.cpu) if a.time_steps else []
+        shared = (concurrent_both(a.state.resolve(), deck, a.concurrent_seconds, a.warmup, a.rounds, a.cpu, scene["spheres"])
+                  if a.concurrent_seconds else [])
     n = scene["spheres"]
     for r in (ours, theirs):
         r["per_step"] = r["instructions"] / r["steps"]
@@ -265,7 +338,7 @@ def main(argv: list[str] | None = None) -> int:
     result = dict(provenance=provenance(sys.argv if argv is None else ["bench/count_vs_liggghts.py", *argv]),
                   cpu=cpu_model(), scene={k: v for k, v in scene.items() if k != "state"} | dict(state=str(a.state)),
                   liggghts_settings=settings, ours=ours, liggghts=theirs,
-                  ratio_instructions_ours_per_liggghts=ours["per_step"] / theirs["per_step"], timing=timing,
+                  ratio_instructions_ours_per_liggghts=ours["per_step"] / theirs["per_step"], timing=timing, one_cpu_at_once=shared,
                   wall_seconds=time.time() - t0)
     for r in (ours, theirs):
         print(f"{r['code']:9s} {r['per_step'] / 1e6:6.2f} M instructions a step, {r['per_particle_step']:6.0f} a particle-step"

@@ -70,9 +70,10 @@ def test_counts_end_to_end(tiny_drum, tmp_path):
     """Both codes counted over 10 steps of the tiny drum: instructions a step and a particle-step,
     each code's top functions (shares of its total, in decreasing order), the ratio, provenance,
     with the simulated cache and branch misses; and timed natively over 100 steps of the same
-    window (one round: both rates and their ratio)."""
+    window, alone and at once on one CPU (one round each: both rates and their ratio)."""
     out = tmp_path / "count.json"
     assert cv.main(["--state", str(tiny_drum), "--steps", "10", "--warmup", "2", "--time-steps", "100", "--rounds", "1", "--cache-sim",
+                    "--concurrent-seconds", "1",
                     "--cpu", "0", "--out", str(out)]) == 0
     r = json.loads(out.read_text())
     for code in ("ours", "liggghts"):
@@ -86,9 +87,10 @@ def test_counts_end_to_end(tiny_drum, tmp_path):
         assert shares and shares == sorted(shares, reverse=True) and sum(shares) <= 1.0
     assert r["ratio_instructions_ours_per_liggghts"] == pytest.approx(r["ours"]["per_step"] / r["liggghts"]["per_step"])
     assert r["liggghts"]["contacts_at_run_ends"] and r["scene"]["spheres"] == 300
-    (t,) = r["timing"]
-    assert t["drummix_particle_steps_per_second"] > 0 and t["liggghts_particle_steps_per_second"] > 0
-    assert t["ratio_ours_per_liggghts"] == pytest.approx(t["drummix_particle_steps_per_second"] / t["liggghts_particle_steps_per_second"])
+    for (t,) in (r["timing"], r["one_cpu_at_once"]):
+        assert t["drummix_particle_steps_per_second"] > 0 and t["liggghts_particle_steps_per_second"] > 0
+        assert t["ratio_ours_per_liggghts"] == pytest.approx(t["drummix_particle_steps_per_second"] / t["liggghts_particle_steps_per_second"])
+    assert r["one_cpu_at_once"][0]["seconds"] >= 1
     assert r["provenance"]["command"].startswith("bench/count_vs_liggghts.py --state")
 
 
@@ -96,6 +98,7 @@ def test_counts_end_to_end(tiny_drum, tmp_path):
                                           (["--warmup", "0"], "--warmup 0: at least 1"),
                                           (["--time-steps", "50"], "--time-steps 50: 0 (no timing) or at least 100"),
                                           (["--rounds", "0"], "--rounds 0: at least 1"),
+                                          (["--concurrent-seconds", "0.5"], "--concurrent-seconds 0.5: 0 (not) or 1 to 3600 s"),
                                           ([], "no such file")])
 def test_bad_arguments_are_refused_by_name(argv, message, capsys, tmp_path):
     with pytest.raises(SystemExit):
