@@ -116,6 +116,7 @@ def yade_under_valgrind() -> tuple[str, dict]:
 
 def count_ours(state: Path, steps: int, warmup: int, work: Path, sim: list[str]) -> dict:
     out_file, barrier = work / "ours.callgrind", work / "ours.go"
+    barrier.unlink(missing_ok=True)  # left by an earlier count in the same folder
     exe, env = yade_under_valgrind()
     cmd = ["valgrind", "--tool=callgrind", *sim, "--instr-atstart=no", f"--callgrind-out-file={out_file}",
            "--toggle-collect=yade::Scene::moveToNextTimeStep*", PYTHON, exe, "-n", "-j", "1", "-x",

@@ -47,3 +47,24 @@ def yade_case(tmp_path):
         return json.loads(out.read_text())
 
     return run
+
+
+@pytest.fixture(scope="session")
+def tiny_drum(tmp_path_factory):
+    """A tiny periodic drum (R 0.07 m, L 0.035 m, 300 spheres, k = 4500 J/m^3, relative rolling),
+    settled, then 200 steps into its rotation, saved."""
+    tmp_path = tmp_path_factory.mktemp("drum")
+    make, state = tmp_path / "make.py", tmp_path / "drum.yade"
+    make.write_text(f"""
+from yade import O
+from drummix import scene
+from drummix.presets import paper_preset
+p = paper_preset(4500.0, rolling_model="relative").with_overrides(drum_radius=0.07, drum_length=0.035, n_particles=300)
+ds = scene.build(p)
+scene.start_rotation(ds)
+O.run(200, True)
+O.save({str(state)!r})
+""")
+    proc = run_yade_script(make)
+    assert proc.returncode == 0 and state.exists(), proc.stderr[-2000:]
+    return state

@@ -5,6 +5,7 @@ from __future__ import annotations
 import importlib.util
 import json
 import sys
+from pathlib import Path
 
 import pytest
 
@@ -408,3 +409,70 @@ def test_loop_counters_along_a_tiny_run(tmp_path):
     assert bad.returncode != 0 and "--every 0.0 (allowed: > 0 s)" in bad.stderr
     bad = run_yade_script(REPO / "bench" / "loop_counters.py", "--csv", str(out), *tiny, "--collider-option", "nosuch=1")
     assert bad.returncode != 0 and "nosuch" in bad.stderr and "Traceback" not in bad.stderr
+
+
+def test_reorder_bodies_renumbers_the_spheres_and_nothing_else(tiny_drum, tmp_path):
+    """bench/reorder_bodies.py on the tiny drum: each order keeps the spheres' set of ids and
+    their radii and positions (the same bodies), the facets untouched; in spatial order
+    consecutive ids lie closer (median distance below half the shuffled order's), and the scene
+    runs on with its contacts made again. An unknown order is refused by name."""
+    probe = tmp_path / "probe.py"
+    probe.write_text("""
+import json, sys
+from yade import O
+O.load(sys.argv[1])
+sp = [b for b in O.bodies if b and type(b.shape).__name__ == "Sphere"]
+gaps = sorted((sp[k].state.pos - sp[k + 1].state.pos).norm() for k in range(len(sp) - 1))
+fac = [(b.id, tuple(b.state.pos)) for b in O.bodies if b and type(b.shape).__name__ == "Facet"]
+seen = dict(ids=[b.id for b in sp], spheres=sorted((b.shape.radius, *b.state.pos) for b in sp), facets=fac,
+            median_gap=gaps[len(gaps) // 2])
+O.run(20, True)
+json.dump(dict(seen, real=O.interactions.countReal()), open(sys.argv[2], "w"))
+""")
+    seen = {}
+    for order in ("same", "spatial", "random"):
+        out = tmp_path / f"{order}.yade"
+        proc = run_yade_script(REPO / "bench" / "reorder_bodies.py", str(tiny_drum), str(out), order)
+        assert proc.returncode == 0 and out.exists(), proc.stderr[-2000:]
+        assert run_yade_script(probe, str(out), str(tmp_path / f"{order}.json")).returncode == 0
+        seen[order] = json.loads((tmp_path / f"{order}.json").read_text())
+    for order in ("spatial", "random"):
+        assert seen[order]["ids"] == seen["same"]["ids"] and seen[order]["spheres"] == seen["same"]["spheres"]
+        assert seen[order]["facets"] == seen["same"]["facets"] and seen[order]["real"] > 100
+    assert seen["spatial"]["median_gap"] < 0.5 * seen["random"]["median_gap"]
+    proc = run_yade_script(REPO / "bench" / "reorder_bodies.py", str(tiny_drum), str(tmp_path / "x.yade"), "sorted")
+    assert proc.returncode != 0 and "ORDER = 'sorted' (allowed: spatial, random, same)" in proc.stdout + proc.stderr
+
+
+_order_spec = importlib.util.spec_from_file_location("order_cost", REPO / "bench" / "order_cost.py")
+order_cost = importlib.util.module_from_spec(_order_spec)
+_order_spec.loader.exec_module(order_cost)
+
+
+def test_order_cost_end_to_end(tiny_drum, tmp_path, monkeypatch):
+    """bench/order_cost.py on the tiny drum, one round: a rate for each order and the median
+    ratios from them; with --cache-sim each order's state counted with the cache simulation
+    (callgrind itself stood in for here: count_vs_liggghts' test runs it), per step."""
+    calls = []
+
+    def count(state, steps, warmup, work, sim):
+        calls.append((Path(state).name, steps, sim))
+        return dict(code="drummix", instructions=6000, D1_misses=600, L2_misses=60, mispredicted_branches=6, top=[])
+
+    monkeypatch.setattr(order_cost.cv, "count_ours", count)
+    out = tmp_path / "order.json"
+    assert order_cost.main(["--state", str(tiny_drum), "--steps", "100", "--warmup", "2", "--rounds", "1", "--cache-sim",
+                            "--cpu", "0", "--out", str(out)]) == 0
+    r = json.loads(out.read_text())
+    (w,) = r["windows"]
+    assert all(w[o] > 0 for o in order_cost.ORDERS)
+    assert r["median_ratios"]["spatial"] == pytest.approx(w["spatial"] / w["same"])
+    assert calls == [(f"{o}.yade", 60, order_cost.cv.CACHE_SIM) for o in order_cost.ORDERS]
+    assert r["per_step"]["spatial"] == dict(instructions=100, D1_misses=10, L2_misses=1, mispredicted_branches=0.1)
+
+
+@pytest.mark.parametrize("flag,value", [("--steps", "5"), ("--warmup", "0"), ("--rounds", "0")])
+def test_order_cost_refuses_bad_counts(flag, value, capsys, tmp_path):
+    with pytest.raises(SystemExit):
+        order_cost.main(["--state", str(tmp_path / "none.yade"), flag, value])
+    assert f"{flag} {value}: at least" in capsys.readouterr().err

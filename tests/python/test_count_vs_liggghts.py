@@ -10,7 +10,7 @@ import shutil
 import numpy as np
 import pytest
 
-from conftest import REPO, run_yade_script
+from conftest import REPO
 from drummix import liggghts
 
 spec = importlib.util.spec_from_file_location("count_vs_liggghts", REPO / "bench" / "count_vs_liggghts.py")
@@ -18,27 +18,6 @@ cv = importlib.util.module_from_spec(spec)
 spec.loader.exec_module(cv)
 
 needs_liggghts = pytest.mark.skipif(liggghts.available() is None, reason="liggghts not installed (scripts/test.sh installs it)")
-
-
-@pytest.fixture(scope="module")
-def tiny_drum(tmp_path_factory):
-    """A tiny periodic drum (R 0.07 m, L 0.035 m, 300 spheres, k = 4500 J/m^3, relative rolling),
-    settled, then 200 steps into its rotation, saved."""
-    tmp_path = tmp_path_factory.mktemp("drum")
-    make, state = tmp_path / "make.py", tmp_path / "drum.yade"
-    make.write_text(f"""
-from yade import O
-from drummix import scene
-from drummix.presets import paper_preset
-p = paper_preset(4500.0, rolling_model="relative").with_overrides(drum_radius=0.07, drum_length=0.035, n_particles=300)
-ds = scene.build(p)
-scene.start_rotation(ds)
-O.run(200, True)
-O.save({str(state)!r})
-""")
-    proc = run_yade_script(make)
-    assert proc.returncode == 0 and state.exists(), proc.stderr[-2000:]
-    return state
 
 
 @needs_liggghts

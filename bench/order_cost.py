@@ -1,0 +1,95 @@
+#!/usr/bin/python3
+"""What the order of body ids costs a step: one saved scene with its spheres renumbered in
+spatial, random and their own order (`bench/reorder_bodies.py`), timed window against window
+(each alone on one CPU, one after the other, the order of the three rotating by round), and, with
+--cache-sim, the simulated L1d/L2 misses a step of each (callgrind, as count_vs_liggghts.py).
+Not a test. Run it on an idle machine.
+
+    /usr/bin/python3 bench/order_cost.py --state STATE.yade [--steps 3000] [--warmup 100] [--rounds 4]
+                                          [--cache-sim] [--cpu 1] [--out results/bench/order-cost.json]
+"""
+from __future__ import annotations
+
+import argparse
+import importlib.util
+import json
+import statistics
+import subprocess
+import sys
+import tempfile
+import time
+from pathlib import Path
+
+REPO = Path(__file__).resolve().parents[1]
+sys.path.insert(0, str(REPO / "scripts"))
+from drummix.recorder import atomic_write_json, cpu_model, provenance  # noqa: E402
+
+_spec = importlib.util.spec_from_file_location("count_vs_liggghts", REPO / "bench" / "count_vs_liggghts.py")
+cv = importlib.util.module_from_spec(_spec)
+_spec.loader.exec_module(cv)
+
+ORDERS = ("same", "spatial", "random")
+YADE = [str(REPO / "bin" / "yade"), "-n", "-j", "1", "-x"]
+
+
+def reorder(state: Path, order: str, out: Path) -> Path:
+    proc = subprocess.run([*YADE, str(REPO / "bench" / "reorder_bodies.py"), str(state), str(out), order],
+                          capture_output=True, text=True)
+    if proc.returncode != 0 or not out.exists():
+        raise RuntimeError(f"reorder_bodies.py {order} failed ({proc.returncode}):\n{(proc.stdout + proc.stderr)[-2000:]}")
+    return out
+
+
+def window(state: Path, steps: int, warmup: int, cpu: int) -> float:
+    proc = subprocess.run(["taskset", "-c", str(cpu), *YADE, str(REPO / "bench" / "window.py"), str(state), str(steps),
+                           str(warmup)], capture_output=True, text=True)
+    lines = [ln for ln in proc.stdout.splitlines() if ln.startswith("{")]
+    if proc.returncode != 0 or not lines:
+        raise RuntimeError(f"window.py {state} failed ({proc.returncode}):\n{proc.stderr[-2000:]}")
+    return json.loads(lines[-1])["particle_steps_per_second"]
+
+
+def main(argv: list[str] | None = None) -> int:
+    ap = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
+    ap.add_argument("--state", type=Path, required=True, help="a saved scene with spheres")
+    ap.add_argument("--steps", type=int, default=3000, help="steps timed per window (>= 10)")
+    ap.add_argument("--warmup", type=int, default=100, help="steps before timing or counting (>= 1)")
+    ap.add_argument("--rounds", type=int, default=4, help="rounds of three windows (>= 1)")
+    ap.add_argument("--cache-sim", action="store_true", help="also count 60 steps of each under callgrind's cache simulation")
+    ap.add_argument("--cpu", type=int, default=1, help="the CPU the windows are pinned to")
+    ap.add_argument("--out", type=Path, help="JSON to write (default: print only)")
+    a = ap.parse_args(argv)
+    for flag, value, least in (("--steps", a.steps, 10), ("--warmup", a.warmup, 1), ("--rounds", a.rounds, 1)):
+        if value < least:
+            ap.error(f"{flag} {value}: at least {least}")
+    if not a.state.is_file():
+        ap.error(f"--state {a.state}: no such file")
+    t0 = time.time()
+    with tempfile.TemporaryDirectory(prefix="order-cost-") as tmp:
+        states = {o: reorder(a.state.resolve(), o, Path(tmp) / f"{o}.yade") for o in ORDERS}
+        rows = []
+        for k in range(a.rounds):
+            rates = {o: window(states[o], a.steps, a.warmup, a.cpu) for o in ORDERS[k % 3:] + ORDERS[:k % 3]}
+            rows.append(dict(round=k, **rates))
+            print(f"round {k}: " + ", ".join(f"{o} {rates[o]:.3g}" for o in ORDERS), flush=True)
+        counts = {}
+        if a.cache_sim:
+            for o in ORDERS:
+                c = cv.count_ours(states[o], 60, a.warmup, Path(tmp), cv.CACHE_SIM)
+                counts[o] = {k: v / 60 for k, v in c.items() if k in ("instructions", *cv.DERIVED)}
+                print(f"{o}: " + ", ".join(f"{v / 1e3:.1f} k {k.replace('_', ' ')}" for k, v in counts[o].items()) + " a step",
+                      flush=True)
+    ratios = {o: statistics.median(r[o] / r["same"] for r in rows) for o in ("spatial", "random")}
+    ratios["spatial_per_random"] = statistics.median(r["spatial"] / r["random"] for r in rows)
+    print("median ratios: " + ", ".join(f"{k} {v:.3f}" for k, v in ratios.items()))
+    result = dict(provenance=provenance(sys.argv if argv is None else ["bench/order_cost.py", *argv]), cpu=cpu_model(),
+                  state=str(a.state), steps=a.steps, warmup=a.warmup, windows=rows, median_ratios=ratios,
+                  per_step=counts, wall_seconds=time.time() - t0)
+    if a.out:
+        atomic_write_json(a.out, result)
+        print(f"wrote {a.out}")
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())
