@@ -228,7 +228,7 @@ def concurrent_both(state: Path, deck: Path, seconds: float, warmup: int, rounds
     """Both codes on the same window at the same time on one CPU, as bench_vs_liggghts.py
     --concurrent and ab_builds.py --concurrent measure (the kernel interleaves them in slices of
     milliseconds): after --warmup steps each waits at a barrier, then runs for `seconds` of wall
-    time (ours: window.py in chunks of 50 steps; LIGGGHTS: one long run, its progress read from
+    time (ours: window.py in one O.run, paused at the end; LIGGGHTS: one long run, its progress read from
     thermo lines every 250 steps up to our end). Set beside time_both, it shows what sharing a
     CPU costs each code."""
     full = deck.read_text()

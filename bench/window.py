@@ -3,8 +3,8 @@
 # particle-steps per second over the window, and a digest of every body's position, velocity,
 # spin and orientation at its end (two builds that agree to the last bit print the same digest).
 # Options for two windows run at the same time (ab_builds.py --concurrent): --barrier=PATH prints
-# "ready" after the warm-up and starts timing once PATH exists; --seconds=S runs chunks of 50
-# steps until S seconds have passed (the steps argument is then the least number of steps).
+# "ready" after the warm-up and starts timing once PATH exists; --seconds=S runs until S seconds
+# have passed (the steps argument is then the least number of steps), in one O.run.
 # --save=PATH saves the scene after the warm-up (a long warm-up ages the process's heap; a fresh
 # process loading PATH starts from the same instant with objects allocated anew).
 import ast
@@ -44,11 +44,17 @@ if "barrier" in options:
         time.sleep(0.005)
 t0 = time.time()
 if "seconds" in options:
-    seconds, done = float(options["seconds"]), 0
-    while done < steps or time.time() - t0 < seconds:
-        O.run(50, True)
-        done += 50
-    steps = done
+    # One O.run without end, paused once S seconds (and the least number of steps) are done: no
+    # chunks, since each O.run starts a new thread whose first step is not quiet (~6 ms each,
+    # which chunks of 50 steps made 1.2x the cost of a window: results/fast-path-history.md).
+    seconds, iter0 = float(options["seconds"]), O.iter
+    O.run()
+    time.sleep(seconds)
+    while O.iter - iter0 < steps:
+        time.sleep(0.001)
+    O.pause()
+    O.wait()
+    steps = O.iter - iter0
 else:
     O.run(steps, True)
 wall = time.time() - t0

@@ -103,8 +103,8 @@ def test_one_build_against_itself_end_to_end(tiny_state, tmp_path):
 
 def test_concurrent_windows_end_to_end(tiny_state, tmp_path):
     """--concurrent: A and B run at the same time on one CPU (the other one in the second round,
-    where B is launched first), each for half a second from a common start, in whole chunks of 50
-    steps, and each window is reported under its own build; the trajectories are
+    where B is launched first), each for half a second from a common start, in one O.run each,
+    and each window is reported under its own build; the trajectories are
     compared on one sequential pair of fixed windows, so a setting that changes B's is still
     caught."""
     out = tmp_path / "ab.json"
@@ -113,7 +113,7 @@ def test_concurrent_windows_end_to_end(tiny_state, tmp_path):
     data = json.loads(out.read_text())
     assert data["concurrent"] == 0.5 and data["summary"][str(tiny_state)]["rounds"] == 2
     assert [(w["round"], w["build"], w["cpu"]) for w in data["windows"]] == [(0, "a", 0), (0, "b", 0), (1, "a", 1), (1, "b", 1)]
-    assert all(w["steps"] >= 50 and w["steps"] % 50 == 0 and w["wall"] >= 0.5 for w in data["windows"])
+    assert all(w["steps"] >= 50 and w["wall"] >= 0.5 for w in data["windows"])
     assert [c["steps"] for c in data["checks"]] == [50, 50] and data["summary"][str(tiny_state)]["same_trajectory"]
     assert ab.main(base + ["--concurrent", "0.5", "--b-set", "NewtonIntegrator.gravity=(0, 0, -1)"]) == 1
     assert ab.main(base + ["--concurrent", "0.5", "--b-set", "NewtonIntegrator.gravity=(0, 0, -1)", "--allow-differences",
