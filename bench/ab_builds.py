@@ -43,9 +43,12 @@ def commit_of(clone: Path) -> str:
     return out.stdout.strip() or "unknown"
 
 
-def window(build: Path, state: Path, steps: int, warmup: int, settings: list[str] | None = None) -> dict:
+def window(build: Path, state: Path, steps: int, warmup: int, settings: list[str] | None = None, cpu: int | None = None) -> dict:
+    """One window.py run by `build`'s bin/yade (pinned to `cpu` if given): its JSON line."""
     cmd = [str(build / "bin" / "yade"), "-n", "-j", "1", "-x", str(REPO / "bench" / "window.py"), str(state), str(steps),
            str(warmup), *(settings or [])]
+    if cpu is not None:
+        cmd = ["taskset", "-c", str(cpu), *cmd]
     out = subprocess.run(cmd, capture_output=True, text=True)
     lines = [ln for ln in out.stdout.splitlines() if ln.startswith("{")]
     if out.returncode != 0 or not lines:

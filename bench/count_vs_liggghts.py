@@ -25,6 +25,7 @@ Run it on an idle machine.
 from __future__ import annotations
 
 import argparse
+import importlib.util
 import json
 import os
 import re
@@ -42,6 +43,10 @@ import numpy as np  # noqa: E402
 from drummix import liggghts  # noqa: E402
 from drummix.presets import DrumPreset, ParticleMaterial  # noqa: E402
 from drummix.recorder import atomic_write_json, cpu_model, provenance  # noqa: E402
+
+_spec = importlib.util.spec_from_file_location("ab_builds", REPO / "bench" / "ab_builds.py")
+ab = importlib.util.module_from_spec(_spec)
+_spec.loader.exec_module(ab)
 
 PYTHON = "/usr/bin/python3"  # YADE's interpreter (bin/yade is a script: valgrind runs the interpreter)
 TOP = 15
@@ -110,31 +115,66 @@ def yade_under_valgrind() -> tuple[str, dict]:
     env_file = REPO / "build" / "yade.env"
     values = dict(ln.split("=", 1) for ln in env_file.read_text().splitlines() if "=" in ln)
     overlay = values["DRUMMIX_OVERLAY"]
-    env = dict(os.environ, YADE_PREFIX=overlay, PYTHONPATH=str(REPO / "scripts"))
+    path = os.environ.get("PYTHONPATH")
+    env = dict(os.environ, YADE_PREFIX=overlay, PYTHONPATH=str(REPO / "scripts") + (":" + path if path else ""))
     return str(Path(overlay) / "bin" / "yade"), env
 
 
-def count_ours(state: Path, steps: int, warmup: int, work: Path, sim: list[str]) -> dict:
-    out_file, barrier = work / "ours.callgrind", work / "ours.go"
+def difference(a: tuple[dict, dict], b: tuple[dict, dict]) -> tuple[dict[str, int], dict[str, dict[str, int]]]:
+    """Counts of b minus counts of a (totals and each function's), for two runs alike up to a's end."""
+    (ta, ca), (tb, cb) = a, b
+    return ({e: n - ta[e] for e, n in tb.items()},
+            {f: {e: n - ca.get(f, {}).get(e, 0) for e, n in c.items()} for f, c in cb.items()})
+
+
+def callgrind_window(state: Path, steps: int, warmup: int, work: Path, sim: list[str]) -> tuple[tuple[dict, dict], dict]:
+    """window.py under callgrind, collecting inside the steps after its warm-up: the counts and
+    the window's JSON line."""
+    out_file, barrier, err = work / f"ours-{steps}.callgrind", work / "ours.go", work / "ours.err"
     barrier.unlink(missing_ok=True)  # left by an earlier count in the same folder
     exe, env = yade_under_valgrind()
     cmd = ["valgrind", "--tool=callgrind", *sim, "--instr-atstart=no", f"--callgrind-out-file={out_file}",
            "--toggle-collect=yade::Scene::moveToNextTimeStep*", PYTHON, exe, "-n", "-j", "1", "-x",
            str(REPO / "bench" / "window.py"), str(state), str(steps), str(warmup), f"--barrier={barrier}"]
     print("+", " ".join(cmd), flush=True)
-    proc = subprocess.Popen(cmd, stdout=subprocess.PIPE, stderr=subprocess.DEVNULL, text=True, env=env)
-    lines = []
-    for line in proc.stdout:  # the warm-up runs uninstrumented; counting starts at "ready"
-        lines.append(line)
-        if line.strip() == "ready":
-            subprocess.run(["callgrind_control", "-i", "on", str(proc.pid)], check=True, capture_output=True)
-            barrier.touch()
-            break
-    lines += proc.stdout.readlines()
-    if proc.wait() != 0 or not any(ln.startswith("{") for ln in lines):
-        raise RuntimeError(f"{' '.join(cmd)} failed ({proc.returncode}):\n{''.join(lines)[-2000:]}")
-    total, counts = annotate(out_file)
-    return dict(code="drummix", steps=steps, warmup=warmup, **summed(total), top=top(total, counts))
+    with err.open("w") as stderr:
+        proc = subprocess.Popen(cmd, stdout=subprocess.PIPE, stderr=stderr, text=True, env=env)
+        try:
+            lines = []
+            for line in proc.stdout:  # the warm-up runs uninstrumented; counting starts at "ready"
+                lines.append(line)
+                if line.strip() == "ready":
+                    subprocess.run(["callgrind_control", "-i", "on", str(proc.pid)], check=True, capture_output=True)
+                    barrier.touch()
+                    break
+            lines += proc.stdout.readlines()
+            proc.wait()
+        finally:
+            if proc.poll() is None:
+                proc.kill()
+                proc.wait()
+    found = [ln for ln in lines if ln.startswith("{")]
+    if proc.returncode != 0 or not found:
+        raise RuntimeError(f"{' '.join(cmd)} failed ({proc.returncode}):\n{err.read_text()[-2000:]}")
+    return annotate(out_file), json.loads(found[-1])
+
+
+def count_ours(state: Path, steps: int, warmup: int, work: Path, sim: list[str]) -> dict:
+    """Our steps counted: windows of `steps` and of twice as many after the same warm-up; their
+    difference is `steps` steps of one run, without its first step (which is not quiet: each
+    O.run starts a new simulation thread)."""
+    short, w1 = callgrind_window(state, steps, warmup, work, sim)
+    long, w2 = callgrind_window(state, 2 * steps, warmup, work, sim)
+    total, counts = difference(short, long)
+    return dict(code="drummix", steps=steps, warmup=warmup, **summed(total), top=top(total, counts),
+                collider_runs=w2["collider_runs"] - w1["collider_runs"])
+
+
+def with_runs(deck: Path, name: str, runs: str) -> Path:
+    """The deck's set-up (base.in, written by liggghts_deck) followed by `runs`, as a deck `name`."""
+    out = deck.parent / name
+    out.write_text((deck.parent / "base.in").read_text() + runs)
+    return out
 
 
 def liggghts_deck(scene: dict, work: Path, steps: int, warmup: int) -> tuple[Path, dict]:
@@ -159,57 +199,48 @@ def liggghts_deck(scene: dict, work: Path, steps: int, warmup: int) -> tuple[Pat
     text = text[: -len(last)].replace("thermo_style custom step atoms ke",
                                       "compute cn all contact/atom\ncompute nc all reduce sum c_cn\n"
                                       "thermo_style custom step atoms ke c_nc")
-    text += f"run {warmup}\nrun {steps}\n"
-    (d / "drum.in").write_text(text)
-    return d / "drum.in", dict(skin=deck.skin, cohesion=preset.particle.cohesion, rpm=preset.rpm)
+    (d / "base.in").write_text(text)
+    return with_runs(d / "base.in", "drum.in", f"run {warmup}\nrun {steps}\n"), \
+        dict(skin=deck.skin, cohesion=preset.particle.cohesion, rpm=preset.rpm)
+
+
+NEIGHBOUR_BUILDS = re.compile(r"^Neighbor list builds = (\d+)", re.M)
 
 
 def count_liggghts(deck: Path, steps: int, warmup: int, work: Path, sim: list[str]) -> dict:
-    """Two runs under callgrind, collecting inside LIGGGHTS' run commands: the deck (run --warmup,
-    then run --steps) and the same deck without its last run. Both take the same first steps to
-    the last bit, so the difference is exactly the counted run, set-up of its run command included
-    (one neighbour build and force computation: it is not a step of the warm run's kind)."""
-    full = deck.read_text()
-    last = f"run {steps}\n"
-    assert full.endswith(last)
-    (deck.parent / "warmup.in").write_text(full[: -len(last)])
+    """LIGGGHTS' steps counted, collecting inside its run commands: the warm-up and `steps` steps,
+    then the same and `steps` more; the difference is the last run (which, as every run command,
+    starts on neighbour lists its set-up rebuilt: `neighbour_builds` says how many it made)."""
     results = []
-    for name in ("warmup.in", deck.name):
+    for name, runs in (("count-a.in", f"run {warmup}\nrun {steps}\n"), ("count-b.in", f"run {warmup}\nrun {steps}\nrun {steps}\n")):
         out_file = work / f"liggghts-{name}.callgrind"
         cmd = ["valgrind", "--tool=callgrind", *sim, f"--callgrind-out-file={out_file}", "--collect-atstart=no",
-               "--toggle-collect=LAMMPS_NS::Verlet::run*", *liggghts.command(deck.parent / name, 1, deck.parent / "log.lammps")]
+               "--toggle-collect=LAMMPS_NS::Verlet::run*", *liggghts.command(with_runs(deck, name, runs), 1, deck.parent / "log.lammps")]
         print("+", " ".join(cmd), flush=True)
         out = subprocess.run(cmd, capture_output=True, text=True, errors="replace", cwd=deck.parent, env=liggghts.ENV)
         if out.returncode != 0 or "ERROR" in out.stdout:
             raise RuntimeError(f"liggghts under callgrind failed ({out.returncode}):\n{(out.stdout + out.stderr)[-3000:]}")
         results.append((annotate(out_file), out.stdout))
-    (t0, c0), _ = results[0]
-    (t1, c1), stdout = results[1]
-    total = {e: n - t0[e] for e, n in t1.items()}
-    diff = {f: {e: n - c0.get(f, {}).get(e, 0) for e, n in c.items()} for f, c in c1.items()}
+    total, counts = difference(results[0][0], results[1][0])
+    stdout = results[1][1]
+    # Pairs in contact (contact/atom counts each at both atoms), printed at each run's start and end.
     contacts = [float(m.group(1)) / 2 for m in re.finditer(r"^\s*\d+\s+\d+\s+\S+\s+(\S+)\s*$", stdout, re.M)]
-    return dict(code="liggghts", steps=steps, warmup=warmup, **summed(total), top=top(total, diff),
-                contacts_at_run_ends=contacts)
+    builds = [int(m.group(1)) for m in NEIGHBOUR_BUILDS.finditer(stdout)]
+    return dict(code="liggghts", steps=steps, warmup=warmup, **summed(total), top=top(total, counts),
+                contacts_at_run_starts_and_ends=contacts, neighbour_builds=builds[-1] if builds else None)
 
 
 def time_both(state: Path, deck: Path, steps: int, warmup: int, rounds: int, cpu: int) -> list[dict]:
     """Both codes timed natively on the same window (--warmup steps, then `steps` timed), one after
     the other on one CPU, alternating which goes first: the rates and the ratio within each round
     (this VM's speed drifts over minutes; back-to-back windows of seconds see nearly the same)."""
-    full = deck.read_text()
-    timed = deck.parent / "timed.in"
-    timed.write_text(full[: full.rindex("run ")] + f"run {steps}\n")
-    window = [str(REPO / "bin" / "yade"), "-n", "-j", "1", "-x", str(REPO / "bench" / "window.py"), str(state), str(steps), str(warmup)]
+    timed = with_runs(deck, "timed.in", f"run {warmup}\nrun {steps}\n")
     rows = []
     for k in range(rounds):
         rates = {}
         for code in (("drummix", "liggghts") if k % 2 == 0 else ("liggghts", "drummix")):
             if code == "drummix":
-                out = subprocess.run(["taskset", "-c", str(cpu), *window], capture_output=True, text=True)
-                lines = [ln for ln in out.stdout.splitlines() if ln.startswith("{")]
-                if out.returncode != 0 or not lines:
-                    raise RuntimeError(f"window.py failed ({out.returncode}):\n{out.stderr[-2000:]}")
-                rates[code] = json.loads(lines[-1])["particle_steps_per_second"]
+                rates[code] = ab.window(REPO, state, steps, warmup, cpu=cpu)["particle_steps_per_second"]
             else:
                 out = subprocess.run(["taskset", "-c", str(cpu), *liggghts.command(timed, 1, None)], capture_output=True, text=True,
                                      errors="replace", cwd=deck.parent, env=liggghts.ENV)
@@ -231,12 +262,10 @@ def concurrent_both(state: Path, deck: Path, seconds: float, warmup: int, rounds
     time (ours: window.py in one O.run, paused at the end; LIGGGHTS: one long run, its progress read from
     thermo lines every 250 steps up to our end). Set beside time_both, it shows what sharing a
     CPU costs each code."""
-    full = deck.read_text()
     wait, ready, go = deck.parent / "wait.sh", deck.parent / "liggghts.ready", deck.parent / "go"
     wait.write_text(f"touch {ready}\nwhile [ ! -f {go} ]; do sleep 0.005; done\n")
-    shared = deck.parent / "shared.in"
-    shared.write_text(full[: full.rindex("run ")] + f"shell sh {wait}\nthermo 250\nthermo_style custom step cpu\n"
-                      "thermo_modify flush yes\nrun 100000000\n")
+    shared = with_runs(deck, "shared.in", f"run {warmup}\nshell sh {wait}\nthermo 250\nthermo_style custom step cpu\n"
+                       "thermo_modify flush yes\nrun 100000000\n")
     window = [str(REPO / "bin" / "yade"), "-n", "-j", "1", "-x", str(REPO / "bench" / "window.py"), str(state), "50", str(warmup),
               f"--barrier={go}", f"--seconds={seconds}"]
     rows = []
@@ -263,16 +292,23 @@ def concurrent_both(state: Path, deck: Path, seconds: float, warmup: int, rounds
                 raise RuntimeError(f"window.py ended before its barrier ({ours.wait()})")
             while not ready.exists():
                 if lig.poll() is not None:
-                    raise RuntimeError(f"liggghts ended before its barrier:\n{log.read_text()[-2000:]}")
+                    raise RuntimeError("liggghts ended before its barrier:\n" + (log.read_text()[-2000:] if log.exists() else ""))
                 time.sleep(0.005)
             go.touch()
             lines = [ln for ln in ours.stdout.read().splitlines() if ln.startswith("{")]
             if ours.wait() != 0 or not lines:
                 raise RuntimeError(f"window.py failed ({ours.returncode})")
             mine = json.loads(lines[-1])
-        finally:
-            os.killpg(lig.pid, 9)
-            lig.wait()
+        finally:  # neither left running, whatever failed
+            if ours.poll() is None:
+                ours.kill()
+                ours.wait()
+            if lig.poll() is None:
+                try:
+                    os.killpg(lig.pid, 9)
+                except ProcessLookupError:
+                    pass
+                lig.wait()
         marks = [(int(m.group(1)), float(m.group(2))) for m in re.finditer(r"^\s*(\d+)\s+([\d.eE+-]+)\s*$", log.read_text(), re.M)]
         inside = [m for m in marks if m[1] <= mine["wall"]]
         if len(inside) < 2:
@@ -346,7 +382,8 @@ def main(argv: list[str] | None = None) -> int:
               + "".join(f", {v / 1e3:.1f} k {k.replace('_', ' ')}" for k, v in r["per_step_events"].items() if k != "instructions"))
         for t in r["top"][:8]:
             print(f"    {t['share'] * 100:5.1f} %  {t['function'][:110]}")
-    print(f"ours / LIGGGHTS: {result['ratio_instructions_ours_per_liggghts']:.2f}x the instructions a step")
+    print(f"ours / LIGGGHTS: {result['ratio_instructions_ours_per_liggghts']:.2f}x the instructions a step; over the counted "
+          f"steps {ours['collider_runs']} collider runs, {theirs['neighbour_builds']} neighbour-list builds")
     if a.out:
         atomic_write_json(a.out, result)
         print(f"wrote {a.out}")

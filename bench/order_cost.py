@@ -29,6 +29,7 @@ cv = importlib.util.module_from_spec(_spec)
 _spec.loader.exec_module(cv)
 
 ORDERS = ("same", "spatial", "random")
+COUNTED = 60  # steps counted under the cache simulation
 YADE = [str(REPO / "bin" / "yade"), "-n", "-j", "1", "-x"]
 
 
@@ -40,22 +41,14 @@ def reorder(state: Path, order: str, out: Path) -> Path:
     return out
 
 
-def window(state: Path, steps: int, warmup: int, cpu: int) -> float:
-    proc = subprocess.run(["taskset", "-c", str(cpu), *YADE, str(REPO / "bench" / "window.py"), str(state), str(steps),
-                           str(warmup)], capture_output=True, text=True)
-    lines = [ln for ln in proc.stdout.splitlines() if ln.startswith("{")]
-    if proc.returncode != 0 or not lines:
-        raise RuntimeError(f"window.py {state} failed ({proc.returncode}):\n{proc.stderr[-2000:]}")
-    return json.loads(lines[-1])["particle_steps_per_second"]
-
-
 def main(argv: list[str] | None = None) -> int:
     ap = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
     ap.add_argument("--state", type=Path, required=True, help="a saved scene with spheres")
     ap.add_argument("--steps", type=int, default=3000, help="steps timed per window (>= 10)")
     ap.add_argument("--warmup", type=int, default=100, help="steps before timing or counting (>= 1)")
     ap.add_argument("--rounds", type=int, default=4, help="rounds of three windows (>= 1)")
-    ap.add_argument("--cache-sim", action="store_true", help="also count 60 steps of each under callgrind's cache simulation")
+    ap.add_argument("--cache-sim", action="store_true",
+                    help=f"also count {COUNTED} steps of each under callgrind's cache simulation")
     ap.add_argument("--cpu", type=int, default=1, help="the CPU the windows are pinned to")
     ap.add_argument("--out", type=Path, help="JSON to write (default: print only)")
     a = ap.parse_args(argv)
@@ -69,14 +62,15 @@ def main(argv: list[str] | None = None) -> int:
         states = {o: reorder(a.state.resolve(), o, Path(tmp) / f"{o}.yade") for o in ORDERS}
         rows = []
         for k in range(a.rounds):
-            rates = {o: window(states[o], a.steps, a.warmup, a.cpu) for o in ORDERS[k % 3:] + ORDERS[:k % 3]}
+            rates = {o: cv.ab.window(REPO, states[o], a.steps, a.warmup, cpu=a.cpu)["particle_steps_per_second"]
+                     for o in ORDERS[k % 3:] + ORDERS[:k % 3]}
             rows.append(dict(round=k, **rates))
             print(f"round {k}: " + ", ".join(f"{o} {rates[o]:.3g}" for o in ORDERS), flush=True)
         counts = {}
         if a.cache_sim:
             for o in ORDERS:
-                c = cv.count_ours(states[o], 60, a.warmup, Path(tmp), cv.CACHE_SIM)
-                counts[o] = {k: v / 60 for k, v in c.items() if k in ("instructions", *cv.DERIVED)}
+                c = cv.count_ours(states[o], COUNTED, a.warmup, Path(tmp), cv.CACHE_SIM)
+                counts[o] = {k: v / c["steps"] for k, v in c.items() if k in ("instructions", *cv.DERIVED)}
                 print(f"{o}: " + ", ".join(f"{v / 1e3:.1f} k {k.replace('_', ' ')}" for k, v in counts[o].items()) + " a step",
                       flush=True)
     ratios = {o: statistics.median(r[o] / r["same"] for r in rows) for o in ("spatial", "random")}

@@ -35,25 +35,32 @@ if warmup > 0:  # (O.run(0) would run without end)
     O.run(warmup, True)  # the lists and caches of the build under test, not the saved ones
 spheres = sum(1 for b in O.bodies if b and type(b.shape).__name__ == "Sphere")
 if "save" in options:  # the scene after the warm-up, for a fresh process to take up (renamed last: complete when seen)
-    tmp = options["save"] + ".part.yade"
+    # YADE takes the format and compression from the name's ending: the temporary keeps it.
+    final = options["save"]
+    tmp = os.path.join(os.path.dirname(final) or ".", ".part-" + os.path.basename(final))
     O.save(tmp)
-    os.replace(tmp, options["save"])
+    os.replace(tmp, final)
 if "barrier" in options:
     print("ready", flush=True)
     while not os.path.exists(options["barrier"]):
         time.sleep(0.005)
+colliders = [e for e in O.engines if hasattr(e, "numAction")]  # GridCollider, InsertionSortCollider
+runs0 = sum(e.numAction for e in colliders)
 t0 = time.time()
 if "seconds" in options:
-    # One O.run without end, paused once S seconds (and the least number of steps) are done: no
-    # chunks, since each O.run starts a new thread whose first step is not quiet (~6 ms each,
-    # which chunks of 50 steps made 1.2x the cost of a window: results/fast-path-history.md).
+    # One O.run without end, stopped once S seconds (and the least number of steps) are done, and
+    # polled every millisecond: O.run(n, True) waits in YADE's 40 ms sleeps, idle time that made
+    # chunks of 50 steps cost 1.2x a window (results/fast-path-history.md, session 18). The stop
+    # is the worker's own, after a whole step (O.pause() returns while a step may still run); two
+    # steps ahead, since O.iter may move between reading it and setting stopAtIter.
     seconds, iter0 = float(options["seconds"]), O.iter
     O.run()
     time.sleep(seconds)
     while O.iter - iter0 < steps:
         time.sleep(0.001)
-    O.pause()
-    O.wait()
+    O.stopAtIter = O.iter + 2
+    while O.running:
+        time.sleep(0.001)
     steps = O.iter - iter0
 else:
     O.run(steps, True)
@@ -64,5 +71,6 @@ for b in O.bodies:
         s = b.state
         digest.update(repr((tuple(s.pos), tuple(s.vel), tuple(s.angVel), tuple(s.ori))).encode())
 print(json.dumps(dict(state=state, steps=steps, warmup=warmup, particles=spheres, wall=wall,
+                      collider_runs=sum(e.numAction for e in colliders) - runs0,
                       settings=[a for a in sys.argv[4:] if not a.startswith("--")],
                       particle_steps_per_second=spheres * steps / wall, digest=digest.hexdigest())), flush=True)

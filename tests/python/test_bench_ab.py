@@ -126,11 +126,13 @@ def test_concurrent_windows_end_to_end(tiny_state, tmp_path):
 def test_a_window_saved_after_its_warm_up_is_taken_up_at_that_instant(tiny_state, tmp_path):
     """window.py --save: the scene after 30 warm-up steps, loaded by another window with no
     warm-up, runs on to the same end as the first window (20 more steps): the same digest."""
-    saved = tmp_path / "aged.yade"
-    first = ab.window(REPO, tiny_state, 20, 30, ["--save=" + str(saved)])
-    assert saved.exists() and not list(tmp_path.glob("*.part.yade"))
-    again = ab.window(REPO, saved, 20, 0)
-    assert again["digest"] == first["digest"]
+    for name in ("aged.yade", "aged.yade.bz2"):  # the compressed one loads only if saved compressed
+        saved = tmp_path / name
+        first = ab.window(REPO, tiny_state, 20, 30, ["--save=" + str(saved)])
+        assert saved.exists() and not list(tmp_path.glob(".part-*"))
+        again = ab.window(REPO, saved, 20, 0)
+        assert again["digest"] == first["digest"]
+    assert (tmp_path / "aged.yade.bz2").read_bytes()[:3] == b"BZh"
 
 
 @pytest.mark.parametrize("value", ["0", "-1", "inf"])
@@ -429,16 +431,17 @@ seen = dict(ids=[b.id for b in sp], spheres=sorted((b.shape.radius, *b.state.pos
 O.run(20, True)
 json.dump(dict(seen, real=O.interactions.countReal()), open(sys.argv[2], "w"))
 """)
-    seen = {}
+    assert run_yade_script(probe, str(tiny_drum), str(tmp_path / "input.json")).returncode == 0
+    seen = {"input": json.loads((tmp_path / "input.json").read_text())}
     for order in ("same", "spatial", "random"):
         out = tmp_path / f"{order}.yade"
         proc = run_yade_script(REPO / "bench" / "reorder_bodies.py", str(tiny_drum), str(out), order)
         assert proc.returncode == 0 and out.exists(), proc.stderr[-2000:]
         assert run_yade_script(probe, str(out), str(tmp_path / f"{order}.json")).returncode == 0
         seen[order] = json.loads((tmp_path / f"{order}.json").read_text())
-    for order in ("spatial", "random"):
-        assert seen[order]["ids"] == seen["same"]["ids"] and seen[order]["spheres"] == seen["same"]["spheres"]
-        assert seen[order]["facets"] == seen["same"]["facets"] and seen[order]["real"] > 100
+    for order in ("same", "spatial", "random"):
+        assert seen[order]["ids"] == seen["input"]["ids"] and seen[order]["spheres"] == seen["input"]["spheres"]
+        assert seen[order]["facets"] == seen["input"]["facets"] and seen[order]["real"] > 100
     assert seen["spatial"]["median_gap"] < 0.5 * seen["random"]["median_gap"]
     proc = run_yade_script(REPO / "bench" / "reorder_bodies.py", str(tiny_drum), str(tmp_path / "x.yade"), "sorted")
     assert proc.returncode != 0 and "ORDER = 'sorted' (allowed: spatial, random, same)" in proc.stdout + proc.stderr
@@ -457,7 +460,7 @@ def test_order_cost_end_to_end(tiny_drum, tmp_path, monkeypatch):
 
     def count(state, steps, warmup, work, sim):
         calls.append((Path(state).name, steps, sim))
-        return dict(code="drummix", instructions=6000, D1_misses=600, L2_misses=60, mispredicted_branches=6, top=[])
+        return dict(code="drummix", steps=steps, instructions=6000, D1_misses=600, L2_misses=60, mispredicted_branches=6, top=[])
 
     monkeypatch.setattr(order_cost.cv, "count_ours", count)
     out = tmp_path / "order.json"
@@ -467,7 +470,7 @@ def test_order_cost_end_to_end(tiny_drum, tmp_path, monkeypatch):
     (w,) = r["windows"]
     assert all(w[o] > 0 for o in order_cost.ORDERS)
     assert r["median_ratios"]["spatial"] == pytest.approx(w["spatial"] / w["same"])
-    assert calls == [(f"{o}.yade", 60, order_cost.cv.CACHE_SIM) for o in order_cost.ORDERS]
+    assert calls == [(f"{o}.yade", order_cost.COUNTED, order_cost.cv.CACHE_SIM) for o in order_cost.ORDERS]
     assert r["per_step"]["spatial"] == dict(instructions=100, D1_misses=10, L2_misses=1, mispredicted_branches=0.1)
 
 

@@ -22,8 +22,9 @@ needs_liggghts = pytest.mark.skipif(liggghts.available() is None, reason="ligggh
 
 @needs_liggghts
 def test_the_exported_instant_is_read_by_liggghts(tiny_drum, tmp_path):
-    """The export holds the saved scene's drum, materials and motion; the deck written from it
-    reads the moving bed (Velocities) and runs its two runs, printing contacts at each end."""
+    """The export holds the saved scene's drum, materials and motion, spheres and facets in one
+    frame (the drum's axis through x = z = 0: every sphere inside R, the shell's corners on it);
+    the deck written from it reads the moving bed (Velocities) and runs its two runs."""
     scene = cv.export(tiny_drum, tmp_path)
     assert scene["spheres"] == 300 and scene["facets"] > 0 and scene["rolling_model"] == "relative"
     assert scene["particle"]["cohesion"] == 4500.0 and scene["rpm"] == 10.0
@@ -31,9 +32,15 @@ def test_the_exported_instant_is_read_by_liggghts(tiny_drum, tmp_path):
     assert scene["drum_radius"] == pytest.approx(0.07, rel=1e-3)  # the polygon's vertices lie on R
     assert scene["verlet_dist"] > 0
     bed = np.load(tmp_path / "scene.npz")
-    assert len(bed["x"]) == 300 and np.abs(bed["vz"]).max() > 0  # the cloud is falling
+    assert len(bed["x"]) == 300 and np.abs(bed["vz"]).max() > 0  # the bed turns with the drum
+    # Inside the shell up to an overlap of a tenth of a radius (soft particles press into the wall
+    # by a few per cent of theirs); a frame left unshifted would put them half a cell (87.5 mm) off.
+    assert np.all(np.hypot(bed["x"], bed["z"]) + 0.9 * bed["radius"] <= scene["drum_radius"])
     stl = (tmp_path / "drum.stl").read_text()
-    assert stl.count("vertex ") == 3 * scene["facets"]
+    corners = np.array([[float(v) for v in ln.split()[1:]] for ln in stl.splitlines() if ln.startswith("vertex ")])
+    assert len(corners) == 3 * scene["facets"]
+    assert np.hypot(corners[:, 0], corners[:, 2]).max() == pytest.approx(scene["drum_radius"], rel=1e-12)
+    assert np.mean(np.isclose(np.hypot(corners[:, 0], corners[:, 2]), scene["drum_radius"], rtol=1e-9)) > 0.3  # the shell
     deck, settings = cv.liggghts_deck(scene, tmp_path, steps=20, warmup=5)
     assert settings["skin"] == pytest.approx(2 * scene["verlet_dist"])
     text = deck.read_text()
@@ -65,7 +72,11 @@ def test_counts_end_to_end(tiny_drum, tmp_path):
         shares = [t["share"] for t in c["top"]]
         assert shares and shares == sorted(shares, reverse=True) and sum(shares) <= 1.0
     assert r["ratio_instructions_ours_per_liggghts"] == pytest.approx(r["ours"]["per_step"] / r["liggghts"]["per_step"])
-    assert r["liggghts"]["contacts_at_run_ends"] and r["scene"]["spheres"] == 300
+    # Three runs, each printing its pairs in contact at start and end; near our count (ours holds
+    # the facet contacts too, and the counted window is 20 steps on).
+    contacts = r["liggghts"]["contacts_at_run_starts_and_ends"]
+    assert len(contacts) == 6 and all(0.5 < c / r["scene"]["interactions"] < 1.5 for c in contacts)
+    assert r["ours"]["collider_runs"] >= 0 and r["liggghts"]["neighbour_builds"] >= 0 and r["scene"]["spheres"] == 300
     for (t,) in (r["timing"], r["one_cpu_at_once"]):
         assert t["drummix_particle_steps_per_second"] > 0 and t["liggghts_particle_steps_per_second"] > 0
         assert t["ratio_ours_per_liggghts"] == pytest.approx(t["drummix_particle_steps_per_second"] / t["liggghts_particle_steps_per_second"])
@@ -106,3 +117,4 @@ def test_annotate_reads_every_event_and_function(sim, tmp_path):
     for e, n in totals.items():
         assert sum(c[e] for c in counts.values()) == pytest.approx(n, rel=1e-4, abs=3), e
     assert totals["Ir"] > 10_000 and len(counts) > 10
+    assert "_dl_start" in counts and not [f for f in counts if " [" in f or f.startswith(("./", "???:"))]

@@ -105,8 +105,9 @@ def test_bed_series_from_dumps_uses_drummix_indices(tmp_path):
 @pytest.mark.skipif(L.available() is None, reason="liggghts not installed")
 def test_moving_bed_taken_up_with_its_velocities(tmp_path):
     """A bed written with motion=True starts with its velocities: 5 steps of free fall (no contact
-    yet) keep vx and vy and change vz by -g t (velocity Verlet). A state without the spins is
-    refused, naming them."""
+    yet) keep vx and vy and change vz by -g t (velocity Verlet). The spins are written (the
+    section's last three columns; the dump holds no spin to check them by). A state without the
+    spins is refused, naming them."""
     p = paper_preset(4500.0, rolling_model="relative")
     bed = small_bed()
     n = len(bed["x"])
@@ -118,6 +119,7 @@ def test_moving_bed_taken_up_with_its_velocities(tmp_path):
     L.write_data(tmp_path / "bed.data", bed, p, margin=0.05, motion=True)
     text = (tmp_path / "bed.data").read_text().splitlines()
     assert len(text) - text.index("Velocities") - 2 == n
+    assert [float(v) for v in text[text.index("Velocities") + 2].split()[4:]] == [0.0, 3.0, 0.0]
     L.write_ascii_stl(MESH, tmp_path / "drum.stl")
     dt = 1e-4
     (tmp_path / "dumps").mkdir()
@@ -125,7 +127,8 @@ def test_moving_bed_taken_up_with_its_velocities(tmp_path):
     (tmp_path / "drum.in").write_text(L.input_deck(p, deck, tmp_path / "bed.data", tmp_path / "drum.stl", tmp_path / "dumps"))
     L.run(tmp_path / "drum.in", 1, timeout=300)
     first, last = (L.read_dump(f) for _, f in L.dump_times(tmp_path / "dumps", dt))
-    assert np.allclose(first["vx"], bed["vx"], rtol=1e-12) and np.allclose(last["vy"], bed["vy"], rtol=1e-12)
+    for d in (first, last):  # no contact, no drag: vx and vy kept to the bit
+        assert np.array_equal(d["vx"], bed["vx"]) and np.array_equal(d["vy"], bed["vy"])
     assert np.allclose(last["vz"], bed["vz"] - 9.81 * 5 * dt, rtol=0, atol=1e-15)  # rounding of the 5 additions
     with pytest.raises(ValueError, match="missing wx, wy, wz"):
         L.write_data(tmp_path / "b.data", {k: v for k, v in bed.items() if not k.startswith("w")}, p, 0.05, motion=True)
