@@ -323,34 +323,41 @@ def concurrent_both(state: Path, deck: Path, seconds: float, warmup: int, rounds
     return rows
 
 
-def main(argv: list[str] | None = None) -> int:
-    ap = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
-    ap.add_argument("--state", type=Path, required=True, help="a saved drum scene (O.save), rolling model 'relative'")
-    ap.add_argument("--steps", type=int, default=60, help="steps counted (>= 10)")
-    ap.add_argument("--warmup", type=int, default=100, help="steps before counting (>= 1)")
+def window_arguments(ap: argparse.ArgumentParser, state: str, steps: int, steps_help: str, rounds: int, rounds_help: str) -> None:
+    """The options this script and order_cost.py share (a saved scene, its window, the rounds)."""
+    ap.add_argument("--state", type=Path, required=True, help=state)
+    ap.add_argument("--steps", type=int, default=steps, help=steps_help + " (>= 10)")
+    ap.add_argument("--warmup", type=int, default=100, help="steps before timing or counting (>= 1)")
+    ap.add_argument("--rounds", type=int, default=rounds, help=rounds_help + " (>= 1)")
     ap.add_argument("--cache-sim", action="store_true",
                     help="also simulate the caches and branch predictor (callgrind; ~2x slower): misses a step")
+    ap.add_argument("--cpu", type=int, default=1, help="the CPU timed windows are pinned to")
+    ap.add_argument("--out", type=Path, help="JSON to write (default: print only)")
+
+
+def check_window_arguments(ap: argparse.ArgumentParser, a: argparse.Namespace) -> None:
+    for flag, value, least in (("--steps", a.steps, 10), ("--warmup", a.warmup, 1), ("--rounds", a.rounds, 1)):
+        if value < least:
+            ap.error(f"{flag} {value}: at least {least}")
+    if not a.state.is_file():
+        ap.error(f"--state {a.state}: no such file")
+
+
+def main(argv: list[str] | None = None) -> int:
+    ap = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
+    window_arguments(ap, "a saved drum scene (O.save), rolling model 'relative'", 60, "steps counted", 3,
+                     "timing rounds, alternating which code goes first")
     ap.add_argument("--time-steps", type=int, default=0,
                     help="also time both codes natively over this many steps of the same window (0: no timing)")
     ap.add_argument("--concurrent-seconds", type=float, default=0.0,
                     help="also run both codes on the same window at the same time on one CPU for this many seconds "
                          "(the concurrent benchmarks' method; 0: not)")
-    ap.add_argument("--rounds", type=int, default=3, help="timing rounds, alternating which code goes first (>= 1)")
-    ap.add_argument("--cpu", type=int, default=1, help="the CPU both timed codes are pinned to")
-    ap.add_argument("--out", type=Path, help="JSON to write (default: print only)")
     a = ap.parse_args(argv)
-    if a.steps < 10:
-        ap.error(f"--steps {a.steps}: at least 10")
-    if a.warmup < 1:
-        ap.error(f"--warmup {a.warmup}: at least 1")
     if a.time_steps < 0 or 0 < a.time_steps < 100:
         ap.error(f"--time-steps {a.time_steps}: 0 (no timing) or at least 100")
     if not (a.concurrent_seconds == 0 or 1 <= a.concurrent_seconds < 3600):
         ap.error(f"--concurrent-seconds {a.concurrent_seconds}: 0 (not) or 1 to 3600 s")
-    if a.rounds < 1:
-        ap.error(f"--rounds {a.rounds}: at least 1")
-    if not a.state.is_file():
-        ap.error(f"--state {a.state}: no such file")
+    check_window_arguments(ap, a)
     for tool in ("valgrind", "callgrind_annotate", "callgrind_control"):
         if shutil.which(tool) is None:
             sys.exit(f"count_vs_liggghts: {tool} not found (Debian: apt-get install valgrind)")

@@ -43,20 +43,10 @@ def reorder(state: Path, order: str, out: Path) -> Path:
 
 def main(argv: list[str] | None = None) -> int:
     ap = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
-    ap.add_argument("--state", type=Path, required=True, help="a saved scene with spheres")
-    ap.add_argument("--steps", type=int, default=3000, help="steps timed per window (>= 10)")
-    ap.add_argument("--warmup", type=int, default=100, help="steps before timing or counting (>= 1)")
-    ap.add_argument("--rounds", type=int, default=4, help="rounds of three windows (>= 1)")
-    ap.add_argument("--cache-sim", action="store_true",
-                    help=f"also count {COUNTED} steps of each under callgrind's cache simulation")
-    ap.add_argument("--cpu", type=int, default=1, help="the CPU the windows are pinned to")
-    ap.add_argument("--out", type=Path, help="JSON to write (default: print only)")
+    cv.window_arguments(ap, "a saved scene with spheres", 3000, "steps timed per window", 4,
+                        f"rounds of three windows (with --cache-sim, {COUNTED} steps of each counted too)")
     a = ap.parse_args(argv)
-    for flag, value, least in (("--steps", a.steps, 10), ("--warmup", a.warmup, 1), ("--rounds", a.rounds, 1)):
-        if value < least:
-            ap.error(f"{flag} {value}: at least {least}")
-    if not a.state.is_file():
-        ap.error(f"--state {a.state}: no such file")
+    cv.check_window_arguments(ap, a)
     t0 = time.time()
     with tempfile.TemporaryDirectory(prefix="order-cost-") as tmp:
         states = {o: reorder(a.state.resolve(), o, Path(tmp) / f"{o}.yade") for o in ORDERS}

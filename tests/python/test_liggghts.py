@@ -23,6 +23,19 @@ def small_bed(n_side: int = 6):
     return dict(x=x.ravel(), y=y.ravel(), z=z.ravel())
 
 
+DT = 1e-4  # [s], the short runs' time step
+
+
+def run_in_drum(tmp_path: Path, p, steps: int, every: int) -> "L.Timing":
+    """The deck for the bed written to tmp_path/bed.data, in the paper drum's mesh, run for
+    `steps` steps of DT with a dump every `every` steps into tmp_path/dumps."""
+    L.write_ascii_stl(MESH, tmp_path / "drum.stl")
+    (tmp_path / "dumps").mkdir()
+    deck = L.Deck(duration=steps * DT, dt=DT, skin=0.00175, record_interval=every * DT)
+    (tmp_path / "drum.in").write_text(L.input_deck(p, deck, tmp_path / "bed.data", tmp_path / "drum.stl", tmp_path / "dumps"))
+    return L.run(tmp_path / "drum.in", 1, log=tmp_path / "log.lammps", timeout=300)
+
+
 def test_deck_matches_the_preset(tmp_path):
     p = paper_preset(4500.0, rolling_model="relative")
     n = L.write_data(tmp_path / "bed.data", small_bed(), p, margin=0.05)
@@ -52,13 +65,9 @@ def test_short_liggghts_run_in_the_drum_mesh(tmp_path):
     p = paper_preset(4500.0, rolling_model="relative")
     bed = small_bed()
     n = L.write_data(tmp_path / "bed.data", bed, p, margin=0.05)
-    L.write_ascii_stl(MESH, tmp_path / "drum.stl")
+    t = run_in_drum(tmp_path, p, 200, 10)
     assert (tmp_path / "drum.stl").read_text().startswith("solid")
-    dt = 1e-4
-    deck = L.Deck(duration=200 * dt, dt=dt, skin=0.00175, record_interval=10 * dt)
-    (tmp_path / "dumps").mkdir()
-    (tmp_path / "drum.in").write_text(L.input_deck(p, deck, tmp_path / "bed.data", tmp_path / "drum.stl", tmp_path / "dumps"))
-    t = L.run(tmp_path / "drum.in", 1, log=tmp_path / "log.lammps", timeout=300)
+    dt = DT
     assert t.steps == 200 and t.atoms == n == 72 and t.loop_seconds > 0 and t.particle_steps_per_second > 0
     dumps = L.dump_times(tmp_path / "dumps", dt)
     assert len(dumps) == 21 and dumps[0][0] == 0.0
@@ -89,12 +98,8 @@ def test_bed_series_from_dumps_uses_drummix_indices(tmp_path):
     bed = small_bed()
     colors = (bed["z"] > np.median(bed["z"])).astype(int)
     L.write_data(tmp_path / "bed.data", bed, p, margin=0.05)
-    L.write_ascii_stl(MESH, tmp_path / "drum.stl")
-    dt = 1e-4
-    (tmp_path / "dumps").mkdir()
-    deck = L.Deck(duration=50 * dt, dt=dt, skin=0.00175, record_interval=10 * dt)
-    (tmp_path / "drum.in").write_text(L.input_deck(p, deck, tmp_path / "bed.data", tmp_path / "drum.stl", tmp_path / "dumps"))
-    L.run(tmp_path / "drum.in", 1, timeout=300)
+    run_in_drum(tmp_path, p, 50, 10)
+    dt = DT
     rows = L.bed_series(tmp_path / "dumps", dt, colors, p, cell_size=0.021, n_min=1)
     assert [r["time"] for r in rows] == pytest.approx([0, 0.001, 0.002, 0.003, 0.004, 0.005])
     direct = indices(Grid.covering(0.0, 0.0, 0.2, 0.021), IndexSettings(cell_size=0.021, n_min=1), bed["x"], bed["z"], colors)
@@ -120,12 +125,8 @@ def test_moving_bed_taken_up_with_its_velocities(tmp_path):
     text = (tmp_path / "bed.data").read_text().splitlines()
     assert len(text) - text.index("Velocities") - 2 == n
     assert [float(v) for v in text[text.index("Velocities") + 2].split()[4:]] == [0.0, 3.0, 0.0]
-    L.write_ascii_stl(MESH, tmp_path / "drum.stl")
-    dt = 1e-4
-    (tmp_path / "dumps").mkdir()
-    deck = L.Deck(duration=5 * dt, dt=dt, skin=0.00175, record_interval=5 * dt)
-    (tmp_path / "drum.in").write_text(L.input_deck(p, deck, tmp_path / "bed.data", tmp_path / "drum.stl", tmp_path / "dumps"))
-    L.run(tmp_path / "drum.in", 1, timeout=300)
+    run_in_drum(tmp_path, p, 5, 5)
+    dt = DT
     first, last = (L.read_dump(f) for _, f in L.dump_times(tmp_path / "dumps", dt))
     for d in (first, last):  # no contact, no drag: vx and vy kept to the bit
         assert np.array_equal(d["vx"], bed["vx"]) and np.array_equal(d["vy"], bed["vy"])
