@@ -5,19 +5,19 @@ set -euo pipefail
 repo=$(cd "$(dirname "${BASH_SOURCE[0]}")/.." && pwd)
 cd "$repo"
 bash scripts/setup.sh
-# Test-only Debian packages: a one-node SLURM for the cluster backend's test and LIGGGHTS for the
-# cross-code module's (each skips, saying
-# so, where they cannot be installed).
-TEST_PACKAGES=(slurmctld slurmd slurm-client munge liggghts)
+# Test-only Debian packages: a one-node SLURM for the cluster backend's test, LIGGGHTS for the
+# cross-code module's, valgrind for the instruction counts' (each skips, saying so, where they
+# cannot be installed).
+TEST_PACKAGES=(slurmctld slurmd slurm-client munge liggghts valgrind)
 missing=()
 for p in "${TEST_PACKAGES[@]}"; do dpkg-query -W -f='${Status}' "$p" 2>/dev/null | grep -q "ok installed" || missing+=("$p"); done
 if ((${#missing[@]})); then
   if [[ $(id -u) == 0 ]]; then
     echo "== installing test packages: ${missing[*]}"
     DEBIAN_FRONTEND=noninteractive apt-get install -y -q --no-install-recommends "${missing[@]}" >&2 \
-      || echo "could not install ${missing[*]}: the SLURM test will be skipped" >&2
+      || echo "could not install ${missing[*]}: the tests that need them will be skipped" >&2
   else
-    echo "not root: ${missing[*]} not installed, the SLURM test will be skipped" >&2
+    echo "not root: ${missing[*]} not installed, the tests that need them will be skipped" >&2
   fi
 fi
 echo "== C++ unit tests (ctest)"
