@@ -52,17 +52,23 @@ PYTHON = "/usr/bin/python3"  # YADE's interpreter (bin/yade is a script: valgrin
 TOP = 15
 
 
-def export(state: Path, work: Path) -> dict:
-    cmd = [str(REPO / "bin" / "yade"), "-n", "-j", "1", "-x", str(REPO / "bench" / "export_scene.py"), str(state), str(work)]
+def run_yade(script: str, *args: str) -> None:
+    """bench/<script> run by this clone's bin/yade on one thread; RuntimeError with its output's tail if it fails."""
+    cmd = [str(REPO / "bin" / "yade"), "-n", "-j", "1", "-x", str(REPO / "bench" / script), *args]
     out = subprocess.run(cmd, capture_output=True, text=True)
     if out.returncode != 0:
-        raise RuntimeError(f"{' '.join(cmd)} failed ({out.returncode}):\n{out.stderr[-2000:]}")
+        raise RuntimeError(f"{' '.join(cmd)} failed ({out.returncode}):\n{(out.stdout + out.stderr)[-2000:]}")
+
+
+def export(state: Path, work: Path) -> dict:
+    run_yade("export_scene.py", str(state), str(work))
     return json.loads((work / "scene.json").read_text())
 
 
-# With --cache-sim: this machine's caches as the guest sees them (AMD EPYC, Zen 5: L1d 48 KiB
-# 12-way; each core's own L2 1 MiB 16-way, simulated as callgrind's last level, since the L3 is
-# shared with whatever else runs); callgrind's defaults would take the VM's reported 512 MiB L3.
+# With --cache-sim: the L1d valgrind reads from this guest (48 KiB 12-way) and a per-core L2 of
+# 1 MiB 16-way as callgrind's last level (what a Zen 5 core of that L1d has; the VM does not
+# report it, and its L3 is shared with whatever else runs); callgrind's default last level would
+# be the VM's reported 512 MiB.
 CACHE_SIM = ["--cache-sim=yes", "--branch-sim=yes", "--D1=49152,12,64", "--LL=1048576,16,64"]
 # Summed events: L1 data misses, L2 (simulated last level) data misses, mispredicted branches.
 DERIVED = {"D1_misses": ("D1mr", "D1mw"), "L2_misses": ("DLmr", "DLmw"), "mispredicted_branches": ("Bcm", "Bim")}
@@ -234,7 +240,7 @@ def time_both(state: Path, deck: Path, steps: int, warmup: int, rounds: int, cpu
     """Both codes timed natively on the same window (--warmup steps, then `steps` timed), one after
     the other on one CPU, alternating which goes first: the rates and the ratio within each round
     (this VM's speed drifts over minutes; back-to-back windows of seconds see nearly the same)."""
-    timed = with_runs(deck, "timed.in", f"run {warmup}\nrun {steps}\n")
+    timed = with_runs(deck, "timed.in", f"run {warmup}\nrun {steps}\n")  # `steps` are --time-steps, not the counted ones
     rows = []
     for k in range(rounds):
         rates = {}

@@ -12,9 +12,7 @@ from __future__ import annotations
 
 import argparse
 import importlib.util
-import json
 import statistics
-import subprocess
 import sys
 import tempfile
 import time
@@ -30,14 +28,12 @@ _spec.loader.exec_module(cv)
 
 ORDERS = ("same", "spatial", "random")
 COUNTED = 60  # steps counted under the cache simulation
-YADE = [str(REPO / "bin" / "yade"), "-n", "-j", "1", "-x"]
 
 
 def reorder(state: Path, order: str, out: Path) -> Path:
-    proc = subprocess.run([*YADE, str(REPO / "bench" / "reorder_bodies.py"), str(state), str(out), order],
-                          capture_output=True, text=True)
-    if proc.returncode != 0 or not out.exists():
-        raise RuntimeError(f"reorder_bodies.py {order} failed ({proc.returncode}):\n{(proc.stdout + proc.stderr)[-2000:]}")
+    cv.run_yade("reorder_bodies.py", str(state), str(out), order)
+    if not out.exists():
+        raise RuntimeError(f"reorder_bodies.py {order} wrote no {out}")
     return out
 
 

@@ -49,8 +49,9 @@ runs0 = sum(e.numAction for e in colliders)
 t0 = time.time()
 if "seconds" in options:
     # One O.run without end, stopped once S seconds (and the least number of steps) are done, and
-    # polled every millisecond: O.run(n, True) waits in YADE's 40 ms sleeps, idle time that made
-    # chunks of 50 steps cost 1.2x a window (results/fast-path-history.md, session 18). The stop
+    # polled every millisecond: O.run(n, True) waits in YADE's 40 ms sleeps (pyOmega::wait), idle
+    # time that by its source explains most of the 1.2x that chunks of 50 steps cost a window
+    # (measured: results/fast-path-history.md, session 18). The stop
     # is the worker's own, after a whole step (O.pause() returns while a step may still run); two
     # steps ahead, since O.iter may move between reading it and setting stopAtIter.
     seconds, iter0 = float(options["seconds"]), O.iter
