@@ -64,7 +64,12 @@ if "seconds" in options:
         time.sleep(0.001)
     steps = O.iter - iter0
 else:
-    O.run(steps, True)
+    # O.run(steps, True) would return up to 40 ms late (see above): polled every millisecond (this
+    # script imports nothing of drummix, so any build's bin/yade can run it).
+    O.run(steps)
+    while O.running:
+        time.sleep(0.001)
+    O.wait()
 wall = time.time() - t0
 digest = hashlib.sha256()
 for b in O.bodies:

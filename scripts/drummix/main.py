@@ -20,7 +20,7 @@ import numpy as np
 
 from .mixing import Grid, IndexSettings, bed_metrics
 from .presets import ROLLING_MODELS, DrumPreset, ParameterError, ParticleMaterial, check_range
-from .scene import COLLIDER_OPTIONS, collider_options
+from .scene import COLLIDER_OPTIONS, collider_options, run_steps
 from .recorder import CsvSeries, atomic_write_bytes, atomic_write_json, provenance, read_rows
 
 COLUMNS = ["record", "time", "revolutions", "kinetic_energy", "particles", "escaped", "lacey", "entropy", "cells_used",
@@ -309,7 +309,7 @@ def run(args: argparse.Namespace) -> dict:
     for rec in range(loop["next_record"], n_records + 1):
         if rec > 0:
             t_run = time.time()
-            O.run(steps_per_record, True)
+            run_steps(steps_per_record)
             if stepping is not None:
                 stepping += time.time() - t_run
         t = ds.time()

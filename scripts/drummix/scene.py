@@ -411,6 +411,21 @@ def swap_collider(kind: str):
     return new
 
 
+def run_steps(steps: int, poll: float = 0.001) -> None:
+    """O.run(steps, True) without its idle tail: YADE's O.wait() sleeps 40 ms at a time
+    (pyOmega::wait), so each O.run(n, True) returns ~20 ms late on average (~0.5 % of a
+    campaign job, one per record). Polls O.running every ``poll`` seconds instead, then calls
+    O.wait(), which returns at once and re-raises an error of the simulation thread."""
+    import time as _time
+    from yade import O
+    if steps < 1:  # O.run(0) would run without end
+        raise ValueError(f"run_steps: steps = {steps}; must be >= 1")
+    O.run(steps)
+    while O.running:
+        _time.sleep(poll)
+    O.wait()
+
+
 def engine_named(name: str):
     """The first engine of class ``name`` in O.engines (LookupError if there is none)."""
     from yade import O
@@ -457,7 +472,7 @@ def settle_bed(ds: DrumScene, ke_per_particle: float | None = None, max_time: fl
     t_start = O.time
     min_time = 0.2  # the cloud must first fall and touch down
     while True:
-        O.run(chunk, True)
+        run_steps(chunk)
         t = O.time - t_start
         ke = kinetic_energy(ds, rotational=False) / len(ds.particle_ids)
         if progress:

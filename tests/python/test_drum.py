@@ -95,3 +95,15 @@ def test_short_periodic_drum_with_long_baffles_gets_its_particles(yade_case):
     r = yade_case("drum_cases", "cloud", cohesion=1500.0,
                   overrides=dict(drum_length=0.03, n_particles=5000, baffle_ratio=0.75))
     assert r["error"] and "n_particles=5000" in r["error"], r
+
+
+def test_run_steps_returns_when_the_steps_are_done(yade_case):
+    """O.run(n, True) waits in YADE's 40 ms sleeps: 20 one-step calls take >= 20 x ~40 ms
+    (measured here: the step itself is microseconds). run_steps polls every millisecond, so the
+    same 20 calls take well under 20 x 40 ms; the bound (0.3 s, 15 ms a call) leaves room for a
+    loaded machine and fails for the old wait. Both make exactly the steps asked for."""
+    r = yade_case("drum_cases", "run_steps", calls=20)
+    assert r["run_steps"]["iterations"] == 20 and r["o_run_wait"]["iterations"] == 20
+    assert r["o_run_wait"]["wall"] > 0.5, r  # the contrast: the bound below can tell the two apart
+    assert r["run_steps"]["wall"] < 0.3, r
+    assert "steps = 0" in r["zero"] and ">= 1" in r["zero"]

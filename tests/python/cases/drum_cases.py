@@ -117,6 +117,29 @@ def case_validate(p):
         return dict(error=str(exc))
 
 
+def case_run_steps(p):
+    """scene.run_steps against O.run(n, True) on a one-sphere scene whose steps take microseconds:
+    the iterations each makes, their wall times for p["calls"] calls of one step, and the
+    refusal of 0 steps."""
+    import time
+    O.reset()
+    O.bodies.append(utils.sphere((0, 0, 0), 0.01))
+    O.engines = [ForceResetter(), NewtonIntegrator(gravity=(0, 0, -9.81))]
+    O.dt = 1e-5
+    out = {}
+    for name, run in (("run_steps", lambda: scene.run_steps(1)), ("o_run_wait", lambda: O.run(1, True))):
+        it0, t0 = O.iter, time.time()
+        for _ in range(p["calls"]):
+            run()
+        out[name] = dict(iterations=O.iter - it0, wall=time.time() - t0)
+    try:
+        scene.run_steps(0)
+        out["zero"] = None
+    except ValueError as exc:
+        out["zero"] = str(exc)
+    return out
+
+
 def case_cloud(p):
     """Build (no settling) a paper drum with overrides; report the particles placed and how
     many overlap (periodic images included), or the refusal."""
