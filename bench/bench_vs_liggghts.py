@@ -86,7 +86,7 @@ def mesh_for(factor: int, work: Path) -> Path:
 
 def ours_command(out: Path, duration: float, factor: int, mesh: Path, collider_options: dict | None = None) -> list[str]:
     cmd = [str(REPO / "bin" / "drummix"), "run", "--out", str(out), "--duration", str(duration), "--mesh", str(mesh),
-           "--rolling-model", "relative", "--no-resume", "--quiet", "--vtk-interval", "0"]
+           "--rolling-model", "relative", "--no-resume", "--quiet", "--vtk-interval", "0", "--timing"]
     if factor != 1:
         preset = scaled_preset(factor)
         cmd += ["--length", repr(preset.drum_length), "--particles", str(preset.n_particles)]
@@ -118,6 +118,8 @@ def ours_result(out: Path, threads: int, duration: float, collider_options: dict
     return dict(code="drummix", collider_options=dict(collider_options or {}),
                 collider_settings={k: recorded[k] for k in SWEEP_SETTINGS if k in recorded}, threads=threads, particles=s["particles"], steps=steps, dt=s["dt"],
                 rotation_seconds=s["wall_time_rotation"], stepping_seconds=s.get("wall_time_stepping"), process_seconds=wall,
+                recording_seconds=s.get("wall_time_recording"), collider_runs=s.get("collider_runs"),
+                engine_seconds=s.get("engine_seconds"),
                 psps=s["particles"] * steps / s["wall_time_rotation"], bed=str(out / "states" / "state_00000.npz"))
 
 
@@ -130,7 +132,8 @@ def run_liggghts(work: Path, procs: int, duration: float, dt: float, bed: Path, 
 
 def liggghts_result(t: liggghts.Timing, particles: int, dt: float) -> dict:
     return dict(code="liggghts", threads=t.procs, particles=particles, atoms_at_end=t.atoms, steps=t.steps, dt=dt,
-                rotation_seconds=t.loop_seconds, process_seconds=t.wall_seconds, psps=t.particle_steps_per_second)
+                rotation_seconds=t.loop_seconds, process_seconds=t.wall_seconds, psps=t.particle_steps_per_second,
+                sections=dict(t.sections), neighbour_builds=t.neighbour_builds)
 
 
 def liggghts_deck(d: Path, mesh: Path, duration: float, dt: float, bed: Path, verlet_dist: float, factor: int = 1) -> tuple[Path, int]:
@@ -350,8 +353,50 @@ def render(results: list[dict]) -> str:
               "Particle-steps per second over the rotation by each code's own clock; ratio: drummix over "
               "LIGGGHTS in the same round. Rounds run at once on one CPU give each code about half its speed "
               "alone: their ratio is the figure, not their rates."]
-    lines += scaling_table(results) + ["", END]
+    lines += breakdown_table(results) + scaling_table(results) + ["", END]
     return "\n".join(lines)
+
+
+def breakdown(rows: list[dict]) -> dict[str, float] | None:
+    """Where one code's runs spent the rotation, medians over the runs [s]: ours by engine (its
+    --timing) plus the recording between steps, and collider runs; LIGGGHTS by its own sections,
+    and its neighbour-list builds. None if a run did not record it (older rows)."""
+    parts: list[dict[str, float]] = []
+    for r in rows:
+        if r["code"] == "drummix":
+            if not r.get("engine_seconds") or r.get("recording_seconds") is None or r.get("collider_runs") is None:
+                return None
+            part = {k.split(" ")[0]: v for k, v in r["engine_seconds"].items()}
+            part.update(recording=r["recording_seconds"], runs=float(r["collider_runs"]))
+        else:
+            if not r.get("sections") or r.get("neighbour_builds") is None:
+                return None
+            part = dict(r["sections"], runs=float(r["neighbour_builds"]))
+        part["total"] = r["rotation_seconds"]
+        parts.append(part)
+    keys = sorted({k for p in parts for k in p})
+    return {k: statistics.median(p.get(k, 0.0) for p in parts) for k in keys} if parts else None
+
+
+def breakdown_table(results: list[dict]) -> list[str]:
+    """One line per code and result that recorded its breakdown (paper drum, default collider)."""
+    lines = []
+    for r in (r for r in results if r.get("length_factor", 1) == 1 and not r.get("collider_options")):
+        for code in ("drummix", "liggghts"):
+            b = breakdown([x for x in r["rows"] if x["code"] == code])
+            if not b:
+                continue
+            total, runs = b.pop("total"), b.pop("runs")
+            parts = ", ".join(f"{k} {v / total:.0%}" for k, v in sorted(b.items(), key=lambda kv: -kv[1]) if v / total >= 0.005)
+            what = "collider runs" if code == "drummix" else "neighbour-list builds"
+            lines.append(f"| {r['threads']} | {code} | {total:.0f} s | {runs:.0f} {what} | {parts} | {how_text(r)} | "
+                         f"{r['provenance']['commit'][:7]} |")
+    if not lines:
+        return []
+    return ["", "Where a whole run's rotation time goes (medians over the rounds; ours by engine, YADE's "
+            "O.timingEnabled, and the recording between steps; LIGGGHTS by its own sections):", "",
+            "| threads / ranks | code | rotation | lists | share of the rotation | how | commit |",
+            "|---|---|---|---|---|---|---|", *lines]
 
 
 def scaling_rows(results: list[dict]) -> list[dict]:

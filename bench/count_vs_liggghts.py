@@ -210,9 +210,6 @@ def liggghts_deck(scene: dict, work: Path, steps: int, warmup: int) -> tuple[Pat
         dict(skin=deck.skin, cohesion=preset.particle.cohesion, rpm=preset.rpm)
 
 
-NEIGHBOUR_BUILDS = re.compile(r"^Neighbor list builds = (\d+)", re.M)
-
-
 def count_liggghts(deck: Path, steps: int, warmup: int, work: Path, sim: list[str]) -> dict:
     """LIGGGHTS' steps counted, collecting inside its run commands: the warm-up and `steps` steps,
     then the same and `steps` more; the difference is the last run (which, as every run command,
@@ -231,7 +228,7 @@ def count_liggghts(deck: Path, steps: int, warmup: int, work: Path, sim: list[st
     stdout = results[1][1]
     # Pairs in contact (contact/atom counts each at both atoms), printed at each run's start and end.
     contacts = [float(m.group(1)) / 2 for m in re.finditer(r"^\s*\d+\s+\d+\s+\S+\s+(\S+)\s*$", stdout, re.M)]
-    builds = [int(m.group(1)) for m in NEIGHBOUR_BUILDS.finditer(stdout)]
+    builds = [int(m.group(1)) for m in liggghts.NEIGHBOUR_BUILDS.finditer(stdout)]
     return dict(code="liggghts", steps=steps, warmup=warmup, **summed(total), top=top(total, counts),
                 contacts_at_run_starts_and_ends=contacts, neighbour_builds=builds[-1] if builds else None)
 

@@ -176,7 +176,7 @@ def load_sweep(path: str | os.PathLike | None) -> Sweep:
 
 
 # run_drum.py options that do not change a case's physics or results.
-IDENTITY_IGNORED = {"out", "quiet", "resume"}
+IDENTITY_IGNORED = {"out", "quiet", "resume", "timing"}
 
 
 def expected_parameters(sweep: Sweep, case: dict) -> dict[str, Any]:

@@ -18,7 +18,7 @@ import re
 import shutil
 import subprocess
 import time
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 from pathlib import Path
 
 import numpy as np
@@ -122,6 +122,9 @@ def input_deck(preset: DrumPreset, deck: Deck, data: Path, stl: Path, dump_dir: 
 
 
 LOOP_TIME = re.compile(r"Loop time of ([0-9.eE+-]+) on (\d+) procs for (\d+) steps with (\d+) atoms")
+# What LIGGGHTS prints after a run's "Loop time": its time by section, and its neighbour-list builds.
+SECTION_TIME = re.compile(r"^(Pair|Neigh|Comm|Outpt|Modify|Other)\s+time \(%\) = ([0-9.eE+-]+)", re.M)
+NEIGHBOUR_BUILDS = re.compile(r"^Neighbor list builds = (\d+)", re.M)
 
 
 @dataclass(frozen=True)
@@ -131,6 +134,8 @@ class Timing:
     procs: int
     steps: int
     atoms: int
+    sections: dict = field(default_factory=dict)  # the run's time by section (Pair, Neigh, Comm, Outpt, Other) [s]
+    neighbour_builds: int | None = None  # neighbour-list builds in the run
 
     @property
     def particle_steps_per_second(self) -> float:
@@ -157,7 +162,14 @@ def timing(out: str, returncode: int, wall: float) -> Timing:
     m = LOOP_TIME.search(out)
     if returncode != 0 or m is None or "ERROR" in out:
         raise RuntimeError(f"liggghts failed (exit {returncode}):\n{out[-3000:]}")
-    return Timing(float(m.group(1)), wall, int(m.group(2)), int(m.group(3)), int(m.group(4)))
+    # The breakdown of the first run command, as its Loop time (printed before the next run's).
+    tail = out[m.end():]
+    nxt = LOOP_TIME.search(tail)
+    tail = tail[:nxt.start()] if nxt else tail
+    builds = NEIGHBOUR_BUILDS.search(tail)
+    return Timing(float(m.group(1)), wall, int(m.group(2)), int(m.group(3)), int(m.group(4)),
+                  sections={k: float(v) for k, v in SECTION_TIME.findall(tail)},
+                  neighbour_builds=int(builds.group(1)) if builds else None)
 
 
 def run(deck_file: Path, procs: int = 1, log: Path | None = None, timeout: float | None = None) -> Timing:

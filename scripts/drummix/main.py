@@ -92,6 +92,9 @@ def parser() -> argparse.ArgumentParser:
       help="a GridCollider setting for this run, repeatable: " + ", ".join(f"{k} [{u}]" for k, u in COLLIDER_OPTIONS.items())
            + " (default: the scene's; e.g. maxSweepFactor=3 targetInterv=60). Changes which potential pairs exist, "
              "so results differ from the default's by rounding")
+    a("--timing", action="store_true",
+      help="time every engine (YADE's O.timingEnabled): summary.json's engine_seconds gives each engine's wall time over "
+           "the rotation, the rest of wall_time_stepping being YADE's own loop")
     a("--quiet", action="store_true", help="no progress lines")
     return p
 
@@ -200,6 +203,29 @@ def write_pvd(out: Path, dt: float, t0: float) -> None:
 CHECKPOINT_META = "checkpoint.json"
 
 
+def engine_seconds(so_far: dict[str, float] | None) -> dict[str, float] | None:
+    """so_far plus each engine's time since it was made or loaded (O.timingEnabled) [s], by class
+    (and label); None without timing. A checkpoint's O.load makes the engines anew, so the run
+    adds their times up before each one."""
+    from yade import O
+    if so_far is None:
+        return None
+    out = dict(so_far)
+    for i, e in enumerate(O.engines):
+        name = type(e).__name__ + (f" ({e.label})" if e.label else "")
+        name = name if sum(1 for f in O.engines[:i] if type(f) is type(e) and f.label == e.label) == 0 else f"{name} #{i}"
+        out[name] = out.get(name, 0.0) + e.execTime * 1e-9
+    return out
+
+
+def collider_runs() -> int:
+    """How often the scene's colliders have run (GridCollider, InsertionSortCollider: numAction,
+    kept in a saved scene)."""
+    from yade import O
+    from yade.wrapper import Collider
+    return sum(e.numAction for e in O.engines if isinstance(e, Collider))
+
+
 def save_checkpoint(out: Path, ds, state: dict) -> None:
     """O.save to a new file, then point checkpoint.json at it (renamed last, so a kill at any
     moment leaves a consistent pair), then drop the previous file. YADE's binary format without
@@ -296,7 +322,11 @@ def run(args: argparse.Namespace) -> dict:
                                                  recorders=["spheres", "facets", "colors", "velocity"],
                                                  iterPeriod=max(1, int(round(args.vtk_interval / ds.dt))), label="vtk")]
         loop = dict(next_record=0, next_snap=0.0, next_checkpoint=args.checkpoint_interval, wall=0.0, steps=0, stepping=0.0,
-                    build_wall=time.time() - t_build, mixed_since=None)
+                    build_wall=time.time() - t_build, mixed_since=None, collider_runs0=collider_runs(),
+                    engine_seconds={} if args.timing else None)
+    # (a checkpoint of a run without --timing, or older: engine times unknown for the whole run)
+    timed = args.timing and loop.get("engine_seconds") is not None
+    O.timingEnabled = timed
     series = CsvSeries(out / "timeseries.csv", COLUMNS)
     progress = Progress(args.duration, args.quiet, len(ds.particle_ids))
     steps_per_record = max(1, int(round(args.record_interval / ds.dt)))
@@ -339,7 +369,8 @@ def run(args: argparse.Namespace) -> dict:
                 break
         if args.checkpoint_interval > 0 and t >= loop["next_checkpoint"] - 1e-9 and rec < n_records:
             loop.update(next_record=rec + 1, wall=time.time() - wall0, steps=O.iter - iter0, stepping=stepping,
-                        next_checkpoint=loop["next_checkpoint"] + args.checkpoint_interval)
+                        next_checkpoint=loop["next_checkpoint"] + args.checkpoint_interval,
+                        engine_seconds=engine_seconds(loop.get("engine_seconds") if timed else None))
             save_checkpoint(out, ds, loop)
             # Continue from the file just written, exactly as a resumed run would: this makes a
             # killed-and-resumed run identical to an uninterrupted one (O.load rebuilds the
@@ -347,8 +378,10 @@ def run(args: argparse.Namespace) -> dict:
             O.load(str(out / json.loads((out / CHECKPOINT_META).read_text())["file"]))
             ds.engine = scene.engine_named("DrumRotationEngine")
     wall = time.time() - wall0
+    runs0 = loop.get("collider_runs0")
     summary = finish(out, args, meta, wall, (O.iter - iter0) * len(ds.particle_ids) / wall, loop["build_wall"], ds,
-                     stepping=stepping)
+                     stepping=stepping, steps=O.iter - iter0, collider_runs=None if runs0 is None else collider_runs() - runs0,
+                     engines=engine_seconds(loop.get("engine_seconds") if timed else None))
     for f in out.glob("checkpoint*"):
         f.unlink()
     return summary
@@ -363,7 +396,8 @@ def section_picture(path: Path, ds, s: dict, t: float, args) -> None:
                    title=f"t = {t:.1f} s, k = {args.cohesion:g} J/m$^3$, $L_b/R$ = {args.baffle_ratio:g}")
 
 
-def finish(out: Path, args, meta: dict, wall: float, rate: float, build_wall: float, ds, stepping: float | None) -> dict:
+def finish(out: Path, args, meta: dict, wall: float, rate: float, build_wall: float, ds, stepping: float | None,
+           steps: int | None = None, collider_runs: int | None = None, engines: dict[str, float] | None = None) -> dict:
     from .postprocess import summarise, write_figures
     rows = read_rows(out / "timeseries.csv")
     # Of the rotation's wall time: in the time steps, and in the recording between them (indices,
@@ -371,6 +405,8 @@ def finish(out: Path, args, meta: dict, wall: float, rate: float, build_wall: fl
     summary = dict(meta, wall_time_rotation=wall, wall_time_stepping=stepping,
                    wall_time_recording=None if stepping is None else wall - stepping,
                    wall_time_build_and_settle=build_wall, particle_steps_per_second=rate,
+                   # the rotation's steps and collider runs (None: resumed from a checkpoint that did not count them)
+                   steps=steps, collider_runs=collider_runs, engine_seconds=engines,
                    **summarise(rows, args.threshold, ds.preset.rpm / 60.0))
     s = ds.state()
     write_figures(out, rows, summary, args.threshold, ds.preset.rpm / 60.0, s, ds.radius, args.diameter)

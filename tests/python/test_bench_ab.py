@@ -245,6 +245,30 @@ def test_scaling_rows_give_the_cost_per_particle_step_relative_to_the_paper_drum
     assert vs.scaling_table([res(1, 1.25e6, 2.0e6)]) == []
 
 
+def test_breakdown_gives_each_codes_shares_of_the_rotation():
+    """Hand calculation: ours over two rounds of 100 s and 120 s, the loop 60 s and 80 s (median
+    70 s of a median 110 s rotation: 64 %), the collider 20 and 22 s (19 %), the recording 5 and
+    7 s (5 %), 900 and 1100 collider runs (1000); LIGGGHTS 80 s, Pair 50 s (62 %), Neigh 10 s (12 %),
+    300 builds. Rows without the breakdown (older JSONs) give none, and no table."""
+    ours = [dict(code="drummix", round=k, psps=1.0, rotation_seconds=t, recording_seconds=rec, collider_runs=runs,
+                 engine_seconds={"VerletInteractionLoop": loop, "GridCollider": col, "ForceResetter": 0.1})
+            for k, (t, rec, runs, loop, col) in enumerate(((100, 5, 900, 60, 20), (120, 7, 1100, 80, 22)))]
+    theirs = [dict(code="liggghts", round=0, psps=2.0, rotation_seconds=80.0, neighbour_builds=300,
+                   sections={"Pair": 50.0, "Neigh": 10.0, "Other": 20.0})]
+    b = vs.breakdown(ours)
+    assert b["total"] == 110 and b["VerletInteractionLoop"] == 70 and b["GridCollider"] == 21 and b["runs"] == 1000
+    assert b["recording"] == 6
+    res = dict(threads=1, rows=ours + theirs, provenance=dict(commit="abcdef0123"), collider_options={})
+    lines = vs.breakdown_table([res])
+    assert "| 1 | drummix | 110 s | 1000 collider runs | VerletInteractionLoop 64%, GridCollider 19%, recording 5% | in turn | abcdef0 |" in lines
+    assert "| 1 | liggghts | 80 s | 300 neighbour-list builds | Pair 62%, Other 25%, Neigh 12% | in turn | abcdef0 |" in lines
+    assert not any("ForceResetter" in line for line in lines)  # below half a percent
+    old = [dict(code="drummix", round=0, psps=1.0, rotation_seconds=100.0)]
+    assert vs.breakdown(old) is None
+    assert vs.breakdown_table([dict(res, rows=old + theirs)])[-1].startswith("| 1 | liggghts")
+    assert vs.breakdown_table([dict(res, rows=old)]) == []
+
+
 def test_the_table_names_the_collider_settings_each_run_recorded():
     """The collider column says what our runs used, read from their params.json: the sweep cap
     set by --collider-option, the scene's default (recorded: since b218370), or, for rows that

@@ -69,6 +69,11 @@ def test_short_liggghts_run_in_the_drum_mesh(tmp_path):
     assert (tmp_path / "drum.stl").read_text().startswith("solid")
     dt = DT
     assert t.steps == 200 and t.atoms == n == 72 and t.loop_seconds > 0 and t.particle_steps_per_second > 0
+    # Its breakdown: the sections add up to the loop time (each printed to 6 digits), and the bed,
+    # falling 2 mm in the 20 ms (g t^2 / 2), beyond half the 1.75 mm skin, made LIGGGHTS rebuild its lists.
+    assert {"Pair", "Neigh", "Comm", "Outpt", "Other"} <= set(t.sections)
+    assert sum(t.sections.values()) == pytest.approx(t.loop_seconds, rel=1e-4)
+    assert t.neighbour_builds is not None and t.neighbour_builds >= 1
     dumps = L.dump_times(tmp_path / "dumps", dt)
     assert len(dumps) == 21 and dumps[0][0] == 0.0
     first, early = L.read_dump(dumps[0][1]), L.read_dump(dumps[1][1])
@@ -79,6 +84,20 @@ def test_short_liggghts_run_in_the_drum_mesh(tmp_path):
     assert np.allclose(bed["z"] - early["z"], fall, rtol=1e-6)
     last = L.read_dump(dumps[-1][1])
     assert np.all(np.hypot(last["x"], last["z"]) < 0.2)
+
+
+def test_timing_reads_the_first_runs_breakdown():
+    """Two run commands (a warm-up, then the measured one): the Loop time is the first's, and so
+    are its sections and builds, not the second's."""
+    def run(loop, pair, builds):
+        return (f"Loop time of {loop} on 1 procs for 10 steps with 5 atoms, finish time X\n\n\n"
+                f"Pair  time (%) = {pair} (50)\nNeigh time (%) = 0.25 (25)\nComm  time (%) = 0.125 (12.5)\n"
+                f"Outpt time (%) = 0 (0)\nOther time (%) = 0.125 (12.5)\n\nNeighbor list builds = {builds}\n"
+                "Dangerous builds = 0\n")
+    t = L.timing(run(1.0, 0.5, 3) + run(9.0, 7.0, 8), 0, 2.0)
+    assert t.loop_seconds == 1.0 and t.steps == 10 and t.atoms == 5 and t.neighbour_builds == 3
+    assert t.sections == {"Pair": 0.5, "Neigh": 0.25, "Comm": 0.125, "Outpt": 0.0, "Other": 0.125}
+    assert L.timing("Loop time of 1 on 1 procs for 10 steps with 5 atoms\n", 0, 1.0).neighbour_builds is None
 
 
 def test_failed_run_reports_liggghts_message(tmp_path):

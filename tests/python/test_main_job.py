@@ -252,3 +252,30 @@ def test_example_table_parses_with_run_drum_options():
             if ln.strip() and not ln.startswith("#")]
     assert rows[0][0] == "description" and set(rows[0][1:]) <= known
     assert len(rows) >= 3 and all(len(r) == len(rows[0]) for r in rows)
+
+
+def test_timing_adds_up_engine_times_over_checkpoints(tmp_path):
+    """--timing: summary.json's engine_seconds holds each engine's wall time over the whole
+    rotation, summed over the checkpoints' reloads (each O.load makes the engines anew, their
+    clocks at zero). With a checkpoint every record (three reloads in 0.4 s), times that were
+    not carried over would cover the last quarter only (< 0.3 of the stepping time); the engines
+    are the step, and what else O.run spends (YADE's loop, the ms poll of run_steps, the thread
+    start per record: ~1 ms of ~30 ms a record here) leaves them >= 0.6 of it."""
+    out = tmp_path / "run"
+    p = run_yade_script(SCRIPT, *TINY, "--vtk-interval", "0", "--timing", "--checkpoint-interval", "0.1", "--out", str(out))
+    assert p.returncode == 0, p.stderr[-3000:]
+    s = json.loads((out / "summary.json").read_text())
+    assert s["steps"] == 4 * round(0.1 / s["dt"])  # four records of whole steps
+    assert 1 <= s["collider_runs"] <= s["steps"]
+    engines = s["engine_seconds"]
+    for name in ("ForceResetter", "GridCollider", "VerletInteractionLoop", "DrumRotationEngine", "LeanNewtonIntegrator"):
+        assert any(k.startswith(name) for k in engines), (name, engines)
+    assert all(v >= 0 for v in engines.values())
+    total = sum(engines.values())
+    assert 0.6 * s["wall_time_stepping"] <= total <= s["wall_time_stepping"], (total, s["wall_time_stepping"])
+    # without --timing: no engine times, the collider still counted
+    out2 = tmp_path / "plain"
+    p = run_yade_script(SCRIPT, *TINY, "--vtk-interval", "0", "--duration", "0.1", "--out", str(out2))
+    assert p.returncode == 0, p.stderr[-3000:]
+    s2 = json.loads((out2 / "summary.json").read_text())
+    assert s2["engine_seconds"] is None and s2["collider_runs"] >= 0 and s2["steps"] == round(0.1 / s2["dt"])
