@@ -578,7 +578,10 @@ def aggregate(sweep: Sweep, root: Path, results: Path, published: Path | None = 
     # Cases are grouped by (cohesion, L_b/R): only a sweep with one baffle count and one speed
     # has one case per group.
     single = len(sweep.baffle_count) == 1 and len(sweep.rpm) == 1
-    est = claims.case_estimates(rows, sweep.max_time, FIXED_TIMES) if single else {}
+    from .main import option_actions
+    # t_R and t(M = 0.5) are record times: read to the runs' record interval
+    resolution = float(sweep.options.get("record_interval", option_actions()["record_interval"].default))
+    est = claims.case_estimates(rows, sweep.max_time, FIXED_TIMES, resolution) if single else {}
     verdicts = claims.verdicts(est, list(sweep.cohesion), list(sweep.baffle_ratio)) if single else []
     prov = dict(provenance(sys.argv), campaign=str(root), published=str(published) if published else None, sweep=sweep.__dict__,
                 runs=len(rows), commits=sorted(ran))
@@ -589,7 +592,8 @@ def aggregate(sweep: Sweep, root: Path, results: Path, published: Path | None = 
                               for q, v in e.items()} for (k, r), e in est.items()}))
     header = (f"# Claims C1-C4 from {len(rows)} runs\n\nCommand: `{prov['command']}`; runs made at "
               f"{', '.join(c[:7] for c in prov['commits']) or 'no commit'}. Time cap {sweep.max_time:g} s; intervals: "
-              "95 % t-intervals over seeds; a run not mixed by the cap counts as > cap (drummix.stats).\n\n")
+              f"95 % t-intervals over seeds, the times read to the {resolution:g} s records (a uniform spread over one record "
+              "added to each interval's variance); a run not mixed by the cap counts as > cap (drummix.stats).\n\n")
     body = claims.markdown(est, verdicts) if single else ("Not decided: the sweep varies the baffle count or the speed "
                                                           "(the claims compare cohesions and baffle lengths at one of each).\n")
     atomic_write_bytes(results / "claims.md", (header + body).encode())

@@ -7,7 +7,10 @@ censored likewise) and the Lacey index at fixed times. The claims, as tested (A 
 faster with 95 % intervals apart; see drummix.stats):
 
 - C1 more cohesion, longer mixing: at every L_b/R, t(k_low) < t(k_high) for each pair of
-  swept cohesions in increasing order; contradicted if the reverse holds anywhere.
+  swept cohesions above 0 in increasing order (the paper's beds are all cohesive: 1500 and 4500
+  J/m^3); contradicted if the reverse holds anywhere. The cohesionless bed, where swept, is
+  compared with the lowest cohesion above 0 apart ("C1, k = 0", not a claim of the paper: does
+  t_R rise from k = 0?), so that it neither decides C1 nor is hidden in it.
 - C2 baffles enhance mixing, especially at high cohesion: at the highest cohesion, the fastest
   baffled drum (lowest mean) < no baffles; "especially": its gain t(0) - t(best) exceeds the
   gain at the lowest cohesion above 0 (interval of the difference of gains above 0).
@@ -27,17 +30,19 @@ from .stats import (CONTRADICTED, INCONCLUSIVE, SUPPORTED, Estimate, censored_in
 QUANTITIES = {"t_mix": "t_R", "t_half": "t(M = 0.5)"}
 
 
-def case_estimates(rows: list[dict], cap: float, fixed_times: tuple[float, ...] = (5.0, 10.0)) -> dict[tuple[float, float], dict]:
+def case_estimates(rows: list[dict], cap: float, fixed_times: tuple[float, ...] = (5.0, 10.0),
+                   resolution: float = 0.0) -> dict[tuple[float, float], dict]:
     """rows: one per finished run (cohesion, baffle_ratio, t_mix_lacey, t_half_lacey, and
-    lacey_at_<t>s for the fixed times). Returns per (cohesion, ratio) the estimates."""
+    lacey_at_<t>s for the fixed times); resolution: the record interval the times are read to [s].
+    Returns per (cohesion, ratio) the estimates."""
     groups: dict[tuple[float, float], list[dict]] = {}
     for r in rows:
         groups.setdefault((float(r["cohesion"]), float(r["baffle_ratio"])), []).append(r)
     out = {}
     for key, rs in sorted(groups.items()):
         e: dict[str, Any] = dict(n=len(rs), seeds=sorted(int(r["seed"]) for r in rs),
-                                 t_mix=censored_interval([_num(r["t_mix_lacey"]) for r in rs], cap),
-                                 t_half=censored_interval([_num(r["t_half_lacey"]) for r in rs], cap))
+                                 t_mix=censored_interval([_num(r["t_mix_lacey"]) for r in rs], cap, resolution=resolution),
+                                 t_half=censored_interval([_num(r["t_half_lacey"]) for r in rs], cap, resolution=resolution))
         for t in fixed_times:
             vals = [_num(r.get(f"lacey_at_{t:g}s")) for r in rs]
             e[f"M_{t:g}s"] = t_interval([v for v in vals if v is not None])
@@ -70,15 +75,19 @@ def verdicts(est: dict, cohesions: list[float], ratios: list[float]) -> list[dic
     out = []
     ks, rs = sorted(cohesions), sorted(ratios)
     k_hi = ks[-1]
-    k_lo = next((k for k in ks if k > 0), None)
+    cohesive = [k for k in ks if k > 0]
+    k_lo = cohesive[0] if cohesive else None
     for q, label in QUANTITIES.items():
         def cmp(a_key, b_key, why):
             v = faster(est[a_key][q], est[b_key][q]) if a_key in est and b_key in est else INCONCLUSIVE
             return dict(verdict=v, a=_name(a_key), b=_name(b_key), why=why)
         # C1
         c1 = [cmp((a, r), (b, r), f"{label}(k={a:g}) < {label}(k={b:g}) at L_b/R={r:g}")
-              for r in rs for a, b in zip(ks, ks[1:])]
+              for r in rs for a, b in zip(cohesive, cohesive[1:])]
         out.append(dict(claim="C1", quantity=q, verdict=combine(c["verdict"] for c in c1), comparisons=c1))
+        if 0.0 in ks and k_lo is not None:
+            c0 = [cmp((0.0, r), (k_lo, r), f"{label}(k=0) < {label}(k={k_lo:g}) at L_b/R={r:g}") for r in rs]
+            out.append(dict(claim="C1, k = 0", quantity=q, verdict=combine(c["verdict"] for c in c0), comparisons=c0))
         # C2
         baffled = [r for r in rs if r > 0]
         c2 = []
@@ -130,4 +139,7 @@ def markdown(est: dict, results: list[dict]) -> str:
     for v in results:
         comps = "; ".join(f"{c['why']}: {c['verdict']}" for c in v["comparisons"]) or "none possible"
         lines.append(f"| {v['claim']} | {QUANTITIES[v['quantity']]} | **{v['verdict']}** | {comps} |")
+    if any(v["claim"] == "C1, k = 0" for v in results):
+        lines += ["", "C1 compares the cohesive beds only, as the paper's (1500 and 4500 J/m³); \"C1, k = 0\" asks the "
+                  "same of the cohesionless bed against the lowest cohesion: not a claim of the paper."]
     return "\n".join(lines) + "\n"

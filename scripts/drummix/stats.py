@@ -4,7 +4,12 @@ the time cap, and verdicts on claims from comparisons of intervals.
 A mixing time t_R is *censored* when the run hit the cap before mixing: all we know is t_R > cap.
 It is never averaged as the cap. An estimate keeps the interval's bounds:
 
-- all seeds mixed: mean +- t(0.975, n-1) s / sqrt(n) (n >= 2; with n = 1 the interval is unbounded);
+- all seeds mixed: mean +- t(0.975, n-1) s / sqrt(n) (n >= 2; with n = 1 the interval is unbounded),
+  where a time read off records (the first record at or past a threshold: the crossing lies within
+  the record interval before it) adds the variance of a uniform offset over one interval, res^2 / 12,
+  to the sample variance: seeds that cross within the same interval would otherwise give s = 0 and
+  an interval of zero width (conservative where the values differ: their spread already holds some
+  of it);
 - some censored: the lower bound is the t-interval's with the censored values set to the cap
   (each true value is larger, so it is meant as a cautious bound, not a guaranteed one), at
   least 0; the upper bound is infinite; the mean of those values is a hard lower bound of the
@@ -57,33 +62,34 @@ class Estimate:
         return f"{f.format(self.mean)}{u} [{f.format(self.low)}, {f.format(self.high)}] (95 %, n = {self.n})"
 
 
-def t_interval(values: Sequence[float], confidence: float = CONFIDENCE) -> Estimate:
-    """Mean and t-interval of uncensored values."""
+def t_interval(values: Sequence[float], confidence: float = CONFIDENCE, resolution: float = 0.0) -> Estimate:
+    """Mean and t-interval of uncensored values, read to ``resolution`` (0: exact; see above)."""
     n = len(values)
     if n == 0:
         return Estimate(None, -math.inf, math.inf, 0)
     m = sum(values) / n
     if n == 1:
         return Estimate(m, -math.inf, math.inf, 1)
-    s = math.sqrt(sum((v - m) ** 2 for v in values) / (n - 1))
+    s = math.sqrt(sum((v - m) ** 2 for v in values) / (n - 1) + resolution ** 2 / 12)
     h = student_t.ppf(0.5 + confidence / 2, n - 1) * s / math.sqrt(n)
     return Estimate(m, m - h, m + h, n)
 
 
-def censored_interval(values: Sequence[float | None], cap: float | Sequence[float], confidence: float = CONFIDENCE) -> Estimate:
+def censored_interval(values: Sequence[float | None], cap: float | Sequence[float], confidence: float = CONFIDENCE,
+                      resolution: float = 0.0) -> Estimate:
     """Times (>= 0) over seeds, None for a run that ended before reaching it (> its cap; one cap
-    for all runs or one per run). The lower bound is never below 0; with every run censored it is
-    the smallest cap."""
+    for all runs or one per run), read to ``resolution`` (the record interval). The lower bound is
+    never below 0; with every run censored it is the smallest cap."""
     n = len(values)
     caps = [float(cap)] * n if isinstance(cap, (int, float)) else [float(c) for c in cap]
     k = sum(v is None for v in values)
     if k == 0:
-        e = t_interval([float(v) for v in values], confidence)
+        e = t_interval([float(v) for v in values], confidence, resolution)
         return Estimate(e.mean, max(e.low, 0.0), e.high, e.n)
     if k == n:
         return Estimate(None, min(caps), math.inf, n, k)
     filled = [c if v is None else float(v) for v, c in zip(values, caps)]
-    return Estimate(None, max(t_interval(filled, confidence).low, 0.0), math.inf, n, k, sum(filled) / n)
+    return Estimate(None, max(t_interval(filled, confidence, resolution).low, 0.0), math.inf, n, k, sum(filled) / n)
 
 
 SUPPORTED, CONTRADICTED, INCONCLUSIVE = "supported", "contradicted", "inconclusive"

@@ -92,7 +92,7 @@ def test_a_partial_study_gives_inconclusive_claims_not_a_crash():
     table = {(1500.0, 0.0): [12.0], (1500.0, 0.25): [8.0], (4500.0, 0.0): [None]}
     est = claims.case_estimates(rows_for(table), cap=60.0)
     v = claims.verdicts(est, [0.0, 1500.0, 4500.0], [0.0, 0.25, 0.5])
-    assert {x["claim"] for x in v} == {"C1", "C2", "C3", "C4"}
+    assert {x["claim"] for x in v} == {"C1", "C1, k = 0", "C2", "C3", "C4"}
     assert all(x["verdict"] == stats.INCONCLUSIVE for x in v)
 
 
@@ -113,3 +113,39 @@ def test_censored_cases_rank_by_their_means_lower_bound():
     assert _best(est, 0.0, [0.0, 0.125], "t_mix") == 0.125
     est[(0.0, 0.25)] = {"t_mix": stats.censored_interval([58.0, 59.0], cap=60.0)}
     assert _best(est, 0.0, [0.0, 0.125, 0.25], "t_mix") == 0.25  # a mixed case before any censored one
+
+
+def test_times_read_off_records_keep_their_resolution():
+    """Two seeds crossing at the same 0.1 s record (the study's k = 0, L_b/R = 0.125: 24.7 and
+    24.7 s): without the resolution the interval has zero width. With it, s = 0.1 / sqrt(12) =
+    0.02887 s and the half-width is t(0.975, 1) 12.706 x 0.02887 / sqrt(2) = 0.2594 s (hand
+    calculation). Where the values differ, the variance adds: s^2 = 0.5 + 0.01 / 12 for 1 and 2 s."""
+    bare = stats.t_interval([24.7, 24.7])
+    assert bare.low == bare.high == pytest.approx(24.7)
+    e = stats.censored_interval([24.7, 24.7], cap=60.0, resolution=0.1)
+    assert e.high - e.mean == pytest.approx(0.2594, abs=1e-4) and e.mean - e.low == pytest.approx(0.2594, abs=1e-4)
+    d = stats.t_interval([1.0, 2.0], resolution=0.1)
+    assert d.high - d.mean == pytest.approx(12.706 * math.sqrt(0.5 + 0.01 / 12) / math.sqrt(2), rel=1e-4)
+    part = stats.censored_interval([24.7, None], cap=60.0, resolution=0.1)  # the censored bound takes it too
+    assert part.low == pytest.approx(max(0.0, stats.t_interval([24.7, 60.0], resolution=0.1).low))
+
+
+def test_the_cohesionless_bed_is_compared_apart_from_c1():
+    """The paper's C1 is about cohesive beds (1500 -> 4500 J/m^3). A cohesionless bed slower than
+    the low-cohesion one (as in our study without baffles) must not contradict C1; it is reported
+    as "C1, k = 0", here contradicted (t_R falls from k = 0 to 1500), while C1 is supported."""
+    table = {(0.0, 0.0): [40, 41, 39.5], (0.0, 0.5): [20, 20.4, 19.8],
+             (1500.0, 0.0): [12, 12.5, 11.8], (1500.0, 0.5): [11, 11.3, 10.8],
+             (4500.0, 0.0): [30, 31, 29], (4500.0, 0.5): [20.5, 21, 20.6]}
+    est = claims.case_estimates(rows_for(table), cap=60.0, resolution=0.1)
+    results = claims.verdicts(est, [0.0, 1500.0, 4500.0], [0.0, 0.5])
+    v = by_claim(results)
+    assert v[("C1", "t_mix")] == stats.SUPPORTED
+    assert v[("C1, k = 0", "t_mix")] == stats.CONTRADICTED
+    c1 = next(x for x in results if x["claim"] == "C1" and x["quantity"] == "t_mix")
+    assert all("k=0)" not in c["why"] for c in c1["comparisons"]) and len(c1["comparisons"]) == 2
+    md = claims.markdown(est, results)
+    assert "| C1, k = 0 | t_R | **contradicted** |" in md and "not a claim of the paper" in md
+    # without a cohesionless case there is no such row
+    only = {k: v for k, v in table.items() if k[0] > 0}
+    assert "C1, k = 0" not in {x["claim"] for x in claims.verdicts(claims.case_estimates(rows_for(only), 60.0), [1500.0, 4500.0], [0.0, 0.5])}
