@@ -39,7 +39,7 @@ from typing import Any
 from . import slurm
 from .processes import campaign_jobs, deferred, folder_lock, stop_jobs, stopped_by_signals
 from .presets import ParameterError, check_range
-from .recorder import atomic_write_bytes, atomic_write_json, provenance, ran_at, read_rows
+from .recorder import atomic_write_bytes, atomic_write_json, provenance, ran_at, read_rows, replace_section
 
 REPO = Path(__file__).resolve().parents[2]
 LIST_KEYS = {"cohesion": float, "baffle_ratio": float, "baffle_count": int, "rpm": float}
@@ -519,10 +519,13 @@ def tracked_by_git(path: Path) -> bool:
     return proc.returncode == 0
 
 
-def aggregate(sweep: Sweep, root: Path, results: Path, published: Path | None = None, overwrite: bool = False) -> list[dict]:
+def aggregate(sweep: Sweep, root: Path, results: Path, published: Path | None = None, overwrite: bool = False,
+              report: Path | None = None) -> list[dict]:
     """results/summary.csv (one row per finished run), claims.md / claims.json (C1-C4 with
     intervals over seeds) and the campaign figures. Runs come from the campaign folder or the
-    published results. Committed results are not replaced by different ones unless overwrite."""
+    published results. Committed results are not replaced by different ones unless overwrite.
+    report: a hand-written report whose marked section ``campaign-aggregate`` gets the tables
+    of t_R per packing and per case, the verdicts and the cost (recorder.replace_section)."""
     import csv
     import io
 
@@ -597,6 +600,14 @@ def aggregate(sweep: Sweep, root: Path, results: Path, published: Path | None = 
     body = claims.markdown(est, verdicts) if single else ("Not decided: the sweep varies the baffle count or the speed "
                                                           "(the claims compare cohesions and baffle lengths at one of each).\n")
     atomic_write_bytes(results / "claims.md", (header + body).encode())
+    if report is not None and single:
+        how = (f"Aggregated at {prov['commit'][:7]}{' (dirty)' if prov['dirty'] else ''} by `{prov['command']}`; runs made at "
+               f"{', '.join(c[:7] for c in prov['commits']) or 'no commit'}; cap {sweep.max_time:g} s.")
+        try:
+            replace_section(report, "campaign-aggregate",
+                            claims.report_section(rows, est, verdicts, sweep.max_time, len(sweep.cases()), how))
+        except ValueError as exc:
+            raise ParameterError(str(exc)) from None
     if rows and single:
         figures(sweep, where, results, rows, est)
     return rows
@@ -736,6 +747,9 @@ def main(argv: list[str] | None = None) -> int:
     a.add_argument("--published", type=Path, default=None, help=published_help)
     a.add_argument("--results", type=Path, default=REPO / "results", help="output folder (default results/)")
     a.add_argument("--overwrite", action="store_true", help="replace a committed summary.csv that would change")
+    a.add_argument("--report", type=Path, default=None,
+                   help="also rewrite the section between '<!-- campaign-aggregate: begin -->' and '<!-- campaign-aggregate: "
+                        "end -->' of this file (e.g. results/REPORT.md) with the tables of t_R, the verdicts and the cost")
     args = ap.parse_args(argv)
     args.dir = args.dir.resolve()  # yade-batch runs in the folder: every path it is given must be absolute
     try:
@@ -765,7 +779,7 @@ def main(argv: list[str] | None = None) -> int:
             new = publish(sweep, args.dir, args.to, args.git_commit)
             print(f"published {len(new)} case{'s' if len(new) != 1 else ''} to {args.to}")
             return 0
-        rows = aggregate(sweep, args.dir, args.results, args.published, args.overwrite)
+        rows = aggregate(sweep, args.dir, args.results, args.published, args.overwrite, args.report)
     except ParameterError as exc:
         ap.exit(2, f"error: {exc}\n")
     print(f"{args.results}/summary.csv: {len(rows)} runs; {args.results}/claims.md")

@@ -143,3 +143,48 @@ def markdown(est: dict, results: list[dict]) -> str:
         lines += ["", "C1 compares the cohesive beds only, as the paper's (1500 and 4500 J/m³); \"C1, k = 0\" asks the "
                   "same of the cohesionless bed against the lowest cohesion: not a claim of the paper."]
     return "\n".join(lines) + "\n"
+
+
+def _seed_cell(rs: list[dict], cap: float) -> str:
+    """t_R of each packing of a case, in seed order: "> cap" (bold) where the run did not mix."""
+    vals = [_num(r["t_mix_lacey"]) for r in sorted(rs, key=lambda r: int(r["seed"]))]
+    return "; ".join(f"**> {cap:g}**" if v is None else f"{v:.1f}" for v in vals)
+
+
+def _estimate_cell(e: Estimate) -> str:
+    if e.n == 0:
+        return ""
+    if e.mean is None:
+        lo = e.at_least if e.at_least is not None else e.low
+        return f"> {lo:.1f} ({e.n})"
+    if math.isinf(e.high):
+        return f"{e.mean:.1f} ({e.n})"
+    return f"{e.mean:.1f} [{e.low:.1f}, {e.high:.1f}] ({e.n})"
+
+
+def report_section(rows: list[dict], est: dict, results: list[dict], cap: float, cases: int, how: str) -> str:
+    """The generated part of a study report: each packing's t_R per case, the means with their
+    intervals, the verdicts counted, and the runs' summed wall time. `how`: the command and
+    commits, one line."""
+    ks = sorted({k for k, _ in est})
+    rs = sorted({r for _, r in est})
+    groups: dict[tuple[float, float], list[dict]] = {}
+    for row in rows:
+        groups.setdefault((float(row["cohesion"]), float(row["baffle_ratio"])), []).append(row)
+    head = "| k [J/m³] | " + " | ".join(f"L_b/R {r:g}" if i == 0 else f"{r:g}" for i, r in enumerate(rs)) + " |"
+    rule = "|---" * (len(rs) + 1) + "|"
+    seeds = [head, rule] + [f"| {k:g} | " + " | ".join(_seed_cell(groups.get((k, r), []), cap) for r in rs) + " |" for k in ks]
+    means = [head, rule] + [f"| {k:g} | " + " | ".join(_estimate_cell(est[(k, r)]["t_mix"]) if (k, r) in est else "" for r in rs)
+                            + " |" for k in ks]
+    hours = sum(float(r["wall_time"]) for r in rows if r.get("wall_time") not in (None, "")) / 3600
+    lines = [f"{len(rows)} of {cases} runs finished. {how}", "",
+             "t_R [s] (Lacey ≥ 0.9) of each packing, seed 1; 2; 3 (**> cap**: not mixed by the cap):", "", *seeds, "",
+             "Mean t_R [s] and 95 % interval over the packings (n); \"> x\": some packing not mixed by the cap, x the "
+             "mean with those at the cap, a lower bound of the mean (`study/claims.md`, `drummix.stats`):", "", *means, "",
+             "Verdicts (every comparison in `study/claims.md`):", ""]
+    for v in results:
+        counts = {x: sum(c["verdict"] == x for c in v["comparisons"]) for x in (SUPPORTED, CONTRADICTED)}
+        lines.append(f"- {v['claim']}, {QUANTITIES[v['quantity']]}: **{v['verdict']}** ({counts[SUPPORTED]} of "
+                     f"{len(v['comparisons'])} comparisons supported, {counts[CONTRADICTED]} contradicted)")
+    lines += ["", f"Cost: the {len(rows)} runs' wall times (build, settle and rotation, one core each) sum to {hours:.1f} h."]
+    return "\n".join(lines) + "\n"

@@ -82,6 +82,20 @@ class CsvSeries:
             os.close(fd)
 
 
+def replace_section(path: str | os.PathLike, name: str, body: str) -> None:
+    """Rewrite what lies between ``<!-- NAME: begin -->`` and ``<!-- NAME: end -->`` in a text
+    file (written by hand around it) with ``body``, atomically; ValueError naming the markers if
+    the file lacks them (a generated section is never appended to a file unasked)."""
+    path = Path(path)
+    begin, end = f"<!-- {name}: begin -->", f"<!-- {name}: end -->"
+    text = path.read_text() if path.exists() else ""
+    if text.count(begin) != 1 or text.count(end) != 1 or text.index(begin) > text.index(end):
+        raise ValueError(f"{path}: needs one line '{begin}' and, after it, one line '{end}' around the generated section")
+    head, rest = text.split(begin, 1)
+    tail = rest.split(end, 1)[1]
+    atomic_write_bytes(path, (head + begin + "\n" + body.strip("\n") + "\n" + end + tail).encode())
+
+
 def read_rows(path: str | os.PathLike) -> list[dict[str, str]]:
     """Rows of a :class:`CsvSeries`; a trailing line without its newline (a write cut short)
     is dropped."""

@@ -499,3 +499,25 @@ def test_slurm_settings_from_the_sweep_file_are_not_its_identity(tmp_path):
     f.write_text(MICRO + '\n[slurm]\npartition = 3\n')
     with pytest.raises(ParameterError, match="slurm.partition=3"):
         cp.load_sweep(f)
+
+
+def test_aggregate_writes_the_marked_section_of_a_report(tmp_path):
+    """--report FILE rewrites only the section between the markers (here of an empty campaign:
+    0 of the micro sweep's 2 runs); a file without them is refused by name before anything of it
+    changes."""
+    sweep = micro_sweep(tmp_path)
+    report = tmp_path / "REPORT.md"
+    report.write_text("# Mine\n\nprose\n<!-- campaign-aggregate: begin -->\nold\n<!-- campaign-aggregate: end -->\nmore prose\n")
+    p = campaign("aggregate", str(sweep), "--dir", str(tmp_path / "empty"), "--results", str(tmp_path / "res"),
+                 "--report", str(report))
+    out, _ = p.communicate(timeout=60)
+    assert p.returncode == 0, out
+    text = report.read_text()
+    assert text.startswith("# Mine\n\nprose\n<!-- campaign-aggregate: begin -->\n0 of 2 runs finished. Aggregated at ")
+    assert text.endswith("<!-- campaign-aggregate: end -->\nmore prose\n") and "old" not in text
+    bare = tmp_path / "bare.md"
+    bare.write_text("# No markers\n")
+    p = campaign("aggregate", str(sweep), "--dir", str(tmp_path / "empty"), "--results", str(tmp_path / "res"),
+                 "--report", str(bare))
+    out, _ = p.communicate(timeout=60)
+    assert p.returncode == 2 and "<!-- campaign-aggregate: begin -->" in out and bare.read_text() == "# No markers\n"

@@ -79,3 +79,18 @@ def test_ran_at_lists_the_start_and_each_different_resumption():
     assert ran_at({"commit": "a"}) == ["a"]
     assert ran_at({"commit": "a", "resumed": [{"commit": "a"}, {"commit": "b"}, {"commit": "b"}, {"commit": "a"}]}) == ["a", "b", "a"]
     assert ran_at({}) == ["unknown"]
+
+
+def test_replace_section_keeps_the_hand_written_text(tmp_path):
+    from drummix.recorder import replace_section
+    f = tmp_path / "r.md"
+    f.write_text("a\n<!-- x: begin -->\nold\n<!-- x: end -->\nb\n")
+    replace_section(f, "x", "\nnew\nlines\n")
+    assert f.read_text() == "a\n<!-- x: begin -->\nnew\nlines\n<!-- x: end -->\nb\n"
+    replace_section(f, "x", "again")  # idempotent markers
+    assert f.read_text() == "a\n<!-- x: begin -->\nagain\n<!-- x: end -->\nb\n"
+    for bad in ("no markers\n", "<!-- x: end -->\n<!-- x: begin -->\n", "<!-- x: begin -->\n<!-- x: begin -->\n<!-- x: end -->\n"):
+        f.write_text(bad)
+        with pytest.raises(ValueError, match="<!-- x: begin -->"):
+            replace_section(f, "x", "y")
+        assert f.read_text() == bad

@@ -149,3 +149,23 @@ def test_the_cohesionless_bed_is_compared_apart_from_c1():
     # without a cohesionless case there is no such row
     only = {k: v for k, v in table.items() if k[0] > 0}
     assert "C1, k = 0" not in {x["claim"] for x in claims.verdicts(claims.case_estimates(rows_for(only), 60.0), [1500.0, 4500.0], [0.0, 0.5])}
+
+
+def test_report_section_tables_and_counts():
+    """Two cases of two cohesions at one length, three packings each, one of them not mixed by
+    the cap: each packing's t_R in seed order ("> 60" bold where censored), the means with their
+    intervals (hand: 10, 11, 12 s give 11.0 +- 4.303 x 1 / sqrt(3) with s^2 = 1 + 0.01/12:
+    [8.5, 13.5]; 30, > 60, 40: mean > 43.3), the verdicts counted, and the summed wall time (3 x 1800 + 3 x 3600 s = 4.5 h)."""
+    table = {(1500.0, 0.5): [10.0, 11.0, 12.0], (4500.0, 0.5): [30.0, None, 40.0]}
+    rows = rows_for(table)
+    for r in rows:
+        r["wall_time"] = 1800.0 if r["cohesion"] == 1500.0 else 3600.0
+    est = claims.case_estimates(rows, cap=60.0, resolution=0.1)
+    results = claims.verdicts(est, [1500.0, 4500.0], [0.5])
+    text = claims.report_section(rows, est, results, 60.0, 6, "How.")
+    assert text.startswith("6 of 6 runs finished. How.")
+    assert "| 1500 | 10.0; 11.0; 12.0 |" in text and "| 4500 | 30.0; **> 60**; 40.0 |" in text
+    assert "| 1500 | 11.0 [8.5, 13.5] (3) |" in text and "| 4500 | > 43.3 (3) |" in text
+    # the censored case's lower bound, 43.3 - 4.303 x 15.28 / sqrt(3) = 5.4 s, lies below 13.5: not apart
+    assert "- C1, t_R: **inconclusive** (0 of 1 comparisons supported, 0 contradicted)" in text
+    assert text.rstrip().endswith("sum to 4.5 h.")
