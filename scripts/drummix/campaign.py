@@ -585,7 +585,7 @@ def aggregate(sweep: Sweep, root: Path, results: Path, published: Path | None = 
     # t_R and t(M = 0.5) are record times: read to the runs' record interval
     resolution = float(sweep.options.get("record_interval", option_actions()["record_interval"].default))
     est = claims.case_estimates(rows, sweep.max_time, FIXED_TIMES, resolution) if single else {}
-    verdicts = claims.verdicts(est, list(sweep.cohesion), list(sweep.baffle_ratio)) if single else []
+    verdicts = claims.verdicts(est, list(sweep.cohesion), list(sweep.baffle_ratio), sweep.max_time) if single else []
     prov = dict(provenance(sys.argv), campaign=str(root), published=str(published) if published else None, sweep=sweep.__dict__,
                 runs=len(rows), commits=sorted(ran))
     atomic_write_json(results / "summary.provenance.json", prov)

@@ -6,24 +6,41 @@ t_R (Lacey above the threshold, censored by the cap), t_half (time to M = 0.5, a
 censored likewise) and the Lacey index at fixed times. The claims, as tested (A < B: A mixes
 faster with 95 % intervals apart; see drummix.stats):
 
-- C1 more cohesion, longer mixing: at every L_b/R, t(k_low) < t(k_high) for each pair of
-  swept cohesions above 0 in increasing order (the paper's beds are all cohesive: 1500 and 4500
-  J/m^3); contradicted if the reverse holds anywhere. The cohesionless bed, where swept, is
-  compared with the lowest cohesion above 0 apart ("C1, k = 0", not a claim of the paper: does
-  t_R rise from k = 0?), so that it neither decides C1 nor is hidden in it.
+- C1 more cohesion, longer mixing: for each pair of swept cohesions above 0 in increasing order
+  (the paper's beds are all cohesive: 1500 and 4500 J/m^3), one test over all swept L_b/R: at
+  each length a one-sided Welch t-test of t(k_high) > t(k_low) over the seeds (variances with
+  the records' resolution, as the intervals), its p-value turned into a normal score, the
+  scores combined (Stouffer: Z = sum z / sqrt(lengths)). Supported if Z > 1.96, contradicted if
+  Z < -1.96 (2.5 % each way under "no effect at any length"). One test per claim, not one per
+  length: "supported only if every length is" made support all but impossible (review, session
+  19: at n = 3 and a true effect of 3 standard deviations, P(all 7 apart) ~ 0.23^7), while one
+  reversed length decided "contradicted"; and a t-test of the mean difference over the lengths
+  would count the effect's real variation with L_b/R as noise. Lengths where a case has fewer
+  than two runs are left out; unmixed runs count at the cap (named: an unmixed low cohesion leans
+  the test towards "rises", an unmixed high cohesion towards "falls"). The per-length interval
+  comparisons are listed, for reading. The cohesionless bed, where swept, is tested alike
+  against the lowest cohesion above 0 ("C1, k = 0", not a claim of the paper: does t_R rise
+  from k = 0?), apart from C1.
 - C2 baffles enhance mixing, especially at high cohesion: at the highest cohesion, the fastest
-  baffled drum (lowest mean) < no baffles; "especially": its gain t(0) - t(best) exceeds the
-  gain at the lowest cohesion above 0 (interval of the difference of gains above 0).
-- C3 at high cohesion the optimum is L_b/R = 0.5 and longer baffles slow mixing again: at the
-  highest cohesion, t(0.5) < t(r) for every other swept r.
-- C4 low-cohesion beds need much shorter baffles: at the lowest cohesion > 0, the fastest
-  L_b/R (lowest mean) is shorter than 0.5 and t(best) < t(0.5); contradicted if 0.5 is faster
-  than every shorter baffle.
+  baffled drum (lowest mean) < no baffles; "especially": the baffles' relative gain, the ratio
+  t(best) / t(0), is smaller at the highest cohesion than at the lowest above 0 (the ratios'
+  bounds from the intervals' ends; relative, since high cohesion's times are longer: the same
+  20 % gain is more seconds there).
+- C3 at high cohesion the optimum is L_b/R = 0.5: t(0.5) < t(r) for every other swept r at the
+  highest cohesion; contradicted if some r is faster than 0.5. Near a flat optimum this stays
+  inconclusive, which is what the data then say of "0.5 is the optimum".
+- C4 low-cohesion beds need much shorter baffles: at the lowest cohesion > 0, the fastest baffled
+  drum (L_b/R > 0; no baffles is not a short baffle) is shorter than 0.5, the high-cohesion
+  optimum of the paper, and t(best) < t(0.5); contradicted if 0.5 is faster than every shorter
+  baffle.
 """
 from __future__ import annotations
 
 import math
 from typing import Any
+
+from scipy.stats import norm
+from scipy.stats import t as student_t
 
 from .stats import (CONTRADICTED, INCONCLUSIVE, SUPPORTED, Estimate, censored_interval, combine, faster, t_interval)
 
@@ -40,7 +57,9 @@ def case_estimates(rows: list[dict], cap: float, fixed_times: tuple[float, ...] 
         groups.setdefault((float(r["cohesion"]), float(r["baffle_ratio"])), []).append(r)
     out = {}
     for key, rs in sorted(groups.items()):
-        e: dict[str, Any] = dict(n=len(rs), seeds=sorted(int(r["seed"]) for r in rs),
+        e: dict[str, Any] = dict(n=len(rs), seeds=sorted(int(r["seed"]) for r in rs), resolution=resolution,
+                                 t_mix_values=[_num(r["t_mix_lacey"]) for r in rs],
+                                 t_half_values=[_num(r["t_half_lacey"]) for r in rs],
                                  t_mix=censored_interval([_num(r["t_mix_lacey"]) for r in rs], cap, resolution=resolution),
                                  t_half=censored_interval([_num(r["t_half_lacey"]) for r in rs], cap, resolution=resolution))
         for t in fixed_times:
@@ -63,6 +82,55 @@ def difference(a: Estimate, b: Estimate) -> Estimate:
     return Estimate(mean, a.low - b.high, a.high - b.low, min(a.n, b.n), a.censored + b.censored)
 
 
+def ratio(a: Estimate, b: Estimate) -> Estimate:
+    """a / b (times > 0) with the bounds from the intervals' ends (conservative, as difference)."""
+    mean = None if a.mean is None or b.mean is None or b.mean <= 0 else a.mean / b.mean
+    low = a.low / b.high if b.high > 0 and math.isfinite(b.high) else 0.0
+    high = a.high / b.low if b.low > 0 else math.inf
+    return Estimate(mean, max(low, 0.0), high, min(a.n, b.n), a.censored + b.censored)
+
+
+def welch_z(a: list[float], b: list[float], resolution: float = 0.0) -> float | None:
+    """Normal score of the one-sided Welch t-test "mean(b) > mean(a)" (positive: b larger), the
+    variances with a uniform spread over one record added (as stats.t_interval); None with fewer
+    than two values on a side."""
+    if len(a) < 2 or len(b) < 2:
+        return None
+    def mean_var(v: list[float]) -> tuple[float, float]:
+        m = sum(v) / len(v)
+        return m, sum((x - m) ** 2 for x in v) / (len(v) - 1) + resolution ** 2 / 12
+    (ma, va), (mb, vb) = mean_var(a), mean_var(b)
+    se2 = va / len(a) + vb / len(b)
+    df = se2 ** 2 / ((va / len(a)) ** 2 / (len(a) - 1) + (vb / len(b)) ** 2 / (len(b) - 1))
+    # norm.ppf of the t distribution's cdf, clipped so that a huge t stays finite
+    return float(norm.ppf(min(max(student_t.cdf((mb - ma) / math.sqrt(se2), df), 1e-12), 1 - 1e-12)))
+
+
+def rises_test(est: dict, pairs: list[tuple[tuple[float, float], tuple[float, float]]], q: str,
+               cap: float | None = None) -> tuple[float | None, int, list[str]]:
+    """Stouffer's Z over the pairs of cases (one per baffle length) of "t(b) > t(a)", the number
+    of lengths in it, and notes: lengths left out (fewer than two runs a side) and lengths with
+    unmixed runs, counted at the cap (an unmixed a leans the test towards "rises", an unmixed b
+    towards "falls": a verdict against that lean is conservative)."""
+    scores, left_out = [], []
+    for a_key, b_key in pairs:
+        if a_key not in est or b_key not in est:
+            continue
+        a, b = est[a_key], est[b_key]
+        va, vb = a[f"{q}_values"], b[f"{q}_values"]
+        where = f"L_b/R={a_key[1]:g}"
+        top = cap if cap is not None else max([v for v in va + vb if v is not None], default=0.0)
+        z = welch_z([top if v is None else v for v in va], [top if v is None else v for v in vb], a.get("resolution", 0.0))
+        if z is None:
+            left_out.append(f"{where} (n < 2)")
+            continue
+        censored = [f"k={key[0]:g}" for key, v in ((a_key, va), (b_key, vb)) if any(x is None for x in v)]
+        if censored:
+            left_out.append(f"{where} counted with {' and '.join(censored)}'s unmixed runs at the cap")
+        scores.append(z)
+    return (sum(scores) / math.sqrt(len(scores)) if scores else None), len(scores), left_out
+
+
 def _best(est: dict, k: float, ratios: list[float], q: str) -> float | None:
     """The ratio with the lowest mean (censored cases last, by their mean's lower bound)."""
     cands = [(0, e.mean, r) if e.mean is not None else (1, e.least, r)
@@ -70,8 +138,12 @@ def _best(est: dict, k: float, ratios: list[float], q: str) -> float | None:
     return min(cands)[2] if cands else None
 
 
-def verdicts(est: dict, cohesions: list[float], ratios: list[float]) -> list[dict]:
-    """C1-C4 for each quantity, with the comparisons that decided them."""
+Z_CRITICAL = float(norm.ppf(0.975))  # 1.96: one-sided 2.5 % each way
+
+
+def verdicts(est: dict, cohesions: list[float], ratios: list[float], cap: float | None = None) -> list[dict]:
+    """C1-C4 for each quantity, with the comparisons that decided them; cap: the time cap, the
+    value a censored run counts with in C1's test (None: the largest time seen)."""
     out = []
     ks, rs = sorted(cohesions), sorted(ratios)
     k_hi = ks[-1]
@@ -82,12 +154,20 @@ def verdicts(est: dict, cohesions: list[float], ratios: list[float]) -> list[dic
             v = faster(est[a_key][q], est[b_key][q]) if a_key in est and b_key in est else INCONCLUSIVE
             return dict(verdict=v, a=_name(a_key), b=_name(b_key), why=why)
         # C1
-        c1 = [cmp((a, r), (b, r), f"{label}(k={a:g}) < {label}(k={b:g}) at L_b/R={r:g}")
-              for r in rs for a, b in zip(cohesive, cohesive[1:])]
-        out.append(dict(claim="C1", quantity=q, verdict=combine(c["verdict"] for c in c1), comparisons=c1))
+        def rises(a: float, b: float) -> list[dict]:
+            """t rises from cohesion a to b: the combined test first (it decides), then per length."""
+            z, used, left_out = rises_test(est, [((a, r), (b, r)) for r in rs], q, cap)
+            v = INCONCLUSIVE if z is None else SUPPORTED if z > Z_CRITICAL else CONTRADICTED if z < -Z_CRITICAL else INCONCLUSIVE
+            what = (f"{label}(k={b:g}) > {label}(k={a:g}) over L_b/R (Welch per length, Stouffer): "
+                    + (f"Z = {z:+.2f} over {used} lengths" if z is not None else "no length with two runs a side")
+                    + (f"; {'; '.join(left_out)}" if left_out else ""))
+            pooled = dict(verdict=v, a=f"k={a:g}", b=f"k={b:g}", why=what, decides=True, z=z)
+            return [pooled] + [cmp((a, r), (b, r), f"{label}(k={a:g}) < {label}(k={b:g}) at L_b/R={r:g}") for r in rs]
+        c1 = [c for a, b in zip(cohesive, cohesive[1:]) for c in rises(a, b)]
+        out.append(dict(claim="C1", quantity=q, verdict=combine(c["verdict"] for c in c1 if c.get("decides")), comparisons=c1))
         if 0.0 in ks and k_lo is not None:
-            c0 = [cmp((0.0, r), (k_lo, r), f"{label}(k=0) < {label}(k={k_lo:g}) at L_b/R={r:g}") for r in rs]
-            out.append(dict(claim="C1, k = 0", quantity=q, verdict=combine(c["verdict"] for c in c0), comparisons=c0))
+            c0 = rises(0.0, k_lo)
+            out.append(dict(claim="C1, k = 0", quantity=q, verdict=c0[0]["verdict"], comparisons=c0))
         # C2
         baffled = [r for r in rs if r > 0]
         c2 = []
@@ -96,12 +176,12 @@ def verdicts(est: dict, cohesions: list[float], ratios: list[float]) -> list[dic
             c2.append(cmp((k_hi, best), (k_hi, 0.0), f"best baffles {label}(L_b/R={best:g}) < no baffles at k={k_hi:g}"))
             best_lo = _best(est, k_lo, baffled, q) if k_lo is not None else None
             if best_lo is not None and k_lo != k_hi and all(key in est for key in ((k_lo, 0.0), (k_hi, 0.0))):
-                gain_hi = difference(est[(k_hi, 0.0)][q], est[(k_hi, best)][q])
-                gain_lo = difference(est[(k_lo, 0.0)][q], est[(k_lo, best_lo)][q])
-                d = difference(gain_hi, gain_lo)
-                v = SUPPORTED if d.low > 0 else CONTRADICTED if d.high < 0 else INCONCLUSIVE
-                c2.append(dict(verdict=v, a=f"gain at k={k_hi:g}", b=f"gain at k={k_lo:g}",
-                               why=f"gain {label}(0) - {label}(best) larger at k={k_hi:g} than at k={k_lo:g}"))
+                r_hi = ratio(est[(k_hi, best)][q], est[(k_hi, 0.0)][q])
+                r_lo = ratio(est[(k_lo, best_lo)][q], est[(k_lo, 0.0)][q])
+                v = SUPPORTED if r_hi.high < r_lo.low else CONTRADICTED if r_lo.high < r_hi.low else INCONCLUSIVE
+                c2.append(dict(verdict=v, a=f"ratio at k={k_hi:g}", b=f"ratio at k={k_lo:g}",
+                               why=(f"relative gain larger at k={k_hi:g}: {label}(best)/{label}(0) = {r_hi.text('', 2)} "
+                                    f"below k={k_lo:g}'s {r_lo.text('', 2)}")))
         out.append(dict(claim="C2", quantity=q, verdict=combine(c["verdict"] for c in c2), comparisons=c2))
         # C3
         c3 = [cmp((k_hi, 0.5), (k_hi, r), f"{label}(L_b/R=0.5) < {label}(L_b/R={r:g}) at k={k_hi:g}") for r in rs if r != 0.5]
@@ -111,8 +191,8 @@ def verdicts(est: dict, cohesions: list[float], ratios: list[float]) -> list[dic
         c4: list[dict] = []
         verdict = INCONCLUSIVE
         if k_lo is not None and 0.5 in rs:
-            shorter = [r for r in rs if r < 0.5]
-            best = _best(est, k_lo, rs, q)
+            shorter = [r for r in rs if 0 < r < 0.5]
+            best = _best(est, k_lo, [r for r in rs if r > 0], q)
             if best is not None and best < 0.5:
                 c = cmp((k_lo, best), (k_lo, 0.5), f"{label}(L_b/R={best:g}) < {label}(L_b/R=0.5) at k={k_lo:g}")
                 c4.append(c)

@@ -10,11 +10,13 @@ It is never averaged as the cap. An estimate keeps the interval's bounds:
   to the sample variance: seeds that cross within the same interval would otherwise give s = 0 and
   an interval of zero width (conservative where the values differ: their spread already holds some
   of it);
-- some censored: the lower bound is the t-interval's with the censored values set to the cap
-  (each true value is larger, so it is meant as a cautious bound, not a guaranteed one), at
-  least 0; the upper bound is infinite; the mean of those values is a hard lower bound of the
-  seeds' mean, and is what the text shows first (with two seeds the interval's bound is often 0);
-- all censored: [cap, inf).
+- some or all censored: the lower bound is the t-interval's with the censored values set to their
+  cap, at least 0; the upper bound is infinite. Each true value is larger, which raises the mean,
+  but its spread is unknown and a wider one would lower the bound: it is the bound of the data
+  as far as they go, not a guaranteed one. With one run (censored or not) there is no interval,
+  as for any n = 1 (a single unmixed run is no stronger evidence than a single mixed one). The
+  mean with the censored values at their caps is a hard lower bound of the seeds' mean, and is
+  what the text shows first (with two seeds the interval's bound is often 0).
 
 A comparison "A is faster than B" is *supported* when A's upper bound is below B's lower bound,
 *contradicted* when B's upper bound is below A's lower bound, *inconclusive* otherwise.
@@ -52,11 +54,9 @@ class Estimate:
         u = f" {unit}" if unit else ""
         if self.n == 0:
             return "no runs"
-        if self.mean is None and self.at_least is not None and self.censored < self.n:
-            return (f"mean > {f.format(self.at_least)}{u} ({self.censored} of {self.n} not mixed by the cap; "
-                    f"95 % lower bound {f.format(self.low)})")
         if self.mean is None:
-            return f"> {f.format(self.low)}{u} ({self.censored} of {self.n} not mixed by the cap)"
+            bound = f"; 95 % lower bound {f.format(self.low)}" if self.n > 1 else ""
+            return f"mean > {f.format(self.least)}{u} ({self.censored} of {self.n} not mixed by the cap{bound})"
         if math.isinf(self.high):
             return f"{f.format(self.mean)}{u} (n = {self.n}; no interval from one run)"
         return f"{f.format(self.mean)}{u} [{f.format(self.low)}, {f.format(self.high)}] (95 %, n = {self.n})"
@@ -86,8 +86,6 @@ def censored_interval(values: Sequence[float | None], cap: float | Sequence[floa
     if k == 0:
         e = t_interval([float(v) for v in values], confidence, resolution)
         return Estimate(e.mean, max(e.low, 0.0), e.high, e.n)
-    if k == n:
-        return Estimate(None, min(caps), math.inf, n, k)
     filled = [c if v is None else float(v) for v, c in zip(values, caps)]
     return Estimate(None, max(t_interval(filled, confidence, resolution).low, 0.0), math.inf, n, k, sum(filled) / n)
 

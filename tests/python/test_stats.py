@@ -67,7 +67,7 @@ def test_claims_as_the_paper_states_them_are_supported():
     for c in ("C1", "C2", "C3", "C4"):
         assert v[(c, "t_mix")] == stats.SUPPORTED, (c, v)
     md = claims.markdown(est, claims.verdicts(est, [1500.0, 4500.0], [0.0, 0.25, 0.5, 0.75]))
-    assert "> 60.0 s (3 of 3 not mixed by the cap)" in md and "**supported**" in md
+    assert "mean > 60.0 s (3 of 3 not mixed by the cap; 95 % lower bound" in md and "**supported**" in md
 
 
 def test_claims_contradicted_and_inconclusive():
@@ -99,7 +99,14 @@ def test_a_partial_study_gives_inconclusive_claims_not_a_crash():
 def test_censored_lower_bounds_are_per_run_and_never_negative():
     e = stats.censored_interval([1.0, None], cap=[60.0, 25.0])  # the second run lasted 25 s
     assert e.low >= 0.0 and e.mean is None
-    assert stats.censored_interval([None, None], cap=[40.0, 25.0]).low == 25.0
+    # every run censored: the same t bound with the runs at their caps (32.5 +- 12.7 x 10.6 / sqrt(2): 0),
+    # their mean a hard lower bound; one censored run, like one mixed run, gives no interval
+    both = stats.censored_interval([None, None], cap=[40.0, 25.0])
+    assert both.low == 0.0 and both.at_least == 32.5 and both.least == 32.5
+    one = stats.censored_interval([None], cap=60.0)
+    assert one.low == 0.0 and one.least == 60.0
+    assert stats.faster(stats.censored_interval([10.0, 10.2], 60.0, resolution=0.1), one) == stats.INCONCLUSIVE
+    assert stats.faster(stats.censored_interval([10.0, 10.2, 10.1], 60.0), stats.censored_interval([None] * 3, 60.0)) == stats.SUPPORTED
 
 
 def test_censored_cases_rank_by_their_means_lower_bound():
@@ -143,7 +150,9 @@ def test_the_cohesionless_bed_is_compared_apart_from_c1():
     assert v[("C1", "t_mix")] == stats.SUPPORTED
     assert v[("C1, k = 0", "t_mix")] == stats.CONTRADICTED
     c1 = next(x for x in results if x["claim"] == "C1" and x["quantity"] == "t_mix")
-    assert all("k=0)" not in c["why"] for c in c1["comparisons"]) and len(c1["comparisons"]) == 2
+    # the combined test (it decides), then the two lengths' interval comparisons, none of them k = 0
+    assert all("k=0)" not in c["why"] for c in c1["comparisons"]) and len(c1["comparisons"]) == 3
+    assert c1["comparisons"][0]["decides"] and "Stouffer" in c1["comparisons"][0]["why"]
     md = claims.markdown(est, results)
     assert "| C1, k = 0 | t_R | **contradicted** |" in md and "not a claim of the paper" in md
     # without a cohesionless case there is no such row
@@ -161,11 +170,64 @@ def test_report_section_tables_and_counts():
     for r in rows:
         r["wall_time"] = 1800.0 if r["cohesion"] == 1500.0 else 3600.0
     est = claims.case_estimates(rows, cap=60.0, resolution=0.1)
-    results = claims.verdicts(est, [1500.0, 4500.0], [0.5])
+    results = claims.verdicts(est, [1500.0, 4500.0], [0.5], 60.0)
     text = claims.report_section(rows, est, results, 60.0, 6, "How.")
     assert text.startswith("6 of 6 runs finished. How.")
     assert "| 1500 | 10.0; 11.0; 12.0 |" in text and "| 4500 | 30.0; **> 60**; 40.0 |" in text
     assert "| 1500 | 11.0 [8.5, 13.5] (3) |" in text and "| 4500 | > 43.3 (3) |" in text
-    # the censored case's lower bound, 43.3 - 4.303 x 15.28 / sqrt(3) = 5.4 s, lies below 13.5: not apart
-    assert "- C1, t_R: **inconclusive** (0 of 1 comparisons supported, 0 contradicted)" in text
+    # C1 at one length: Welch t = 32.3 / 8.84 = 3.66 with 2.0 df, one-sided p 0.033, z = 1.84 < 1.96;
+    # the intervals overlap too (the censored case's bound, 43.3 - 4.303 x 15.28 / sqrt(3) = 5.4 s)
+    assert "- C1, t_R: **inconclusive** (0 of 2 comparisons supported, 0 contradicted)" in text
     assert text.rstrip().endswith("sum to 4.5 h.")
+
+
+def test_c1_combines_the_lengths_and_welch_by_hand():
+    """welch_z against a hand calculation (10, 11, 12 s against 30, 60, 40 s, 0.1 s records:
+    t = 3.658, 2.017 df, z = 1.836); C1 over lengths whose effect varies (+30, +12, +9, +4 s,
+    each seed spread 0.3 s): every length alone is apart, and the combined Z is large: supported,
+    where a t-test of the mean difference over the lengths (11 +- 3.18 x 11.2 / 2) would not be.
+    One reversed length among six that rise does not make it contradicted."""
+    assert claims.welch_z([10, 11, 12], [30, 60, 40], 0.1) == pytest.approx(1.836, abs=2e-3)
+    assert claims.welch_z([10], [30, 31], 0.1) is None
+    lo = {0.0: 12, 0.25: 8, 0.5: 11, 0.75: 14}
+    effect = {0.0: 30, 0.25: 12, 0.5: 9, 0.75: 4}
+    table = {}
+    for r, t0 in lo.items():
+        table[(1500.0, r)] = [t0 - 0.3, t0, t0 + 0.3]
+        table[(4500.0, r)] = [t0 + effect[r] - 0.3, t0 + effect[r], t0 + effect[r] + 0.3]
+    est = claims.case_estimates(rows_for(table), cap=60.0, resolution=0.1)
+    v = by_claim(claims.verdicts(est, [1500.0, 4500.0], list(lo), 60.0))
+    assert v[("C1", "t_mix")] == stats.SUPPORTED
+    mixed = {}
+    for i, r in enumerate((0.0, 0.125, 0.25, 0.375, 0.5, 0.625, 0.75)):
+        d = -2.0 if i == 3 else 2.0  # one length reversed
+        mixed[(1500.0, r)] = [10.0, 10.1, 10.2]
+        mixed[(4500.0, r)] = [10.0 + d, 10.1 + d, 10.2 + d]
+    est = claims.case_estimates(rows_for(mixed), cap=60.0, resolution=0.1)
+    results = claims.verdicts(est, [1500.0, 4500.0], [r for _, r in mixed if _ == 1500.0], 60.0)
+    c1 = next(x for x in results if x["claim"] == "C1" and x["quantity"] == "t_mix")
+    assert c1["verdict"] == stats.SUPPORTED
+    assert [c["verdict"] for c in c1["comparisons"][1:]].count(stats.CONTRADICTED) == 1  # listed, not deciding
+
+
+def test_c4_looks_at_baffled_drums_only_and_c2_at_relative_gains():
+    """C4: at low cohesion no baffles (8 s) beats every baffled drum, whose best is 0.25 (11 s)
+    against 0.5 (12 s), overlapping: inconclusive, not supported by the unbaffled drum. C2: both
+    cohesions gain 20 % (12 -> 9.6 s, 30 -> 24 s): the gain is larger in seconds at high cohesion,
+    not relatively: 'especially' is not supported."""
+    table = {(1500.0, 0.0): [7.8, 8.0, 8.2], (1500.0, 0.25): [10.0, 11.0, 12.0], (1500.0, 0.5): [11.0, 12.0, 13.0],
+             (4500.0, 0.0): [29.8, 30.0, 30.2], (4500.0, 0.25): [23.8, 24.0, 24.2], (4500.0, 0.5): [25.8, 26.0, 26.2]}
+    table[(1500.0, 0.0)] = [11.8, 12.0, 12.2]
+    table[(1500.0, 0.25)] = [9.4, 9.6, 9.8]
+    est = claims.case_estimates(rows_for(table), cap=60.0, resolution=0.1)
+    results = claims.verdicts(est, [1500.0, 4500.0], [0.0, 0.25, 0.5], 60.0)
+    c2 = next(x for x in results if x["claim"] == "C2" and x["quantity"] == "t_mix")
+    assert c2["comparisons"][0]["verdict"] == stats.SUPPORTED  # baffles help at high cohesion
+    assert c2["comparisons"][1]["verdict"] == stats.INCONCLUSIVE and c2["verdict"] == stats.INCONCLUSIVE
+    slow = dict(table)
+    slow[(1500.0, 0.0)] = [7.8, 8.0, 8.2]
+    slow[(1500.0, 0.25)] = [10.0, 11.0, 12.0]
+    est = claims.case_estimates(rows_for(slow), cap=60.0, resolution=0.1)
+    c4 = next(x for x in claims.verdicts(est, [1500.0, 4500.0], [0.0, 0.25, 0.5], 60.0)
+              if x["claim"] == "C4" and x["quantity"] == "t_mix")
+    assert c4["verdict"] == stats.INCONCLUSIVE and "L_b/R=0.25" in c4["comparisons"][0]["why"]
