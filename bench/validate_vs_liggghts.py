@@ -9,6 +9,12 @@ Each drummix run stops once Lacey >= 0.9 has held for 2 s (cap --cap); LIGGGHTS 
 bed that run started from for as long as the drummix run lasted plus --extra seconds (capped),
 and its Lacey index is computed from its position dumps with drummix's own indices
 (drummix.liggghts.bed_series). Jobs of the two codes run --jobs at a time, one thread each.
+
+Runs are kept in --work (outside the repository; a run killed with the session continues from
+its checkpoint, a LIGGGHTS run starts again). With --publish DIR (e.g. results/validation) each
+finished pair's light results (our params, summary and time series, LIGGGHTS' deck and series:
+kilobytes) are copied to DIR/runs/<run>/ as it finishes, and with --git-commit committed on their
+own, so that a lost machine loses no finished pair: a later call skips what DIR holds.
 """
 from __future__ import annotations
 
@@ -18,6 +24,7 @@ import os
 import shutil
 import subprocess
 import sys
+import threading
 from concurrent.futures import ThreadPoolExecutor
 from pathlib import Path
 
@@ -73,6 +80,40 @@ def run_theirs(work: Path, ours: Path, k: float, nb: int, lb: float, seed: int, 
     return d
 
 
+OURS_FILES = ("params.json", "timeseries.csv", "summary.json")  # summary last: a cut copy is not a finished one
+THEIRS_FILES = ("drum.in", "series.json")
+_PUBLISH_LOCK = threading.Lock()  # two jobs finishing at once: one copy and commit at a time
+
+
+def published(pub: Path | None, run: str) -> tuple[Path, Path] | None:
+    """The published copies (ours, theirs) of a finished pair, or None."""
+    if pub is None:
+        return None
+    d = pub / "runs" / run
+    ours, theirs = d / "drummix", d / "liggghts"
+    return (ours, theirs) if (ours / "summary.json").exists() and (theirs / "series.json").exists() else None
+
+
+def publish_pair(pub: Path, run: str, ours: Path, theirs: Path, git_commit: bool) -> tuple[Path, Path]:
+    """Copy a finished pair's light files to pub/runs/<run>/ (the folder renamed into place last:
+    complete when seen); with git_commit, commit exactly it."""
+    from drummix.campaign import commit_path
+    d = pub / "runs" / run
+    with _PUBLISH_LOCK:
+        tmp = d.with_name(".part-" + run)
+        shutil.rmtree(tmp, ignore_errors=True)
+        for src, dst, files in ((ours, tmp / "drummix", OURS_FILES), (theirs, tmp / "liggghts", THEIRS_FILES)):
+            dst.mkdir(parents=True)
+            for f in files:
+                shutil.copyfile(src / f, dst / f)
+        shutil.rmtree(d, ignore_errors=True)
+        os.replace(tmp, d)
+        if git_commit:
+            s = json.loads((ours / "summary.json").read_text())
+            commit_path(d, f"validation: run {run} (drummix at {s['commit'][:7]})")
+    return d / "drummix", d / "liggghts"
+
+
 def main(argv: list[str] | None = None) -> int:
     ap = argparse.ArgumentParser(prog="validate_vs_liggghts.py", description=__doc__.split("\n\n")[0])
     ap.add_argument("--seeds", type=int, default=3, help="packings per case (default 3)")
@@ -80,23 +121,36 @@ def main(argv: list[str] | None = None) -> int:
     ap.add_argument("--extra", type=float, default=5.0, help="LIGGGHTS runs this much longer than drummix's run [s] (default 5)")
     ap.add_argument("--jobs", type=int, default=2, help="simultaneous one-thread jobs (default 2)")
     ap.add_argument("--work", type=Path, default=Path(os.environ.get("DRUMMIX_CACHE", Path.home() / ".cache" / "drummix")) / "validation")
+    ap.add_argument("--publish", type=Path, default=None,
+                    help="copy each finished pair's light results to DIR/runs/ (e.g. results/validation); later calls skip them")
+    ap.add_argument("--git-commit", action="store_true", help="with --publish: commit each published pair on its own")
+    ap.add_argument("--results", type=Path, default=REPO / "results",
+                    help="where validation.md, validation.json and validation_curves.png go (default results/)")
     a = ap.parse_args(argv)
     for flag, v, ok in (("--seeds", a.seeds, a.seeds >= 1), ("--cap", a.cap, 0 < a.cap < float("inf")),
                         ("--extra", a.extra, a.extra >= 0), ("--jobs", a.jobs, a.jobs >= 1)):
         if not ok:
             ap.error(f"{flag} {v} (allowed: {'>= 1' if flag in ('--seeds', '--jobs') else '> 0, finite' if flag == '--cap' else '>= 0'})")
-    if liggghts.available() is None:
-        sys.exit("validate_vs_liggghts: liggghts not installed (apt-get install --no-install-recommends liggghts)")
+    if a.git_commit and a.publish is None:
+        ap.error("--git-commit needs --publish DIR")
     a.work = a.work / f"cap{a.cap:g}_extra{a.extra:g}"  # runs cached per setting that changes them
     a.work.mkdir(parents=True, exist_ok=True)
     runs = [(k, nb, lb, s) for (k, nb, lb) in CASES for s in range(1, a.seeds + 1)]
+    if liggghts.available() is None and not all(published(a.publish, name(*r)) for r in runs):
+        sys.exit("validate_vs_liggghts: liggghts not installed (apt-get install --no-install-recommends liggghts)")
 
     def both(r):
         k, nb, lb, s = r
+        done = published(a.publish, name(*r))
+        if done:
+            print(f"published already: {name(*r)}", flush=True)
+            return done
         ours = run_ours(a.work, k, nb, lb, s, a.cap)
         t_end = float(read_rows(ours / "timeseries.csv")[-1]["time"])
         theirs = run_theirs(a.work, ours, k, nb, lb, s, min(a.cap, t_end + a.extra))
-        print(f"done {name(k, nb, lb, s)}", flush=True)
+        if a.publish is not None:
+            ours, theirs = publish_pair(a.publish, name(*r), ours, theirs, a.git_commit)
+        print(f"done {name(*r)} ({runs.index(r) + 1} of {len(runs)})", flush=True)
         return ours, theirs
 
     with ThreadPoolExecutor(max_workers=a.jobs) as pool:
@@ -127,27 +181,32 @@ def report(a, runs, done) -> None:
             caps_theirs.append(series["duration"])
             ax.plot(to, mo, color="tab:blue", lw=1, label="drummix" if r[3] == 1 else None)
             ax.plot(tt, mt, color="tab:orange", lw=1, label="LIGGGHTS 3.8" if r[3] == 1 else None)
-        eo, et = stats.censored_interval(t_ours, caps_ours), stats.censored_interval(t_theirs, caps_theirs)
-        table.append(f"| {k:g} | {nb} × {lb:g} | {eo.text()} | {et.text()} | "
+        eo, et = stats.censored_interval(t_ours, caps_ours, resolution=0.1), stats.censored_interval(t_theirs, caps_theirs, resolution=0.1)
+        # Both codes start each seed from the same bed: the difference is paired by seed.
+        pairs = [o - t for o, t in zip(t_ours, t_theirs) if o is not None and t is not None]
+        d = stats.t_interval(pairs, resolution=0.1 * 2 ** 0.5)  # two record times: twice the variance
+        diff = (d.text() if pairs else "—") + (f" ({len(t_ours) - len(pairs)} seed(s) not mixed: left out)" if len(pairs) < len(t_ours) else "")
+        table.append(f"| {k:g} | {nb} × {lb:g} | {eo.text()} | {et.text()} | {diff} | "
                      f"{', '.join('—' if v is None else f'{v:.1f}' for v in t_ours)} | "
                      f"{', '.join('—' if v is None else f'{v:.1f}' for v in t_theirs)} |")
-        out[f"k={k:g},nb={nb},lb={lb:g}"] = dict(drummix=t_ours, liggghts=t_theirs)
+        out[f"k={k:g},nb={nb},lb={lb:g}"] = dict(drummix=t_ours, liggghts=t_theirs, paired_difference=pairs)
         ax.axhline(THRESHOLD, color="0.5", ls="--", lw=1)
         ax.set_title(f"k = {k:g} J/m$^3$, {nb} × $L_b/R$ = {lb:g}", fontsize=9)
         ax.set_xlabel("time [s]")
         ax.grid(alpha=0.3)
     axes[0][0].set_ylabel("Lacey index M [-]")
     axes[0][0].legend(fontsize=8)
-    plots.save(fig, REPO / "results" / "validation_curves.png")
+    a.results.mkdir(parents=True, exist_ok=True)
+    plots.save(fig, a.results / "validation_curves.png")
     prov = dict(provenance([sys.argv[0], *sys.argv[1:]]), parameters={k: str(v) for k, v in vars(a).items()})
-    atomic_write_json(REPO / "results" / "validation.json", dict(prov, t_mix=out))
+    atomic_write_json(a.results / "validation.json", dict(prov, t_mix=out))
     md = ["# drummix against LIGGGHTS 3.8: the same drums to t_R", "",
           f"Command: `{prov['command']}` at {prov['commit'][:7]}. Both codes start from the bed each drummix run "
           f"settled; relative rolling model (= cdt), same STL, dt and materials; t_R: Lacey >= {THRESHOLD} to the end "
           "of the run, both series computed with drummix's indices; intervals: 95 % over seeds.", "",
-          "| k [J/m³] | baffles | drummix t_R | LIGGGHTS t_R | drummix per seed [s] | LIGGGHTS per seed [s] |",
-          "|---|---|---|---|---|---|", *table, "", "![M(t) of both codes](validation_curves.png)", ""]
-    atomic_write_bytes(REPO / "results" / "validation.md", "\n".join(md).encode())
+          "| k [J/m³] | baffles | drummix t_R | LIGGGHTS t_R | drummix − LIGGGHTS, paired by seed | drummix per seed [s] | LIGGGHTS per seed [s] |",
+          "|---|---|---|---|---|---|---|", *table, "", "![M(t) of both codes](validation_curves.png)", ""]
+    atomic_write_bytes(a.results / "validation.md", "\n".join(md).encode())
 
 
 if __name__ == "__main__":

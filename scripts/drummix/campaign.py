@@ -277,20 +277,24 @@ def _publish_case(sweep: Sweep, root: Path, dest: Path, c: dict, git_commit: boo
         _COMMITTED.add(out.resolve())
     if not needs_commit:
         return not git_commit and not copied
-    # In the repository that holds dest (this clone for results/...); only these paths.
-    top = subprocess.run(["git", "-C", str(out), "rev-parse", "--show-toplevel"], capture_output=True, text=True)
-    if top.returncode != 0:
-        raise ParameterError(f"--git-commit: {dest} is not inside a git repository")
     commit = ", resumed at ".join(x[:7] for x in ran_at(json.loads((src / "summary.json").read_text())))
-    git = ["git", "-C", top.stdout.strip()]
-    for cmd in ([*git, "add", "--", str(out.resolve())],
-                [*git, "commit", "-q", "-m", f"study: case {c['description']} (run at {commit})", "--", str(out.resolve())]):
-        proc = _git_waiting_for_lock(cmd)
-        if proc.returncode != 0:
-            raise ParameterError(f"publishing {c['description']}: {' '.join(cmd[3:5])} failed: "
-                                 f"{(proc.stderr or proc.stdout).strip()}")
+    commit_path(out, f"study: case {c['description']} (run at {commit})")
     _COMMITTED.add(out.resolve())
     return True
+
+
+def commit_path(path: Path, message: str) -> None:
+    """git add and commit exactly `path` (a folder of published results) in the repository that
+    holds it (this clone for results/...), waiting for another git's index lock; ParameterError
+    naming the command if git fails or path is outside a repository."""
+    top = subprocess.run(["git", "-C", str(path), "rev-parse", "--show-toplevel"], capture_output=True, text=True)
+    if top.returncode != 0:
+        raise ParameterError(f"--git-commit: {path} is not inside a git repository")
+    git = ["git", "-C", top.stdout.strip()]
+    for cmd in ([*git, "add", "--", str(path.resolve())], [*git, "commit", "-q", "-m", message, "--", str(path.resolve())]):
+        proc = _git_waiting_for_lock(cmd)
+        if proc.returncode != 0:
+            raise ParameterError(f"publishing {path.name}: {' '.join(cmd[3:5])} failed: {(proc.stderr or proc.stdout).strip()}")
 
 
 def _git_waiting_for_lock(cmd: list[str], wait: float = 60.0) -> subprocess.CompletedProcess:

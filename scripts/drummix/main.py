@@ -23,6 +23,9 @@ from .presets import ROLLING_MODELS, DrumPreset, ParameterError, ParticleMateria
 from .scene import COLLIDER_OPTIONS, collider_options, run_steps
 from .recorder import CsvSeries, atomic_write_bytes, atomic_write_json, provenance, read_rows
 
+# timing.csv (--timing): per record, since the rotation started: wall time [s], of it in the steps
+# [s], steps, collider runs.
+TIMING_COLUMNS = ["record", "time", "wall", "stepping", "steps", "collider_runs"]
 COLUMNS = ["record", "time", "revolutions", "kinetic_energy", "particles", "escaped", "lacey", "entropy", "cells_used",
            "mean_per_cell", "angle_of_repose", "active_thickness", "active_speed"]
 
@@ -94,7 +97,8 @@ def parser() -> argparse.ArgumentParser:
              "so results differ from the default's by rounding")
     a("--timing", action="store_true",
       help="time every engine (YADE's O.timingEnabled): summary.json's engine_seconds gives each engine's wall time over "
-           "the rotation, the rest of wall_time_stepping being YADE's own loop")
+           "the rotation, the rest of wall_time_stepping being YADE's own loop; timing.csv the wall time, steps and collider "
+           "runs at each record")
     a("--quiet", action="store_true", help="no progress lines")
     return p
 
@@ -300,6 +304,9 @@ def run(args: argparse.Namespace) -> dict:
         meta.setdefault("resumed", []).append(dict(provenance(sys.argv), time=ds.time(), record=loop["next_record"]))
         atomic_write_json(out / "params.json", meta)
         CsvSeries.rewrite(out / "timeseries.csv", COLUMNS, rows)
+        if (out / "timing.csv").exists():
+            CsvSeries.rewrite(out / "timing.csv", TIMING_COLUMNS,
+                              [r for r in read_rows(out / "timing.csv") if int(r["record"]) < loop["next_record"]])
     else:
         for stale in out.glob("checkpoint*"):
             stale.unlink()
@@ -313,8 +320,9 @@ def run(args: argparse.Namespace) -> dict:
                     index_settings=settings.as_dict(), area_law="EdemV1", rolling_model=preset.rolling_model,
                     threads=O.numThreads, columns=COLUMNS, collider=scene.collider_settings(COLLIDER_OPTIONS))
         atomic_write_json(out / "params.json", meta)
-        if (out / "timeseries.csv").exists():
-            (out / "timeseries.csv").unlink()
+        for old in ("timeseries.csv", "timing.csv"):
+            if (out / old).exists():
+                (out / old).unlink()
         if args.vtk_interval > 0:
             from yade.wrapper import VTKRecorder
             (out / "vtk").mkdir(exist_ok=True)
@@ -328,6 +336,7 @@ def run(args: argparse.Namespace) -> dict:
     timed = args.timing and loop.get("engine_seconds") is not None
     O.timingEnabled = timed
     series = CsvSeries(out / "timeseries.csv", COLUMNS)
+    timing = CsvSeries(out / "timing.csv", TIMING_COLUMNS) if timed else None
     progress = Progress(args.duration, args.quiet, len(ds.particle_ids))
     steps_per_record = max(1, int(round(args.record_interval / ds.dt)))
     n_records = last_record(args.duration, args.record_interval)
@@ -350,6 +359,9 @@ def run(args: argparse.Namespace) -> dict:
                    **bed_metrics(s["x"], s["z"], s["vx"], s["vz"], s["color"], grid, settings, preset.drum_radius,
                                  args.diameter))
         series.append(row)
+        if timing is not None:  # the run's speed as it goes (wall clock: not in timeseries.csv, which reruns reproduce)
+            timing.append(dict(record=rec, time=t, wall=time.time() - wall0, stepping=stepping, steps=O.iter - iter0,
+                               collider_runs=collider_runs() - loop["collider_runs0"]))
         if not args.no_states:
             # float64: a recomputation must put every particle in the same cell as the run did
             np.savez_compressed(out / "states" / f"state_{rec:05d}.npz", time=t, angle=ds.angle(), **s)

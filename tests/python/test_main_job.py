@@ -273,9 +273,18 @@ def test_timing_adds_up_engine_times_over_checkpoints(tmp_path):
     assert all(v >= 0 for v in engines.values())
     total = sum(engines.values())
     assert 0.6 * s["wall_time_stepping"] <= total <= s["wall_time_stepping"], (total, s["wall_time_stepping"])
+    # timing.csv: one row a record (none twice over the reloads), clocks that only go forward,
+    # ending where the summary does
+    rows = list(csv.DictReader((out / "timing.csv").open()))
+    assert [int(r["record"]) for r in rows] == [0, 1, 2, 3, 4]
+    walls = [float(r["wall"]) for r in rows]
+    assert walls == sorted(walls) and float(rows[-1]["stepping"]) == pytest.approx(s["wall_time_stepping"])
+    assert int(rows[-1]["steps"]) == s["steps"] and int(rows[-1]["collider_runs"]) == s["collider_runs"]
+    assert int(rows[0]["steps"]) == 0
     # without --timing: no engine times, the collider still counted
     out2 = tmp_path / "plain"
     p = run_yade_script(SCRIPT, *TINY, "--vtk-interval", "0", "--duration", "0.1", "--out", str(out2))
     assert p.returncode == 0, p.stderr[-3000:]
     s2 = json.loads((out2 / "summary.json").read_text())
     assert s2["engine_seconds"] is None and s2["collider_runs"] >= 0 and s2["steps"] == round(0.1 / s2["dt"])
+    assert not (out2 / "timing.csv").exists()
