@@ -366,7 +366,9 @@ def breakdown(rows: list[dict]) -> dict[str, float] | None:
         if r["code"] == "drummix":
             if not r.get("engine_seconds") or r.get("recording_seconds") is None or r.get("collider_runs") is None:
                 return None
-            part = {k.split(" ")[0]: v for k, v in r["engine_seconds"].items()}
+            part: dict[str, float] = {}
+            for k, v in r["engine_seconds"].items():  # by class: two engines of one class add up
+                part[k.split(" ")[0]] = part.get(k.split(" ")[0], 0.0) + v
             part.update(recording=r["recording_seconds"], runs=float(r["collider_runs"]))
         else:
             if not r.get("sections") or r.get("neighbour_builds") is None:

@@ -66,10 +66,12 @@ if "seconds" in options:
 else:
     # O.run(steps, True) would return up to 40 ms late (see above): polled every millisecond (this
     # script imports nothing of drummix, so any build's bin/yade can run it).
+    target = O.iter + steps
     O.run(steps)
     while O.running:
         time.sleep(0.001)
-    O.wait()
+    if O.iter != target:  # an engine raised (O.wait() no longer reports it once the run has stopped)
+        raise SystemExit(f"window.py: the run stopped at iteration {O.iter} of {target}: see YADE's error above")
 wall = time.time() - t0
 digest = hashlib.sha256()
 for b in O.bodies:

@@ -604,7 +604,10 @@ def aggregate(sweep: Sweep, root: Path, results: Path, published: Path | None = 
     body = claims.markdown(est, verdicts) if single else ("Not decided: the sweep varies the baffle count or the speed "
                                                           "(the claims compare cohesions and baffle lengths at one of each).\n")
     atomic_write_bytes(results / "claims.md", (header + body).encode())
-    if report is not None and single:
+    if report is not None and not single:
+        raise ParameterError(f"--report {report}: the sweep varies the baffle count or the speed; the report's tables "
+                             "compare cohesions and baffle lengths at one of each")
+    if report is not None:
         how = (f"Aggregated at {prov['commit'][:7]}{' (dirty)' if prov['dirty'] else ''} by `{prov['command']}`; runs made at "
                f"{', '.join(c[:7] for c in prov['commits']) or 'no commit'}; cap {sweep.max_time:g} s.")
         try:

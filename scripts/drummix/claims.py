@@ -20,7 +20,11 @@ faster with 95 % intervals apart; see drummix.stats):
   the test towards "rises", an unmixed high cohesion towards "falls"). The per-length interval
   comparisons are listed, for reading. The cohesionless bed, where swept, is tested alike
   against the lowest cohesion above 0 ("C1, k = 0", not a claim of the paper: does t_R rise
-  from k = 0?), apart from C1.
+  from k = 0?), apart from C1. What the test rejects is "no effect at any length": one length with
+  a clear rise and six with none can decide it (a score is clipped at 7.03, so one length alone
+  gives Z <= 2.66). Stouffer's sum assumes the lengths' tests independent; the runs of one seed
+  start from the same random cloud at every length, whose trajectories part within the first
+  revolution (an assumption, not checked).
 - C2 baffles enhance mixing, especially at high cohesion: at the highest cohesion, the fastest
   baffled drum (lowest mean) < no baffles; "especially": the baffles' relative gain, the ratio
   t(best) / t(0), is smaller at the highest cohesion than at the lowest above 0 (the ratios'
@@ -101,9 +105,20 @@ def welch_z(a: list[float], b: list[float], resolution: float = 0.0) -> float | 
         return m, sum((x - m) ** 2 for x in v) / (len(v) - 1) + resolution ** 2 / 12
     (ma, va), (mb, vb) = mean_var(a), mean_var(b)
     se2 = va / len(a) + vb / len(b)
+    if se2 <= 0:  # no spread and no resolution (exact values): the sign alone, at the clip
+        return 0.0 if mb == ma else math.copysign(Z_CLIP, mb - ma)
     df = se2 ** 2 / ((va / len(a)) ** 2 / (len(a) - 1) + (vb / len(b)) ** 2 / (len(b) - 1))
     # norm.ppf of the t distribution's cdf, clipped so that a huge t stays finite
     return float(norm.ppf(min(max(student_t.cdf((mb - ma) / math.sqrt(se2), df), 1e-12), 1 - 1e-12)))
+
+
+Z_CLIP = float(norm.ppf(1 - 1e-12))  # 7.03: the largest score one length gives
+
+
+def _ratio_text(r: Estimate) -> str:
+    """A ratio's estimate: mean and bounds, or only the bounds when a case is censored."""
+    hi = "inf" if math.isinf(r.high) else f"{r.high:.2f}"
+    return (f"{r.mean:.2f} " if r.mean is not None else "") + f"[{r.low:.2f}, {hi}]" + (" (a case not all mixed)" if r.censored else "")
 
 
 def rises_test(est: dict, pairs: list[tuple[tuple[float, float], tuple[float, float]]], q: str,
@@ -180,8 +195,8 @@ def verdicts(est: dict, cohesions: list[float], ratios: list[float], cap: float 
                 r_lo = ratio(est[(k_lo, best_lo)][q], est[(k_lo, 0.0)][q])
                 v = SUPPORTED if r_hi.high < r_lo.low else CONTRADICTED if r_lo.high < r_hi.low else INCONCLUSIVE
                 c2.append(dict(verdict=v, a=f"ratio at k={k_hi:g}", b=f"ratio at k={k_lo:g}",
-                               why=(f"relative gain larger at k={k_hi:g}: {label}(best)/{label}(0) = {r_hi.text('', 2)} "
-                                    f"below k={k_lo:g}'s {r_lo.text('', 2)}")))
+                               why=(f"relative gain larger at k={k_hi:g}: {label}(best)/{label}(0) = {_ratio_text(r_hi)} "
+                                    f"below k={k_lo:g}'s {_ratio_text(r_lo)}")))
         out.append(dict(claim="C2", quantity=q, verdict=combine(c["verdict"] for c in c2), comparisons=c2))
         # C3
         c3 = [cmp((k_hi, 0.5), (k_hi, r), f"{label}(L_b/R=0.5) < {label}(L_b/R={r:g}) at k={k_hi:g}") for r in rs if r != 0.5]
@@ -225,10 +240,12 @@ def markdown(est: dict, results: list[dict]) -> str:
     return "\n".join(lines) + "\n"
 
 
-def _seed_cell(rs: list[dict], cap: float) -> str:
-    """t_R of each packing of a case, in seed order: "> cap" (bold) where the run did not mix."""
-    vals = [_num(r["t_mix_lacey"]) for r in sorted(rs, key=lambda r: int(r["seed"]))]
-    return "; ".join(f"**> {cap:g}**" if v is None else f"{v:.1f}" for v in vals)
+def _seed_cell(rs: list[dict], cap: float, seeds: list[int]) -> str:
+    """t_R of each packing of a case, one place per seed ("–": not run yet; "> cap" in bold:
+    not mixed), up to the last seed that has a run."""
+    by = {int(r["seed"]): _num(r["t_mix_lacey"]) for r in rs}
+    last = max((s for s in seeds if s in by), default=0)
+    return "; ".join("–" if s not in by else f"**> {cap:g}**" if by[s] is None else f"{by[s]:.1f}" for s in seeds if s <= last)
 
 
 def _estimate_cell(e: Estimate) -> str:
@@ -253,12 +270,15 @@ def report_section(rows: list[dict], est: dict, results: list[dict], cap: float,
         groups.setdefault((float(row["cohesion"]), float(row["baffle_ratio"])), []).append(row)
     head = "| k [J/m³] | " + " | ".join(f"L_b/R {r:g}" if i == 0 else f"{r:g}" for i, r in enumerate(rs)) + " |"
     rule = "|---" * (len(rs) + 1) + "|"
-    seeds = [head, rule] + [f"| {k:g} | " + " | ".join(_seed_cell(groups.get((k, r), []), cap) for r in rs) + " |" for k in ks]
+    all_seeds = sorted({int(row["seed"]) for row in rows})
+    seeds = [head, rule] + [f"| {k:g} | " + " | ".join(_seed_cell(groups.get((k, r), []), cap, all_seeds) for r in rs) + " |"
+                            for k in ks]
     means = [head, rule] + [f"| {k:g} | " + " | ".join(_estimate_cell(est[(k, r)]["t_mix"]) if (k, r) in est else "" for r in rs)
                             + " |" for k in ks]
     hours = sum(float(r["wall_time"]) for r in rows if r.get("wall_time") not in (None, "")) / 3600
     lines = [f"{len(rows)} of {cases} runs finished. {how}", "",
-             "t_R [s] (Lacey ≥ 0.9) of each packing, seed 1; 2; 3 (**> cap**: not mixed by the cap):", "", *seeds, "",
+             f"t_R [s] (Lacey ≥ 0.9) of each packing, seed {'; '.join(map(str, all_seeds))} (–: not run yet; "
+             "**> cap**: not mixed by the cap):", "", *seeds, "",
              "Mean t_R [s] and 95 % interval over the packings (n); \"> x\": some packing not mixed by the cap, x the "
              "mean with those at the cap, a lower bound of the mean (`study/claims.md`, `drummix.stats`):", "", *means, "",
              "Verdicts (every comparison in `study/claims.md`):", ""]

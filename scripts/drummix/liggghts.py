@@ -123,7 +123,7 @@ def input_deck(preset: DrumPreset, deck: Deck, data: Path, stl: Path, dump_dir: 
 
 LOOP_TIME = re.compile(r"Loop time of ([0-9.eE+-]+) on (\d+) procs for (\d+) steps with (\d+) atoms")
 # What LIGGGHTS prints after a run's "Loop time": its time by section, and its neighbour-list builds.
-SECTION_TIME = re.compile(r"^(Pair|Neigh|Comm|Outpt|Modify|Other)\s+time \(%\) = ([0-9.eE+-]+)", re.M)
+SECTION_TIME = re.compile(r"^(Pair|Bond|Kspce|Neigh|Comm|Outpt|Modfy|Other)\s+time \(%\) = ([0-9.eE+-]+)", re.M)
 NEIGHBOUR_BUILDS = re.compile(r"^Neighbor list builds = (\d+)", re.M)
 
 
@@ -134,7 +134,7 @@ class Timing:
     procs: int
     steps: int
     atoms: int
-    sections: dict = field(default_factory=dict)  # the run's time by section (Pair, Neigh, Comm, Outpt, Other) [s]
+    sections: dict = field(default_factory=dict)  # the run's time by section as printed (Pair, Neigh, Comm, Outpt, Other; Modfy when shown) [s]
     neighbour_builds: int | None = None  # neighbour-list builds in the run
 
     @property

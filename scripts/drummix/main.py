@@ -334,6 +334,10 @@ def run(args: argparse.Namespace) -> dict:
                     engine_seconds={} if args.timing else None)
     # (a checkpoint of a run without --timing, or older: engine times unknown for the whole run)
     timed = args.timing and loop.get("engine_seconds") is not None
+    if args.timing and not timed:
+        print(f"--timing: {out}'s checkpoint was written without it: no engine times for this run", flush=True)
+    if not timed and (out / "timing.csv").exists():
+        (out / "timing.csv").unlink()  # the part before the resume only: not the run's
     O.timingEnabled = timed
     series = CsvSeries(out / "timeseries.csv", COLUMNS)
     timing = CsvSeries(out / "timing.csv", TIMING_COLUMNS) if timed else None
@@ -417,7 +421,7 @@ def finish(out: Path, args, meta: dict, wall: float, rate: float, build_wall: fl
     summary = dict(meta, wall_time_rotation=wall, wall_time_stepping=stepping,
                    wall_time_recording=None if stepping is None else wall - stepping,
                    wall_time_build_and_settle=build_wall, particle_steps_per_second=rate,
-                   # the rotation's steps and collider runs (None: resumed from a checkpoint that did not count them)
+                   # the rotation's steps, and its collider runs (None: resumed from a checkpoint that did not count them)
                    steps=steps, collider_runs=collider_runs, engine_seconds=engines,
                    **summarise(rows, args.threshold, ds.preset.rpm / 60.0))
     s = ds.state()

@@ -414,16 +414,21 @@ def swap_collider(kind: str):
 def run_steps(steps: int, poll: float = 0.001) -> None:
     """O.run(steps, True) without its idle tail: YADE's O.wait() sleeps 40 ms at a time
     (pyOmega::wait), so each O.run(n, True) returns ~20 ms late on average (~0.5 % of a
-    campaign job, one per record). Polls O.running every ``poll`` seconds instead, then calls
-    O.wait(), which returns at once and re-raises an error of the simulation thread."""
+    campaign job, one per record). Polls O.running every ``poll`` seconds instead. An error in
+    the simulation thread stops it early; O.wait() no longer reports it once the thread has
+    stopped (it returns at once when nothing runs), so the steps made are checked: RuntimeError
+    if fewer than asked (the engine's own message is in the log, printed by YADE)."""
     import time as _time
     from yade import O
     if steps < 1:  # O.run(0) would run without end
         raise ValueError(f"run_steps: steps = {steps}; must be >= 1")
+    target = O.iter + steps
     O.run(steps)
     while O.running:
         _time.sleep(poll)
-    O.wait()
+    if O.iter != target:
+        raise RuntimeError(f"the simulation stopped at iteration {O.iter}, {target - O.iter} step(s) short of {target}: "
+                           "an engine raised an error (YADE printed it above) or the run was paused")
 
 
 def engine_named(name: str):

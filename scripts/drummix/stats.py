@@ -79,7 +79,7 @@ def censored_interval(values: Sequence[float | None], cap: float | Sequence[floa
                       resolution: float = 0.0) -> Estimate:
     """Times (>= 0) over seeds, None for a run that ended before reaching it (> its cap; one cap
     for all runs or one per run), read to ``resolution`` (the record interval). The lower bound is
-    never below 0; with every run censored it is the smallest cap."""
+    never below 0 (see the module's text for censored runs)."""
     n = len(values)
     caps = [float(cap)] * n if isinstance(cap, (int, float)) else [float(c) for c in cap]
     k = sum(v is None for v in values)

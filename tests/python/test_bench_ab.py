@@ -249,9 +249,11 @@ def test_breakdown_gives_each_codes_shares_of_the_rotation():
     """Hand calculation: ours over two rounds of 100 s and 120 s, the loop 60 s and 80 s (median
     70 s of a median 110 s rotation: 64 %), the collider 20 and 22 s (19 %), the recording 5 and
     7 s (5 %), 900 and 1100 collider runs (1000); LIGGGHTS 80 s, Pair 50 s (62 %), Neigh 10 s (12 %),
-    300 builds. Rows without the breakdown (older JSONs) give none, and no table."""
+    300 builds (our collider in two engines of its class, which add up). Rows without the
+    breakdown (older JSONs) give none, and no table."""
     ours = [dict(code="drummix", round=k, psps=1.0, rotation_seconds=t, recording_seconds=rec, collider_runs=runs,
-                 engine_seconds={"VerletInteractionLoop": loop, "GridCollider": col, "ForceResetter": 0.1})
+                 engine_seconds={"VerletInteractionLoop": loop, "GridCollider": col / 2, "GridCollider #3": col / 2,
+                                 "ForceResetter": 0.1})
             for k, (t, rec, runs, loop, col) in enumerate(((100, 5, 900, 60, 20), (120, 7, 1100, 80, 22)))]
     theirs = [dict(code="liggghts", round=0, psps=2.0, rotation_seconds=80.0, neighbour_builds=300,
                    sections={"Pair": 50.0, "Neigh": 10.0, "Other": 20.0})]

@@ -60,6 +60,7 @@ particles = 80
 record_interval = 0.1
 snapshot_interval = 1.0
 vtk_interval = 0.0
+timing = true
 """
 
 COMPARED = ["case", "cohesion", "baffle_ratio", "t_mix_lacey", "t_half_lacey", "lacey_at_half_cap", "final_lacey",
@@ -128,6 +129,11 @@ def test_micro_campaign_kill_resume_equals_uninterrupted(tmp_path):
             assert s["resumed"][0]["time"] > 0 and s["resumed"][0]["record"] > 0
             # the checkpoint carried the time spent in steps: counted across the resumption
             assert 0 < s["wall_time_stepping"] <= s["wall_time_rotation"], s["wall_time_stepping"]
+            # --timing across the kill: timing.csv cut back to the checkpoint, then one row a record
+            # (none twice, none lost), ending at the summary's steps; engine times for the whole run
+            rows = list(csv.DictReader((d / "timing.csv").open()))
+            assert [int(r["record"]) for r in rows] == list(range(len(rows))) and len(rows) == 7  # t = 0 .. 0.6 s
+            assert int(rows[-1]["steps"]) == s["steps"] and s["engine_seconds"]
         else:
             assert "resumed" not in s
     for f in ("t_mix_vs_baffle_length.png", "mixing_curves.png", "final_snapshots.png"):
@@ -521,3 +527,16 @@ def test_aggregate_writes_the_marked_section_of_a_report(tmp_path):
                  "--report", str(bare))
     out, _ = p.communicate(timeout=60)
     assert p.returncode == 2 and "<!-- campaign-aggregate: begin -->" in out and bare.read_text() == "# No markers\n"
+
+
+def test_report_is_refused_for_a_sweep_the_tables_cannot_hold(tmp_path):
+    """Two baffle counts: the report's tables compare cohesions and lengths at one count, so
+    --report is refused by name, not skipped in silence."""
+    sweep = tmp_path / "two.toml"
+    sweep.write_text(MICRO.replace("baffle_count = [2]", "baffle_count = [2, 4]"))
+    report = tmp_path / "R.md"
+    report.write_text("<!-- campaign-aggregate: begin -->\n<!-- campaign-aggregate: end -->\n")
+    p = campaign("aggregate", str(sweep), "--dir", str(tmp_path / "empty"), "--results", str(tmp_path / "res"),
+                 "--report", str(report))
+    out, _ = p.communicate(timeout=60)
+    assert p.returncode == 2 and f"--report {report}" in out and "varies the baffle count" in out

@@ -107,3 +107,6 @@ def test_run_steps_returns_when_the_steps_are_done(yade_case):
     assert r["o_run_wait"]["wall"] > 0.5, r  # the contrast: the bound below can tell the two apart
     assert r["run_steps"]["wall"] < 0.3, r
     assert "steps = 0" in r["zero"] and ">= 1" in r["zero"]
+    # an engine raising in the simulation thread: reported with the iteration reached (YADE's
+    # O.wait() would return silently once the thread has stopped)
+    assert r["failed"] is not None and "step(s) short of" in r["failed"], r

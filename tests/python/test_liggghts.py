@@ -92,11 +92,11 @@ def test_timing_reads_the_first_runs_breakdown():
     def run(loop, pair, builds):
         return (f"Loop time of {loop} on 1 procs for 10 steps with 5 atoms, finish time X\n\n\n"
                 f"Pair  time (%) = {pair} (50)\nNeigh time (%) = 0.25 (25)\nComm  time (%) = 0.125 (12.5)\n"
-                f"Outpt time (%) = 0 (0)\nOther time (%) = 0.125 (12.5)\n\nNeighbor list builds = {builds}\n"
+                f"Outpt time (%) = 0 (0)\nModfy time (%) = 0 (0)\nOther time (%) = 0.125 (12.5)\n\nNeighbor list builds = {builds}\n"
                 "Dangerous builds = 0\n")
     t = L.timing(run(1.0, 0.5, 3) + run(9.0, 7.0, 8), 0, 2.0)
     assert t.loop_seconds == 1.0 and t.steps == 10 and t.atoms == 5 and t.neighbour_builds == 3
-    assert t.sections == {"Pair": 0.5, "Neigh": 0.25, "Comm": 0.125, "Outpt": 0.0, "Other": 0.125}
+    assert t.sections == {"Pair": 0.5, "Neigh": 0.25, "Comm": 0.125, "Outpt": 0.0, "Modfy": 0.0, "Other": 0.125}
     assert L.timing("Loop time of 1 on 1 procs for 10 steps with 5 atoms\n", 0, 1.0).neighbour_builds is None
 
 

@@ -179,6 +179,11 @@ def test_report_section_tables_and_counts():
     # the intervals overlap too (the censored case's bound, 43.3 - 4.303 x 15.28 / sqrt(3) = 5.4 s)
     assert "- C1, t_R: **inconclusive** (0 of 2 comparisons supported, 0 contradicted)" in text
     assert text.rstrip().endswith("sum to 4.5 h.")
+    # a case with seeds 1 and 3 only: a place kept for seed 2
+    gap = [r for r in rows if not (r["cohesion"] == 1500.0 and r["seed"] == 2)]
+    est = claims.case_estimates(gap, cap=60.0, resolution=0.1)
+    assert "| 1500 | 10.0; –; 12.0 |" in claims.report_section(gap, est, claims.verdicts(est, [1500.0, 4500.0], [0.5], 60.0),
+                                                               60.0, 6, "How.")
 
 
 def test_c1_combines_the_lengths_and_welch_by_hand():
@@ -189,6 +194,9 @@ def test_c1_combines_the_lengths_and_welch_by_hand():
     One reversed length among six that rise does not make it contradicted."""
     assert claims.welch_z([10, 11, 12], [30, 60, 40], 0.1) == pytest.approx(1.836, abs=2e-3)
     assert claims.welch_z([10], [30, 31], 0.1) is None
+    # exact values without spread: the sign alone, at the clip (no division by zero)
+    assert claims.welch_z([10, 10], [12, 12]) == pytest.approx(7.03, abs=0.01)
+    assert claims.welch_z([12, 12], [10, 10]) == pytest.approx(-7.03, abs=0.01) and claims.welch_z([1, 1], [1, 1]) == 0.0
     lo = {0.0: 12, 0.25: 8, 0.5: 11, 0.75: 14}
     effect = {0.0: 30, 0.25: 12, 0.5: 9, 0.75: 4}
     table = {}

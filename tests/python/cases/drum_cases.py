@@ -137,6 +137,14 @@ def case_run_steps(p):
         out["zero"] = None
     except ValueError as exc:
         out["zero"] = str(exc)
+    # an engine that raises at its third step: the error is reported, not lost
+    from yade.wrapper import PyRunner
+    O.engines = O.engines + [PyRunner(iterPeriod=1, command="if O.iter >= %d: raise ValueError('boom')" % (O.iter + 2))]
+    try:
+        scene.run_steps(10)
+        out["failed"] = None
+    except RuntimeError as exc:
+        out["failed"] = str(exc)
     return out
 
 
