@@ -537,6 +537,8 @@ def aggregate(sweep: Sweep, root: Path, results: Path, published: Path | None = 
 
     from . import claims
     from .mixing import mixing_time
+    # The tree as it was before this call wrote anything (its own outputs would make it dirty).
+    tree = provenance(sys.argv)
     rows, where, ran = [], {}, set()
     for c in sweep.cases():
         d = finished_case(sweep, root, c, published)
@@ -590,7 +592,7 @@ def aggregate(sweep: Sweep, root: Path, results: Path, published: Path | None = 
     resolution = float(sweep.options.get("record_interval", option_actions()["record_interval"].default))
     est = claims.case_estimates(rows, sweep.max_time, FIXED_TIMES, resolution) if single else {}
     verdicts = claims.verdicts(est, list(sweep.cohesion), list(sweep.baffle_ratio), sweep.max_time) if single else []
-    prov = dict(provenance(sys.argv), campaign=str(root), published=str(published) if published else None, sweep=sweep.__dict__,
+    prov = dict(tree, campaign=str(root), published=str(published) if published else None, sweep=sweep.__dict__,
                 runs=len(rows), commits=sorted(ran))
     atomic_write_json(results / "summary.provenance.json", prov)
     finite = lambda x: x if not isinstance(x, float) or math.isfinite(x) else None  # noqa: E731 (JSON has no inf)
