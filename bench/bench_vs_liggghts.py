@@ -320,11 +320,12 @@ def collider_text(result: dict) -> str:
     return options_text(recorded[0]) + (" (set)" if options else " (scene default)")
 
 
-def result_name(threads: int, options: dict, factor: int = 1, concurrent: bool = False) -> str:
-    """The JSON of one thread count, collider setting, drum length and method (the default's keeps
-    its old name)."""
+def result_name(threads: int, options: dict, factor: int = 1, concurrent: bool = False, duration: float = 10.0) -> str:
+    """The JSON of one thread count, collider setting, drum length, method and rotation time (the
+    default's keeps its old name; a shorter scaling series never replaces the 10 s result)."""
     return (f"liggghts-{threads}" + (f"-x{factor}" if factor != 1 else "")
-            + "".join(f"-{k}{v:g}" for k, v in sorted(options.items())) + ("-concurrent" if concurrent else "") + ".json")
+            + "".join(f"-{k}{v:g}" for k, v in sorted(options.items())) + ("-concurrent" if concurrent else "")
+            + (f"-{duration:g}s" if duration != 10.0 else "") + ".json")
 
 
 def how_text(result: dict) -> str:
@@ -407,7 +408,9 @@ def scaling_rows(results: list[dict]) -> list[dict]:
     out = []
     runs = [r for r in results if not r.get("collider_options")]
     for r in sorted(runs, key=lambda r: (r["threads"], r.get("length_factor", 1))):
-        base = next((b for b in runs if b["threads"] == r["threads"] and b.get("length_factor", 1) == 1), None)
+        # the paper drum of the same thread count and rotation time (the cost per step depends on the phase)
+        base = next((b for b in runs if b["threads"] == r["threads"] and b.get("length_factor", 1) == 1
+                     and b.get("duration") == r.get("duration")), None)
         row = dict(threads=r["threads"], factor=r.get("length_factor", 1), particles=r["rows"][0]["particles"],
                    commit=r["provenance"]["commit"][:7])
         for code in ("drummix", "liggghts"):
@@ -449,7 +452,7 @@ def update_markdown(results: list[dict], saved_dir: Path, md: Path) -> None:
     """Rewrite md's table from every result saved in saved_dir (each row names its own commit and
     command), with this run's results in place of saved ones of the same key."""
     key = lambda r: (r["threads"], r.get("length_factor", 1), options_text(r.get("collider_options", {})) != "default",  # noqa: E731
-                     options_text(r.get("collider_options", {})), bool(r.get("concurrent")))
+                     options_text(r.get("collider_options", {})), bool(r.get("concurrent")), float(r.get("duration", 10.0)))
     saved = {key(r): r for r in (json.loads(f.read_text()) for f in sorted(saved_dir.glob("liggghts-*.json")))}
     saved.update({key(r): r for r in results})
     text = md.read_text() if md.exists() else ""
@@ -551,7 +554,7 @@ def main(argv: list[str] | None = None) -> int:
             if options and a.also_default:
                 res["against_default"] = against_default(rows, options)
             out_dir.mkdir(parents=True, exist_ok=True)
-            atomic_write_json(out_dir / result_name(n, options, factor, a.concurrent), res)
+            atomic_write_json(out_dir / result_name(n, options, factor, a.concurrent, a.duration), res)
             results.append(res)
             print(json.dumps(dict(collider=options_text(options), **res["summary"])), flush=True)
     if render:

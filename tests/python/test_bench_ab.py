@@ -243,6 +243,9 @@ def test_scaling_rows_give_the_cost_per_particle_step_relative_to_the_paper_drum
     assert rows[1]["drummix_cost"] == pytest.approx(1.25) and rows[1]["liggghts_cost"] == pytest.approx(1.0)
     assert any("| 1 | 4 | 22000 |" in line for line in vs.scaling_table([res(4, 1.0e6, 2.0e6), res(1, 1.25e6, 2.0e6)]))
     assert vs.scaling_table([res(1, 1.25e6, 2.0e6)]) == []
+    # the paper drum of another rotation time is not the base (a run's cost per step depends on its phase)
+    short, long_ = dict(res(4, 1.0e6, 2.0e6), duration=2.0), dict(res(1, 1.25e6, 2.0e6), duration=10.0)
+    assert vs.scaling_rows([short, long_])[1]["drummix_cost"] is None
 
 
 def test_breakdown_gives_each_codes_shares_of_the_rotation():
@@ -369,6 +372,8 @@ def test_coverage_and_rounds_of_several_runs_by_hand():
     assert vs.how_text(dict(rows=[])) == "in turn"
     # kept apart from the in-turn results of the same setting
     assert vs.result_name(1, {}, 1, concurrent=True) == "liggghts-1-concurrent.json" and vs.result_name(1, {}) == "liggghts-1.json"
+    # a shorter series (e.g. the scaling one at 2 s) is kept apart from the 10 s result
+    assert vs.result_name(1, {}, 1, duration=2.0) == "liggghts-1-2s.json" and vs.result_name(2, {}, 16, duration=2.0) == "liggghts-2-x16-2s.json"
 
 
 @pytest.mark.parametrize("argv,message", [
@@ -401,10 +406,10 @@ def test_out_keeps_trial_results_away_from_the_committed_ones(monkeypatch, tmp_p
     out = tmp_path / "trial"
     argv = ["--duration", "0.1", "--rounds", "1", "--threads", "1", "--work", str(tmp_path / "work")]
     assert vs.main(argv + ["--out", str(out)]) == 0
-    assert json.loads((out / "liggghts-1.json").read_text())["summary"]["ratio"]["median"] == pytest.approx(0.5)
+    assert json.loads((out / "liggghts-1-0.1s.json").read_text())["summary"]["ratio"]["median"] == pytest.approx(0.5)
     assert not committed.exists() and rendered == []
     assert vs.main(argv) == 0
-    assert (committed / "liggghts-1.json").exists() and rendered == [committed]
+    assert (committed / "liggghts-1-0.1s.json").exists() and rendered == [committed]
 
 
 def test_render_only_refuses_another_out(capsys, monkeypatch, tmp_path):
