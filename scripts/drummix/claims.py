@@ -46,7 +46,8 @@ from typing import Any
 from scipy.stats import norm
 from scipy.stats import t as student_t
 
-from .stats import (CONTRADICTED, INCONCLUSIVE, SUPPORTED, Estimate, censored_interval, combine, faster, t_interval)
+from .stats import (CONTRADICTED, INCONCLUSIVE, SUPPORTED, Estimate, censored_interval, combine, faster, mean_variance,
+                    t_interval)
 
 QUANTITIES = {"t_mix": "t_R", "t_half": "t(M = 0.5)"}
 
@@ -61,11 +62,10 @@ def case_estimates(rows: list[dict], cap: float, fixed_times: tuple[float, ...] 
         groups.setdefault((float(r["cohesion"]), float(r["baffle_ratio"])), []).append(r)
     out = {}
     for key, rs in sorted(groups.items()):
-        e: dict[str, Any] = dict(n=len(rs), seeds=sorted(int(r["seed"]) for r in rs), resolution=resolution,
-                                 t_mix_values=[_num(r["t_mix_lacey"]) for r in rs],
-                                 t_half_values=[_num(r["t_half_lacey"]) for r in rs],
-                                 t_mix=censored_interval([_num(r["t_mix_lacey"]) for r in rs], cap, resolution=resolution),
-                                 t_half=censored_interval([_num(r["t_half_lacey"]) for r in rs], cap, resolution=resolution))
+        e: dict[str, Any] = dict(n=len(rs), seeds=sorted(int(r["seed"]) for r in rs), resolution=resolution)
+        for q, column in (("t_mix", "t_mix_lacey"), ("t_half", "t_half_lacey")):
+            e[f"{q}_values"] = [_num(r[column]) for r in rs]  # per seed, None: not mixed by the cap (C1's test)
+            e[q] = censored_interval(e[f"{q}_values"], cap, resolution=resolution)
         for t in fixed_times:
             vals = [_num(r.get(f"lacey_at_{t:g}s")) for r in rs]
             e[f"M_{t:g}s"] = t_interval([v for v in vals if v is not None])
@@ -100,10 +100,7 @@ def welch_z(a: list[float], b: list[float], resolution: float = 0.0) -> float | 
     than two values on a side."""
     if len(a) < 2 or len(b) < 2:
         return None
-    def mean_var(v: list[float]) -> tuple[float, float]:
-        m = sum(v) / len(v)
-        return m, sum((x - m) ** 2 for x in v) / (len(v) - 1) + resolution ** 2 / 12
-    (ma, va), (mb, vb) = mean_var(a), mean_var(b)
+    (ma, va), (mb, vb) = mean_variance(a, resolution), mean_variance(b, resolution)
     se2 = va / len(a) + vb / len(b)
     if se2 <= 0:  # no spread and no resolution (exact values): the sign alone, at the clip
         return 0.0 if mb == ma else math.copysign(Z_CLIP, mb - ma)
@@ -252,8 +249,7 @@ def _estimate_cell(e: Estimate) -> str:
     if e.n == 0:
         return ""
     if e.mean is None:
-        lo = e.at_least if e.at_least is not None else e.low
-        return f"> {lo:.1f} ({e.n})"
+        return f"> {e.least:.1f} ({e.n})"
     if math.isinf(e.high):
         return f"{e.mean:.1f} ({e.n})"
     return f"{e.mean:.1f} [{e.low:.1f}, {e.high:.1f}] ({e.n})"

@@ -62,16 +62,22 @@ class Estimate:
         return f"{f.format(self.mean)}{u} [{f.format(self.low)}, {f.format(self.high)}] (95 %, n = {self.n})"
 
 
+def mean_variance(values: Sequence[float], resolution: float = 0.0) -> tuple[float, float]:
+    """Mean and sample variance of two or more values read to ``resolution``: the variance of a
+    uniform spread over one record, res^2 / 12, added (see above)."""
+    m = sum(values) / len(values)
+    return m, sum((v - m) ** 2 for v in values) / (len(values) - 1) + resolution ** 2 / 12
+
+
 def t_interval(values: Sequence[float], confidence: float = CONFIDENCE, resolution: float = 0.0) -> Estimate:
     """Mean and t-interval of uncensored values, read to ``resolution`` (0: exact; see above)."""
     n = len(values)
     if n == 0:
         return Estimate(None, -math.inf, math.inf, 0)
-    m = sum(values) / n
     if n == 1:
-        return Estimate(m, -math.inf, math.inf, 1)
-    s = math.sqrt(sum((v - m) ** 2 for v in values) / (n - 1) + resolution ** 2 / 12)
-    h = student_t.ppf(0.5 + confidence / 2, n - 1) * s / math.sqrt(n)
+        return Estimate(float(values[0]), -math.inf, math.inf, 1)
+    m, var = mean_variance(values, resolution)
+    h = student_t.ppf(0.5 + confidence / 2, n - 1) * math.sqrt(var) / math.sqrt(n)
     return Estimate(m, m - h, m + h, n)
 
 
