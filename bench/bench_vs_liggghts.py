@@ -46,11 +46,12 @@ import numpy as np  # noqa: E402
 
 from drummix import liggghts  # noqa: E402
 from drummix.presets import paper_preset  # noqa: E402
-from drummix.recorder import atomic_write_json, cpu_model, provenance  # noqa: E402
+from drummix.recorder import atomic_write_bytes, atomic_write_json, cpu_model, provenance, replace_section  # noqa: E402
 
 MESH = REPO / "meshes" / "periodic" / "drum_R200_L60_nb4_lb0.500.stl"
 OUT = REPO / "results" / "bench"
-BEGIN, END = "<!-- bench_vs_liggghts: begin -->", "<!-- bench_vs_liggghts: end -->"
+SECTION = "bench_vs_liggghts"  # the marked section of results/benchmarks.md (recorder.replace_section)
+BEGIN, END = f"<!-- {SECTION}: begin -->", f"<!-- {SECTION}: end -->"
 
 
 def ensure_liggghts() -> None:
@@ -341,7 +342,7 @@ def against_text(a: dict | None) -> str:
 
 
 def render(results: list[dict]) -> str:
-    lines = [BEGIN, "", "| threads / ranks | drummix collider | drummix best (median) [p-steps/s] | LIGGGHTS best (median) | ratio median (best/best) | against the default in the same rounds, median (range) | rounds | how | rotation | commit |",
+    lines = ["| threads / ranks | drummix collider | drummix best (median) [p-steps/s] | LIGGGHTS best (median) | ratio median (best/best) | against the default in the same rounds, median (range) | rounds | how | rotation | commit |",
              "|---|---|---|---|---|---|---|---|---|---|"]
     for r in (r for r in results if r.get("length_factor", 1) == 1):
         s = r["summary"]
@@ -354,7 +355,7 @@ def render(results: list[dict]) -> str:
               "Particle-steps per second over the rotation by each code's own clock; ratio: drummix over "
               "LIGGGHTS in the same round. Rounds run at once on one CPU give each code about half its speed "
               "alone: their ratio is the figure, not their rates."]
-    lines += breakdown_table(results) + scaling_table(results) + ["", END]
+    lines += breakdown_table(results) + scaling_table(results)
     return "\n".join(lines)
 
 
@@ -456,11 +457,9 @@ def update_markdown(results: list[dict], saved_dir: Path, md: Path) -> None:
     saved = {key(r): r for r in (json.loads(f.read_text()) for f in sorted(saved_dir.glob("liggghts-*.json")))}
     saved.update({key(r): r for r in results})
     text = md.read_text() if md.exists() else ""
-    table = render([saved[k] for k in sorted(saved)])
-    text = text[:text.index(BEGIN)] + table + text[text.index(END) + len(END):] if BEGIN in text else text.rstrip() + "\n\n## Whole runs against LIGGGHTS 3.8\n\n" + table + "\n"
-    tmp = md.with_suffix(".tmp")
-    tmp.write_text(text)
-    tmp.replace(md)
+    if BEGIN not in text:  # a file without the section gets it at its end
+        atomic_write_bytes(md, (text.rstrip() + f"\n\n## Whole runs against LIGGGHTS 3.8\n\n{BEGIN}\n{END}\n").lstrip().encode())
+    replace_section(md, SECTION, render([saved[k] for k in sorted(saved)]))
 
 
 def main(argv: list[str] | None = None) -> int:
