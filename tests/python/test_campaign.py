@@ -540,3 +540,22 @@ def test_report_is_refused_for_a_sweep_the_tables_cannot_hold(tmp_path):
                  "--report", str(report))
     out, _ = p.communicate(timeout=60)
     assert p.returncode == 2 and f"--report {report}" in out and "varies the baffle count" in out
+
+
+def test_aggregate_takes_the_trees_provenance_before_writing(tmp_path, monkeypatch):
+    """The commit and dirtiness recorded are the tree's before aggregate wrote anything: with
+    --results inside the clone, its own new files would otherwise mark every aggregate dirty.
+    Checked by the order: when provenance() is asked, no output exists yet."""
+    import drummix.campaign as cp
+    results, report = tmp_path / "res", tmp_path / "R.md"
+    report.write_text("<!-- campaign-aggregate: begin -->\n<!-- campaign-aggregate: end -->\n")
+    seen: list[list[str]] = []
+
+    def provenance(argv):
+        seen.append(sorted(p.name for p in results.glob("*")) if results.exists() else [])
+        seen[-1].append(report.read_text())
+        return dict(command="aggregate", commit="0" * 40, dirty=False)
+    monkeypatch.setattr(cp, "provenance", provenance)
+    cp.aggregate(load_sweep(micro_sweep(tmp_path)), tmp_path / "empty", results, report=report)
+    assert seen == [["<!-- campaign-aggregate: begin -->\n<!-- campaign-aggregate: end -->\n"]]
+    assert (results / "summary.csv").exists() and "Aggregated at 0000000 by `aggregate`" in report.read_text()
