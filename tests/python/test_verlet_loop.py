@@ -113,6 +113,7 @@ def test_energy_ledger_is_bitwise_that_of_interaction_loop(yade_case, scene):
         assert plain["energy"].get(key, 0.0) != 0.0, (key, plain["energy"])
     assert_identical(plain, v)
     assert_verlet_path_used(v, plain)
+    assert v["recordSteps"] == 0  # the ledger's entries come from the objects: never on the records
 
 
 # --- 3. fallbacks -------------------------------------------------------------------------------
@@ -466,3 +467,60 @@ def test_a_detection_factor_above_one_between_rebuilds(yade_case):
         assert run["rebuilds"] == 1
     assert v["reclassified"] == quiet["reclassified"] > 4, v["reclassified"]
     assert any(s["fused"] == 1 for s in v["per_step"])
+
+
+# --- 7. the compact state ---------------------------------------------------------------------
+@pytest.mark.parametrize("scene", ["drum_periodic", "drum_walls", "box"])
+def test_steps_on_the_records_are_bitwise_those_on_the_objects(yade_case, scene):
+    """Without a PyRunner, a quiet step without a collider run, other than the last two of the
+    O.run (after which Python reads), runs the fused contacts on their compact records
+    (compactState, the default). The run is exactly InteractionLoop's and that of
+    compactState=False (no step on the records), and so is everything a script reads of every
+    contact at the end (forces, law outputs, spring, geometry: one digest of their bits), so the
+    objects were brought up to date. Counts: more than half of the 300 steps on the records
+    (the collider runs 10-15 times), at most STEPS - 3 (the first step is not quiet, the last two
+    are seen); with syncInterval 5 at most 5 in a row, so at most 5/6 of them, and fewer than
+    with the default of 100. No step found the objects older than the records (lateFlushes)."""
+    r = runs(yade_case, scene, ["plain", "verlet", "verlet+norecords", "verlet+sync5"], count_every=0)
+    plain, v, off, s5 = r["plain"], r["verlet"], r["verlet+norecords"], r["verlet+sync5"]
+    for other in (v, off, s5):
+        assert_identical(plain, other)
+        assert other["outputs"] == plain["outputs"], other["spec"]
+        assert other["lateFlushes"] == 0, other["spec"]
+    assert off["recordSteps"] == 0
+    assert STEPS // 2 < v["recordSteps"] <= STEPS - 3, (v["recordSteps"], v["collider_runs"])
+    assert s5["recordSteps"] <= 5 * STEPS // 6 and s5["recordSteps"] < v["recordSteps"], (s5["recordSteps"], v["recordSteps"])
+
+
+@pytest.mark.parametrize("probe", [{"iterPeriod": 7}, {"virtPeriodSteps": 7.5}])
+def test_a_script_reading_contacts_mid_run_sees_the_plain_values(yade_case, probe):
+    """A PyRunner reading every value of every real contact (one digest of their bits) every 7
+    steps, or every 7.5 time steps of simulated time: StepWatch.unseen foresees each firing, so
+    the steps just before it (one to spare) write the objects, and the PyRunner sees at every
+    firing exactly what it sees with InteractionLoop (same iterations, same bits). Between
+    firings the loop still runs on the records (at least a fifth of the steps), and no step
+    found the objects older than the records."""
+    r = runs(yade_case, "drum_periodic", ["plain", "verlet"], count_every=0, probe=probe)
+    plain, v = r["plain"], r["verlet"]
+    assert len(plain["probes"]) >= STEPS // 8 and v["probes"] == plain["probes"]
+    assert_identical(plain, v)
+    assert v["recordSteps"] > STEPS // 5 and v["lateFlushes"] == 0, (v["recordSteps"], v["lateFlushes"])
+
+
+def test_a_pause_within_a_step_on_the_records(yade_case):
+    """O.pause() from Python 20 times while the drum runs (3 ms each time, wherever the run is):
+    a pause that comes after the loop's step began ends the run after a step on the records, and
+    the next run's first step (not quiet) puts the records into the objects before anything reads
+    them (lateFlushes). About two thirds of a step's time lies there, so 20 pauses all missing it
+    is below 1e-8 (lateFlushes > 0). The run then goes on to 2000 steps from the start: exactly
+    InteractionLoop's in one run, bodies, contacts and every contact value."""
+    r = yade_case("verlet_cases", "pause", scene="drum_periodic", warm=WARM, steps=2000, cycles=20)
+    plain, v = r["plain"], r["verlet"]
+    assert v["iter"] == plain["iter"]
+    assert difference(plain, v) == 0.0 and v["contacts"] == plain["contacts"] and v["outputs"] == plain["outputs"]
+    assert v["lateFlushes"] > 0 and v["recordSteps"] > 0, (v["lateFlushes"], v["recordSteps"])
+
+
+def test_sync_interval_out_of_range_is_refused_by_name(yade_case):
+    assert yade_case("verlet_cases", "sync_interval", value=0)["error"] == "ValueError: VerletInteractionLoop.syncInterval=0 (allowed: >= 1 steps)"
+    assert yade_case("verlet_cases", "sync_interval", value=1)["error"] is None

@@ -21,6 +21,14 @@ class PeriodicEngine;
 class StepWatch {
 public:
 	bool quiet(const Scene* scene, const Engine* self) const;
+	// Whether nothing can read the bodies' or interactions' objects between the end of this call
+	// of the engine and its next, foreseen with a step to spare: a continuous run that goes on
+	// (not O.step, no O.pause() asked yet, neither this step nor the next the last of O.run(n)
+	// or of stopAtTime), and every other engine of O.engines either one quiet() lets pass or a
+	// PeriodicEngine due neither in this step nor in the next (none with a wall-clock period,
+	// none before its first run). What it cannot foresee: an O.pause() from another thread once
+	// the engine has returned, and reads from another thread during the run.
+	static bool unseen(const Scene* scene, const Engine* self);
 	void mark(const Scene* scene, const Engine* self);
 	void forget() { scene_ = nullptr; }
 	// Nonzero and unique to the current run of the simulation thread; 0 outside a continuous run

@@ -13,6 +13,8 @@
 #include <cmath>
 #include <cstdint>
 #include <limits>
+#include <stdexcept>
+#include <string>
 #include <typeinfo>
 #ifdef YADE_OPENMP
 #include <omp.h>
@@ -71,6 +73,64 @@ void VerletInteractionLoop::compactFused()
 	}
 	arena_ = arena;
 	nCompactions++;
+}
+
+void VerletInteractionLoop::postLoad(VerletInteractionLoop&)
+{
+	if (syncInterval < 1) throw std::invalid_argument("VerletInteractionLoop.syncInterval=" + std::to_string(syncInterval) + " (allowed: >= 1 steps)");
+}
+
+// A rebuild's records: one per fused entry whose law has one, in the list's order (the order
+// the pass streams them in), all the rebuild's laws' records in one stride.
+void VerletInteractionLoop::assignRecords()
+{
+	recordStride_ = 0;
+	for (const auto& f : fusedFunctors_)
+		if (f.law) recordStride_ = std::max(recordStride_, (f.law->recordBytes() + 7) / 8);
+	nRecords_ = 0;
+	size_t fusedCount = 0;
+	for (const auto& e : entries_)
+		fusedCount += isFused(e.kind);
+	records_.resize(fusedCount * recordStride_);
+	recordNormals_.resize(fusedCount);
+	for (auto& e : entries_)
+		if (isFused(e.kind)) e.record = newRecord(e);
+}
+
+unsigned VerletInteractionLoop::newRecord(const Entry& e)
+{
+	// (an entry between rebuilds whose law came with it may need more than the stride: it stays on its objects)
+	const size_t need = (fusedFunctors_[e.fusedFunctors].law->recordBytes() + 7) / 8;
+	if (need == 0 || need > recordStride_) return noRecord;
+	const auto i = static_cast<unsigned>(nRecords_++);
+	if (records_.size() < nRecords_ * recordStride_) {
+		records_.resize(nRecords_ * recordStride_);
+		recordNormals_.resize(nRecords_);
+	}
+	return i;
+}
+
+void VerletInteractionLoop::loadRecord(const Entry& e)
+{
+	fusedFunctors_[e.fusedFunctors].law->loadRecord(*e.phys, recordAt(e.record));
+	recordNormals_[e.record] = static_cast<const ScGeom*>(e.geom)->normal;
+}
+
+void VerletInteractionLoop::storeRecord(const Entry& e)
+{
+	fusedFunctors_[e.fusedFunctors].law->storeRecord(recordAt(e.record), *e.phys);
+	static_cast<ScGeom*>(e.geom)->normal = recordNormals_[e.record];
+}
+
+// The objects' carried state from the records (their outputs are written by the step that
+// follows, on the objects): before a rebuild reads or copies them, and before any step on them.
+void VerletInteractionLoop::flushRecords()
+{
+	if (!recordsHeld_) return;
+	for (const auto* list : { &entries_, &extra_ })
+		for (const Entry& e : *list)
+			if (isFused(e.kind) && e.record != noRecord) storeRecord(e);
+	recordsHeld_ = false;
 }
 
 bool VerletInteractionLoop::canUseVerlet()
@@ -165,6 +225,7 @@ void VerletInteractionLoop::rebuild(bool skipFar)
 	// Between collider runs most interactions keep their place in the container: their shared
 	// pointers move from the last lists instead of being copied (an atomic add on a scattered
 	// control block each, the largest cost of a rebuild), and the rest are released at the end.
+	flushRecords(); // the entries about to be dropped hold the fused contacts' state
 	std::vector<shared_ptr<Interaction>> lastSnapshot;
 	std::vector<std::pair<shared_ptr<IGeom>, shared_ptr<IPhys>>> lastHeld;
 	lastSnapshot.swap(snapshot_);
@@ -227,6 +288,7 @@ void VerletInteractionLoop::rebuild(bool skipFar)
 			entries_.push_back(e);
 	}
 	if (compact) compactFused();
+	assignRecords();
 	lastSnapshot.clear(); // the interactions no longer listed (erased ones, most of them) go now
 	lastHeld.clear();
 	keyScene_        = scene;
@@ -318,7 +380,12 @@ VerletInteractionLoop::Entry VerletInteractionLoop::entryNow(unsigned at, const 
 	e.id2   = I.getId2();
 	e.shift = shiftIndex(I.cellDist, cellHsize);
 	classify(e, I, known(e.id1), known(e.id2), /*skipFar*/ false);
-	if (isFused(e.kind)) held_[at] = { I.geom, I.phys };
+	if (isFused(e.kind)) {
+		held_[at] = { I.geom, I.phys };
+		e.record  = newRecord(e);
+		// (records the truth: this contact's is its objects, from the full visit that made it)
+		if (recordsHeld_ && e.record != noRecord) loadRecord(e);
+	}
 	nReclassified++;
 	return e;
 }
@@ -583,68 +650,79 @@ VerletInteractionLoop::Gathered VerletInteractionLoop::gatherBodies(bool rebuild
 
 // A real sphere-sphere contact: Ig2_Sphere_Sphere_ScGeom::go on an existing geometry, then the
 // law, in the same order of operations (results are bit-identical to the functor path).
-void VerletInteractionLoop::fused(Entry& e, Vector3r* forces, Vector3r* torques)
+template <bool Records> void VerletInteractionLoop::fused(Entry& e, Vector3r* forces, Vector3r* torques, bool load)
 {
 	namespace k = drummix::kernels;
 	const auto&          m1 = motion_[e.id1];
 	const auto&          m2 = motion_[e.id2];
-	auto*                g  = static_cast<ScGeom*>(e.geom);
 	const Shift&         sh = shifts_[e.shift];
 	const FusedFunctors& f  = fusedFunctors_[e.fusedFunctors];
 	const Real           r1 = radius_[e.id1], r2 = radius_[e.id2];
-	Vector3r             normal = (m2.pos + sh.shift2) - m1.pos;
-	const Real           norm   = normal.norm();
-	normal /= norm;
-	const Real penetrationDepth = r1 + r2 - norm;
-	g->contactPoint             = m1.pos + (r1 - 0.5 * penetrationDepth) * normal;
-	g->penetrationDepth         = penetrationDepth;
-	g->radius1                  = r1;
-	g->radius2                  = r2;
+	FusedLaw::Geometry   geo;
+	geo.normal            = (m2.pos + sh.shift2) - m1.pos;
+	const Real norm       = geo.normal.norm();
+	geo.normal /= norm;
+	geo.penetrationDepth = r1 + r2 - norm;
+	geo.contactPoint     = m1.pos + (r1 - 0.5 * geo.penetrationDepth) * geo.normal;
+	geo.radius1          = r1;
+	geo.radius2          = r2;
 	// ScGeom::precompute on an existing geometry (isNew false).
-	const Vector3r relVel = f.ss->avoidGranularRatcheting ? k::incidentVelocityNoRatcheting(r1, r2, penetrationDepth, normal, m1, m2, sh.shiftVel)
-	                                                      : k::incidentVelocity(g->contactPoint, m1, m2, sh.shift2, sh.shiftVel);
-	frameAndLaw(e, g, normal, relVel, forces, torques);
+	const Vector3r relVel = f.ss->avoidGranularRatcheting ? k::incidentVelocityNoRatcheting(r1, r2, geo.penetrationDepth, geo.normal, m1, m2, sh.shiftVel)
+	                                                      : k::incidentVelocity(geo.contactPoint, m1, m2, sh.shift2, sh.shiftVel);
+	frameAndLaw<Records>(e, geo, relVel, forces, torques, load);
 }
 
 // The rest of ScGeom::precompute on an existing geometry (the frame change to the new normal),
 // then the law; a contact that ends goes back to the dispatchers.
-DRUMMIX_HOT_INLINE void VerletInteractionLoop::frameAndLaw(Entry& e, ScGeom* g, const Vector3r& normal, const Vector3r& relVel, Vector3r* forces, Vector3r* torques)
+template <bool Records>
+DRUMMIX_HOT_INLINE void VerletInteractionLoop::frameAndLaw(Entry& e, FusedLaw::Geometry& geo, const Vector3r& relVel, Vector3r* forces, Vector3r* torques, bool load)
 {
 	const auto&  m1 = motion_[e.id1];
 	const auto&  m2 = motion_[e.id2];
 	const Shift& sh = shifts_[e.shift];
-	const auto   u  = drummix::kernels::tangentUpdate(g->normal, normal, m1.angVel, m2.angVel, relVel, scene->dt);
-	g->normal       = normal;
-	g->shearInc     = u.shearIncrement;
+	auto*        g  = static_cast<ScGeom*>(e.geom);
+	if (Records && load) loadRecord(e);
+	Vector3r&  prevNormal = Records ? recordNormals_[e.record] : g->normal;
+	const auto u          = drummix::kernels::tangentUpdate(prevNormal, geo.normal, m1.angVel, m2.angVel, relVel, scene->dt);
+	prevNormal            = geo.normal;
+	geo.shearInc          = u.shearIncrement;
+	if (!Records) {
+		g->contactPoint     = geo.contactPoint;
+		g->penetrationDepth = geo.penetrationDepth;
+		g->radius1          = geo.radius1;
+		g->radius2          = geo.radius2;
+		g->shearInc         = geo.shearInc;
+	}
 	const FusedLaw::Pair pair {
 		e.id1, e.id2, &m1, &m2, dynamic_[e.id1] != 0, dynamic_[e.id2] != 0, sh.shift2, sh.shiftVel, forces, torques, &u
 	};
-	if (!fusedFunctors_[e.fusedFunctors].law->contact(g, e.phys, pair)) {
+	FusedLaw* law = fusedFunctors_[e.fusedFunctors].law;
+	if (!(Records ? law->contactRecord(geo, recordAt(e.record), pair) : law->contact(g, e.phys, pair))) {
 		scene->interactions->requestErase(e.I);
 		e.kind = Kind::Full; // a potential contact again: the dispatchers take it from here
 	}
 }
 
 // A real facet-sphere contact: Ig2_Facet_Sphere_ScGeom::go on an existing geometry, then the law;
-// false: left to the full visit.
-bool VerletInteractionLoop::fusedFacet(Entry& e, Vector3r* forces, Vector3r* torques)
+// false: left to the full visit (on the objects: a record's state is put back into them first).
+template <bool Records> bool VerletInteractionLoop::fusedFacet(Entry& e, Vector3r* forces, Vector3r* torques, bool load)
 {
 	namespace k = drummix::kernels;
-	Vector3r normal;
-	Real     penetrationDepth;
-	if (facetGeometry(e, /*isReal*/ true, normal, penetrationDepth) != FacetTest::Contact) return false;
-	const auto&          m1 = motion_[e.id1];
-	const auto&          m2 = motion_[e.id2];
-	auto*                g  = static_cast<ScGeom*>(e.geom);
-	const Shift&         sh = shifts_[e.shift];
-	const Real           r  = radius_[e.id2];
-	g->contactPoint         = m2.pos + sh.shift2 - (r - 0.5 * penetrationDepth) * normal;
-	g->penetrationDepth     = penetrationDepth;
-	g->radius1              = 2 * r;
-	g->radius2              = r;
+	FusedLaw::Geometry geo;
+	if (facetGeometry(e, /*isReal*/ true, geo.normal, geo.penetrationDepth) != FacetTest::Contact) {
+		if (Records && !load) storeRecord(e);
+		return false;
+	}
+	const auto&  m1 = motion_[e.id1];
+	const auto&  m2 = motion_[e.id2];
+	const Shift& sh = shifts_[e.shift];
+	const Real   r  = radius_[e.id2];
+	geo.contactPoint = m2.pos + sh.shift2 - (r - 0.5 * geo.penetrationDepth) * geo.normal;
+	geo.radius1      = 2 * r;
+	geo.radius2      = r;
 	// ScGeom::precompute on an existing geometry, without the ratcheting correction (sphere pairs only).
-	const Vector3r relVel = k::incidentVelocity(g->contactPoint, m1, m2, sh.shift2, sh.shiftVel);
-	frameAndLaw(e, g, normal, relVel, forces, torques);
+	const Vector3r relVel = k::incidentVelocity(geo.contactPoint, m1, m2, sh.shift2, sh.shiftVel);
+	frameAndLaw<Records>(e, geo, relVel, forces, torques, load);
 	return true;
 }
 
@@ -743,6 +821,7 @@ void VerletInteractionLoop::visit(const shared_ptr<Interaction>& I, const Matrix
 void VerletInteractionLoop::action()
 {
 	if (!canUseVerlet()) {
+		flushRecords();
 		keyScene_ = nullptr; // lists are rebuilt when the Verlet path resumes
 		watch_.forget();
 		InteractionLoop::action();
@@ -764,6 +843,13 @@ void VerletInteractionLoop::action()
 #endif
 	const bool quiet = watch_.quiet(scene, this);
 	const bool stale = listsStale(quiet);
+	// Python may have run since a step on the records and read older objects (O.pause() within
+	// that step): the records are the state; the objects get it before anything reads them.
+	if (recordsHeld_ && !quiet) {
+		lateFlushes++;
+		flushRecords();
+	}
+	const long rebuildsBefore = nRebuilds;
 	if (stale) rebuild(true);
 	keyIter_ = scene->iter;
 	if (takeMotion(quiet && !stale)) motionSteps++;
@@ -779,6 +865,12 @@ void VerletInteractionLoop::action()
 	reclassify();
 	reclassifyCandidates();
 	quietSteps += quiet;
+	// On the records only between collider runs (a rebuild's step writes the objects), and only
+	// if nothing can read the objects before this engine's next step.
+	const bool records = compactState && recordStride_ > 0 && nRecords_ > 0 && quiet && nRebuilds == rebuildsBefore && !scene->trackEnergy
+	        && sinceObjects_ < syncInterval && watch_.unseen(scene, this);
+	if (!records) flushRecords();
+	const bool load = records && !recordsHeld_; // each record from its objects first
 	// Fused entries whose interaction was reset (erased from Python, by another engine) go to the
 	// full visit, as InteractionLoop sees them; in a quiet step nothing else has touched them.
 	const bool guard = !quiet;
@@ -861,9 +953,15 @@ void VerletInteractionLoop::action()
 			const Kind before = e.kind;
 			switch (e.kind) {
 				case Kind::Fused:
+					if (records && e.record != noRecord) {
+						myFused++;
+						fused<true>(e, forces, torques, load);
+						if (e.kind != Kind::Fused) changed.push_back(tag);
+						return;
+					}
 					if (!guard || (e.I->geom.get() == e.geom && e.I->phys.get() == e.phys)) {
 						myFused++;
-						fused(e, forces, torques);
+						fused<false>(e, forces, torques, false);
 						if (e.kind != Kind::Fused) changed.push_back(tag); // the contact ended
 						return;
 					}
@@ -875,7 +973,8 @@ void VerletInteractionLoop::action()
 					e.kind = Kind::Full;
 					break;
 				case Kind::FusedFacet:
-					if ((!guard || (e.I->geom.get() == e.geom && e.I->phys.get() == e.phys)) && fusedFacet(e, forces, torques)) {
+					if (records && e.record != noRecord ? fusedFacet<true>(e, forces, torques, load)
+					                                    : (!guard || (e.I->geom.get() == e.geom && e.I->phys.get() == e.phys)) && fusedFacet<false>(e, forces, torques, false)) {
 						myFused++;
 						myFacets++;
 						if (e.kind != Kind::FusedFacet) changed.push_back(tag);
@@ -916,10 +1015,16 @@ void VerletInteractionLoop::action()
 				// real?): fetch it ahead, the objects are scattered on the heap.
 				if (i + 16 < n && entries_[i + 16].readsI && (guard || entries_[i + 16].kind == Kind::Facet)) __builtin_prefetch(&entries_[i + 16].I->geom);
 				// A fused contact's geometry and physics (several cache lines each, all read and
-				// written): asked for a few contacts ahead, for writing, every line of them.
+				// written), or its record: asked for a few contacts ahead, for writing, every line.
 				if (i + 4 < n && isFused(entries_[i + 4].kind)) {
-					prefetchLines(entries_[i + 4].geom, sizeof(ScGeom));
-					prefetchLines(entries_[i + 4].phys, physBytes_);
+					const Entry& ahead = entries_[i + 4];
+					if (records && ahead.record != noRecord && !load) {
+						prefetchLines(recordAt(ahead.record), recordStride_ * sizeof(double));
+						prefetchLines(&recordNormals_[ahead.record], sizeof(Vector3r));
+					} else {
+						prefetchLines(ahead.geom, sizeof(ScGeom));
+						prefetchLines(ahead.phys, physBytes_);
+					}
 				}
 				for (; s != sEnd && s->at < entries_[i].at; ++s)
 					side(*s);
@@ -941,6 +1046,9 @@ void VerletInteractionLoop::action()
 	}
 	if (threads > firstArray) addThreadForces(threads, firstArray);
 	finishLaws(true);
+	recordsHeld_ = records;
+	sinceObjects_ = records ? sinceObjects_ + 1 : 0;
+	recordSteps += records;
 	nFused       = nfused;
 	nFusedFacets = nfacets;
 	nVisited = visited;

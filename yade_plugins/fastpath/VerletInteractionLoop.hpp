@@ -18,6 +18,7 @@ class LeanNewtonIntegrator;
 class VerletInteractionLoop : public InteractionLoop {
 public:
 	void action() override;
+	void postLoad(VerletInteractionLoop&); // checks syncInterval
 
 private:
 	// One interaction to visit, in the container's order (so forces are summed in the same order
@@ -31,6 +32,7 @@ private:
 		Fused,     // real sphere-sphere contact of a FusedLaw, in one pass
 		FusedFacet // real facet-sphere contact of a FusedLaw, in one pass
 	};
+	static constexpr unsigned noRecord = ~0u; // Entry::record of an entry without one
 	struct Entry {
 		Interaction*         I;                // owned by snapshot_
 		IGeom*               geom = nullptr;   // Fused: the contact's own geometry and physics,
@@ -42,6 +44,7 @@ private:
 		unsigned short       fusedFunctors = 0; // Fused, FusedFacet, Facet: index into fusedFunctors_
 		Kind                 kind   = Kind::Full;
 		bool                 readsI = false;   // Fused, Facet: the interaction is read (prefetch hint, never written in the loop)
+		unsigned             record = noRecord; // Fused, FusedFacet: its record in the compact state, if its law has one
 	};
 	static_assert(sizeof(Entry) <= 56, "the loop streams through every entry each step: keep them small");
 	static bool isFused(Kind k) { return k == Kind::Fused || k == Kind::FusedFacet; }
@@ -160,9 +163,28 @@ private:
 	Gathered gatherBodies(bool rebuilding, int threads);
 	void visit(const shared_ptr<Interaction>& I, const Matrix3r& cellHsize);
 	void finishLaws(bool gathered); // gathered: state_ and dynamic_ hold this step's bodies
-	void fused(Entry& e, Vector3r* forces, Vector3r* torques);
-	bool fusedFacet(Entry& e, Vector3r* forces, Vector3r* torques);
-	void frameAndLaw(Entry& e, ScGeom* g, const Vector3r& normal, const Vector3r& relVel, Vector3r* forces, Vector3r* torques);
+	// A fused contact on its objects (Records false) or on its record (true; load: from its
+	// objects first). The same arithmetic either way.
+	template <bool Records> void fused(Entry& e, Vector3r* forces, Vector3r* torques, bool load);
+	template <bool Records> bool fusedFacet(Entry& e, Vector3r* forces, Vector3r* torques, bool load);
+	template <bool Records> void frameAndLaw(Entry& e, FusedLaw::Geometry& geo, const Vector3r& relVel, Vector3r* forces, Vector3r* torques, bool load);
+	// The compact state (docs/fast-path.md): in a step after which nothing can read the
+	// interactions' objects before this engine's next step (StepWatch::unseen), each fused
+	// contact whose law has a record (FusedLaw::recordBytes) is computed on it: its record and
+	// previous normal, side by side in the list's order, are all the pass reads and writes of
+	// it. The objects are brought up to date (storeRecord) before any step that uses them.
+	std::vector<double>   records_;        // recordStride_ doubles a record (8-aligned)
+	std::vector<Vector3r> recordNormals_;  // each record's contact normal of the last step
+	size_t                recordStride_ = 0; // [doubles]: the largest record of the rebuild's fused laws
+	size_t                nRecords_     = 0;
+	bool                  recordsHeld_  = false; // the records hold the fused contacts' state; their objects are older
+	long                  sinceObjects_ = 0;     // record steps since the objects were last written
+	void*                 recordAt(unsigned i) { return records_.data() + i * recordStride_; }
+	void                  assignRecords();            // at a rebuild: a record for every fused entry
+	unsigned              newRecord(const Entry& e);  // noRecord if its law has none, or a larger one than the stride
+	void                  loadRecord(const Entry& e);
+	void                  storeRecord(const Entry& e);
+	void                  flushRecords();             // every record into its objects; recordsHeld_ false
 	// With more than one thread, the fused pass sums forces and torques per thread here and adds
 	// them to scene->forces after the loop (see FusedLaw::Pair).
 	std::vector<std::vector<Vector3r>> threadForces_, threadTorques_;
@@ -202,6 +224,10 @@ private:
 		((long, nReclassified, 0, (Attr::readonly | Attr::noSave), "Entries taken again between rebuilds because their contact began or ended (a new contact is fused from the next step on, an ended one checked as a candidate) [count, since the engine was made]."))
 		((long, nCompactions, 0, (Attr::readonly | Attr::noSave), "Times the fused contacts' objects were moved into a new block (see :yref:`compact<VerletInteractionLoop.compact>`) [count]."))
 		((long, quietSteps, 0, (Attr::readonly | Attr::noSave), "Steps on the Verlet path that followed the previous one with nothing but known engines in between (no Python, no unknown engine, no periodic engine such as PyRunner firing; see StepWatch): the container was not compared with the list, fused contacts were not checked for resets, and the bodies' flags, radii and objects were not read again [count]."))
+		((bool, compactState, true, Attr::noSave, "In steps after which nothing can read the interactions' objects until this engine's next step (a continuous run, not its last step nor the one before, with no PeriodicEngine such as PyRunner due in this step or the next, none with a wall-clock period, only engines StepWatch knows otherwise, energy not traced), compute the fused contacts on compact records (the law's state and constants, 112 + 24 bytes a contact for the cohesive Hertz-Mindlin law) instead of their geometry and physics objects (528 bytes), which are brought up to date first in every other step: at the end of a run and whenever a PyRunner fires, i.geom and i.phys hold exactly the values of the plain path. Read from another thread while the simulation runs (the shell, the inspector) they may be up to :yref:`syncInterval<VerletInteractionLoop.syncInterval>` steps old; after an O.pause() that comes within the last step, up to as old. Results are bit-identical either way [bool]."))
+		((long, syncInterval, 100, (Attr::noSave | Attr::triggerPostLoad), "Longest run of steps on the compact records (see :yref:`compactState<VerletInteractionLoop.compactState>`): the objects are written at least this often, and at every collider run [steps], >= 1."))
+		((long, recordSteps, 0, (Attr::readonly | Attr::noSave), "Steps whose fused contacts were computed on the compact records (see :yref:`compactState<VerletInteractionLoop.compactState>`) [count, since the engine was made]."))
+		((long, lateFlushes, 0, (Attr::readonly | Attr::noSave), "Steps after a step on the records that were not quiet (see :yref:`quietSteps<VerletInteractionLoop.quietSteps>`): Python may have run in between and seen objects older than the records (an O.pause() within a step; an engine that fired unforeseen). The records are then taken as the contacts' state [count; 0 in a run left to run or stop by itself]."))
 		((long, motionSteps, 0, (Attr::readonly | Attr::noSave), "Of :yref:`quietSteps<VerletInteractionLoop.quietSteps>`, those that took the bodies' motions as :yref:`LeanNewtonIntegrator` (the only integrator, after this engine) left them, instead of reading every body; the bodies of a :yref:`DrumRotationEngine` are read again [count]."))
 	);
 	// clang-format on

@@ -12,6 +12,7 @@
 #include <cmath>
 #include <cstdlib>
 #include <iostream>
+#include <new>
 #include <sstream>
 #include <stdexcept>
 #include <typeinfo>
@@ -192,30 +193,69 @@ namespace {
 	}
 }
 
+namespace {
+	using Law = Law2_ScGeom_CohHertzMindlinPhys_CohHertzMindlin;
+	Law::Record recordOf(const CohHertzMindlinPhys& p)
+	{
+		return { p.shearDisp, p.K,       p.Estar, p.Gstar, p.Rstar, p.mstar, p.beta, p.tangensOfFrictionAngle, p.rollingFriction, p.cohesionEnergyDensity,
+			 p.particleRadius, p.partnerRadius };
+	}
+}
+
+void Law2_ScGeom_CohHertzMindlinPhys_CohHertzMindlin::loadRecord(const IPhys& p, void* record) const
+{
+	new (record) Record(recordOf(static_cast<const CohHertzMindlinPhys&>(p)));
+}
+
+void Law2_ScGeom_CohHertzMindlinPhys_CohHertzMindlin::storeRecord(const void* record, IPhys& p) const
+{
+	static_cast<CohHertzMindlinPhys&>(p).shearDisp = static_cast<const Record*>(record)->shearDisp;
+}
+
 bool Law2_ScGeom_CohHertzMindlinPhys_CohHertzMindlin::contact(ScGeom* g, IPhys* ip, const Pair& b)
 {
 	auto* p = static_cast<CohHertzMindlinPhys*>(ip); // fuses() / the dispatcher saw to that
-	const Real delta = g->penetrationDepth;
-	if (!(delta > 0)) {
+	if (!(g->penetrationDepth > 0)) {
 		if (!neverErase) return false;
 		p->normalForce = p->shearForce = Vector3r::Zero();
 		p->kn = p->ks = 0;
 		return true;
 	}
+	Vector3r xi = p->shearDisp;
+	if (b.frame) k::rotateWithFrame(xi, *b.frame);
+	else
+		g->rotate(xi);
+	const Geometry geom { g->normal, g->contactPoint, g->shearIncrement(), g->penetrationDepth, g->radius1, g->radius2 };
+	return law<true>(geom, recordOf(*p), xi, b, p, nullptr);
+}
+
+bool Law2_ScGeom_CohHertzMindlinPhys_CohHertzMindlin::contactRecord(const Geometry& g, void* record, const Pair& b)
+{
+	auto& r = *static_cast<Record*>(record);
+	if (!(g.penetrationDepth > 0)) return neverErase; // (no outputs kept: nothing to zero)
+	Vector3r xi = r.shearDisp;
+	k::rotateWithFrame(xi, *b.frame);
+	return law<false>(g, r, xi, b, nullptr, &r);
+}
+
+template <bool Objects>
+bool Law2_ScGeom_CohHertzMindlinPhys_CohHertzMindlin::law(const Geometry& g, const Record& c, Vector3r xi, const Pair& b, CohHertzMindlinPhys* p, Record* r)
+{
 	// Everything is read before anything is written: the force arrays are plain doubles that may
-	// alias the geometry, the physics and the motions as far as the compiler knows, so a write in
-	// between would make it read them all again (the arithmetic and its order are unchanged).
-	const Real       dt  = scene->dt;
+	// alias the geometry, the physics, the record and the motions as far as the compiler knows,
+	// so a write in between would make it read them all again (the arithmetic is unchanged).
+	const Real       delta = g.penetrationDepth;
+	const Real       dt    = scene->dt;
 	const Body::id_t id1 = b.id1, id2 = b.id2;
 	const Motion&    s1 = *b.m1;
 	const Motion&    s2 = *b.m2;
-	const Vector3r   n  = g->normal;
-	const Real       K = p->K, Estar = p->Estar, Gstar = p->Gstar, Rstar = p->Rstar, mstar = p->mstar, beta = p->beta;
-	const Real       muS = p->tangensOfFrictionAngle, muR = p->rollingFriction, kCoh = p->cohesionEnergyDensity;
-	const Real       ksOld = p->ks;
-	const k::CohesionPair<Real> pair { p->particleRadius, p->partnerRadius, Rstar };
+	const Vector3r   n  = g.normal;
+	const Real       K = c.K, Estar = c.Estar, Gstar = c.Gstar, Rstar = c.Rstar, mstar = c.mstar, beta = c.beta;
+	const Real       muS = c.muS, muR = c.muR, kCoh = c.kCoh;
+	const Real       ksOld = Objects ? p->ks : Real(0); // (energy only)
+	const k::CohesionPair<Real> pair { c.particleRadius, c.partnerRadius, Rstar };
 
-	const Vector3r relVel   = k::incidentVelocity(g->contactPoint, s1, s2, b.shift2, b.shiftVel);
+	const Vector3r relVel   = k::incidentVelocity(g.contactPoint, s1, s2, b.shift2, b.shiftVel);
 	const Real     deltaDot = -n.dot(relVel);
 
 	// Normal: Hertz + EDEM damping, then cohesion.
@@ -226,13 +266,10 @@ bool Law2_ScGeom_CohHertzMindlinPhys_CohHertzMindlin::contact(ScGeom* g, IPhys* 
 	const Real     ks     = k::tangentialStiffness(Gstar, Rstar, delta);
 	const Vector3r normalForce = fnet * n;
 
-	// Tangential: Mindlin spring in the current tangent plane, damping, Coulomb limit.
-	Vector3r xi = p->shearDisp;
-	if (b.frame) k::rotateWithFrame(xi, *b.frame);
-	else
-		g->rotate(xi);
+	// Tangential: Mindlin spring in the current tangent plane (xi, rotated by the caller),
+	// damping, Coulomb limit.
 	const Vector3r xiOld   = xi;
-	const Vector3r dxi     = g->shearIncrement();
+	const Vector3r dxi     = g.shearInc;
 	const Vector3r vt      = dxi / dt;
 	const Real     ct      = k::dampingCoefficient(beta, ks, mstar);
 	const Real     coulomb = muS * std::abs(cohesionReducesFriction ? fnet : fn.total());
@@ -240,28 +277,33 @@ bool Law2_ScGeom_CohHertzMindlinPhys_CohHertzMindlin::contact(ScGeom* g, IPhys* 
 
 	// Forces and torques; the arm form avoids contact-point positions, which periodic cells wrap.
 	const Vector3r f1   = -(normalForce + ft.force);
-	const Real     arm1 = g->radius1 - delta / 2, arm2 = g->radius2 - delta / 2;
+	const Real     arm1 = g.radius1 - delta / 2, arm2 = g.radius2 - delta / 2;
 	const Vector3r nf1  = n.cross(f1);
 	// A sphere on a facet mesh: one contact per flat patch (the facet is body 1, as
 	// Ig2_Facet_Sphere_ScGeom orders the pair).
-	const bool owner = !facetPatches || p->partnerRadius != 0 || patches_.owns(scene, id1, s2.pos + b.shift2, p->particleRadius);
+	const bool owner = !facetPatches || c.partnerRadius != 0 || patches_.owns(scene, id1, s2.pos + b.shift2, c.particleRadius);
 
-	p->patchOwner = owner;
-	p->shearDisp  = xi;
-	p->isSliding  = ft.sliding;
-	if (!owner) {
-		p->elasticForce = p->dampingForce = p->cohesionForce = 0;
-		p->kn = p->ks = 0;
-		p->normalForce = p->shearForce = Vector3r::Zero();
-		return true;
+	if constexpr (Objects) {
+		p->patchOwner = owner;
+		p->shearDisp  = xi;
+		p->isSliding  = ft.sliding;
+		if (!owner) {
+			p->elasticForce = p->dampingForce = p->cohesionForce = 0;
+			p->kn = p->ks = 0;
+			p->normalForce = p->shearForce = Vector3r::Zero();
+			return true;
+		}
+		p->elasticForce  = fn.elastic;
+		p->dampingForce  = fn.damping;
+		p->cohesionForce = fcoh;
+		p->kn            = kn;
+		p->ks            = ks;
+		p->normalForce   = normalForce;
+		p->shearForce    = ft.force;
+	} else {
+		r->shearDisp = xi;
+		if (!owner) return true;
 	}
-	p->elasticForce  = fn.elastic;
-	p->dampingForce  = fn.damping;
-	p->cohesionForce = fcoh;
-	p->kn            = kn;
-	p->ks            = ks;
-	p->normalForce   = normalForce;
-	p->shearForce    = ft.force;
 	if (b.forces) {
 		b.forces[id1] += f1;
 		b.forces[id2] += -f1;
@@ -316,30 +358,33 @@ bool Law2_ScGeom_CohHertzMindlinPhys_CohHertzMindlin::contact(ScGeom* g, IPhys* 
 		}
 	}
 
-	if (scene->trackEnergy) {
-		scene->energy->add(k::hertzElasticEnergy(K, delta) + k::tangentialElasticEnergy(xi, ks), "elastPotential", elastPotIx, /*reset*/ true);
-		if (kCoh > 0) scene->energy->add(k::cohesionEnergy(area_, pair, kCoh, delta), "cohesionPotential", cohPotIx, /*reset*/ true);
-		// A damping force computed from the velocity at t - dt/2 does its work over the step at the
-		// mean of that velocity and the next (leapfrog): the part from the next velocity is booked one
-		// step later, when it is known (second order in dt instead of first).
-		Real normalLate = 0, shearLate = 0;
-		if (p->lastEnergyIter == scene->iter - 1) {
-			normalLate = Real(0.5) * p->lastDampingForce * (deltaDot - p->lastDeltaDot) * dt;
-			shearLate  = Real(0.5) * p->lastShearDamping.dot(vt - p->lastShearVel) * dt;
+	if constexpr (Objects) {
+		if (scene->trackEnergy) {
+			scene->energy->add(k::hertzElasticEnergy(K, delta) + k::tangentialElasticEnergy(xi, ks), "elastPotential", elastPotIx, /*reset*/ true);
+			if (kCoh > 0) scene->energy->add(k::cohesionEnergy(area_, pair, kCoh, delta), "cohesionPotential", cohPotIx, /*reset*/ true);
+			// A damping force computed from the velocity at t - dt/2 does its work over the step at the
+			// mean of that velocity and the next (leapfrog): the part from the next velocity is booked one
+			// step later, when it is known (second order in dt instead of first).
+			Real normalLate = 0, shearLate = 0;
+			if (p->lastEnergyIter == scene->iter - 1) {
+				normalLate = Real(0.5) * p->lastDampingForce * (deltaDot - p->lastDeltaDot) * dt;
+				shearLate  = Real(0.5) * p->lastShearDamping.dot(vt - p->lastShearVel) * dt;
+			}
+			p->lastDampingForce = fn.damping;
+			p->lastDeltaDot     = deltaDot;
+			p->lastShearDamping = ft.sliding ? Vector3r::Zero() : Vector3r(ct * vt);
+			p->lastShearVel     = vt;
+			p->lastEnergyIter   = scene->iter;
+			scene->energy->add(fn.damping * deltaDot * dt + normalLate, "normDampDissip", normDampIx, false);
+			scene->energy->add(ft.dampingPower * dt + shearLate, "tangDampDissip", tangDampIx, false);
+			// Slip and the spring's change with S_t at fixed xi, split as the leapfrog applies the
+			// forces (second order; the slip at the step's own force alone is first order).
+			const auto tw = k::tangentialWorkSplit(xiOld, xi, dxi, ksOld, ks);
+			scene->energy->add(tw.slip, "frictionDissip", frictionIx, false);
+			scene->energy->add(tw.stiffness, "shearStiffnessWork", shearStiffIx, false);
 		}
-		p->lastDampingForce = fn.damping;
-		p->lastDeltaDot     = deltaDot;
-		p->lastShearDamping = ft.sliding ? Vector3r::Zero() : Vector3r(ct * vt);
-		p->lastShearVel     = vt;
-		p->lastEnergyIter   = scene->iter;
-		scene->energy->add(fn.damping * deltaDot * dt + normalLate, "normDampDissip", normDampIx, false);
-		scene->energy->add(ft.dampingPower * dt + shearLate, "tangDampDissip", tangDampIx, false);
-		// Slip and the spring's change with S_t at fixed xi, split as the leapfrog applies the
-		// forces (second order; the slip at the step's own force alone is first order).
-		const auto tw = k::tangentialWorkSplit(xiOld, xi, dxi, ksOld, ks);
-		scene->energy->add(tw.slip, "frictionDissip", frictionIx, false);
-		scene->energy->add(tw.stiffness, "shearStiffnessWork", shearStiffIx, false);
-	}
+	} else
+		(void)xiOld, (void)ksOld;
 	return true;
 }
 

@@ -118,6 +118,16 @@ public:
 	void              finishStep(Scene* scene, const BodyArrays* bodies) override; // rolling torques per body (kernels/rolling_friction.hpp)
 	shared_ptr<IPhys> copyPhys(const IPhys& p, const std::shared_ptr<drummix::Arena>& arena) const override;
 	size_t            physBytes() const override { return sizeof(CohHertzMindlinPhys); }
+	// The compact state's record: the tangential spring and the per-contact constants, as
+	// contact() reads them from CohHertzMindlinPhys (112 bytes against the object's 336).
+	struct Record {
+		Vector3r shearDisp;
+		Real     K, Estar, Gstar, Rstar, mstar, beta, muS, muR, kCoh, particleRadius, partnerRadius;
+	};
+	size_t recordBytes() const override { return sizeof(Record); }
+	void   loadRecord(const IPhys& p, void* record) const override;
+	void   storeRecord(const void* record, IPhys& p) const override;
+	bool   contactRecord(const Geometry& g, void* record, const Pair& b) override;
 	void postLoad(Law2_ScGeom_CohHertzMindlinPhys_CohHertzMindlin&);
 	FUNCTOR2D(ScGeom, CohHertzMindlinPhys);
 	drummix::kernels::AreaLaw area_ = drummix::kernels::AreaLaw::EdemV1;
@@ -137,6 +147,10 @@ public:
 	static constexpr int      maxThreads = 256;
 	std::vector<ThreadShares> shares_ = std::vector<ThreadShares>(maxThreads);
 	FacetPatches              patches_;
+	// The law once the spring is in this step's tangent plane (xi) and the overlap is positive:
+	// on the objects (Objects: writes every output of p, and the energies) or on a record r
+	// (writes its spring only). One body of arithmetic for contact() and contactRecord().
+	template <bool Objects> bool law(const Geometry& g, const Record& c, Vector3r xi, const Pair& b, CohHertzMindlinPhys* p, Record* r);
 	// clang-format off
 	YADE_CLASS_BASE_DOC_ATTRS_CTOR(Law2_ScGeom_CohHertzMindlinPhys_CohHertzMindlin, LawFunctor,
 		"EDEM-equivalent cohesive Hertz-Mindlin law on :yref:`ScGeom`: Hertz normal force with EDEM damping "

@@ -68,6 +68,28 @@ public:
 	// contact's physics ahead of it) [bytes].
 	virtual size_t physBytes() const = 0;
 
+	// The compact state (docs/fast-path.md, "The compact contact state"). In a step after which
+	// nothing can read the interactions' objects before the loop's next step, the loop keeps each
+	// fused contact in a record instead: what contactRecord() carries from step to step and the
+	// per-contact constants it reads, recordBytes() of them, laid out by the law (the loop only
+	// stores them, side by side in its visiting order). The geometry is the loop's: it passes
+	// this step's values and keeps the previous normal itself. The outputs a user may read
+	// (forces, stiffnesses, flags) are not kept; the loop runs contact() again on the objects in
+	// every step after which something may read them, having put the records back first.
+	struct Geometry {
+		Vector3r normal, contactPoint, shearInc; // as ScGeom holds them after its precompute
+		Real     penetrationDepth, radius1, radius2;
+	};
+	// Size of one record [bytes]; 0: the law has none, its contacts always take contact().
+	virtual size_t recordBytes() const { return 0; }
+	// A record from the contact's physics object (record: recordBytes() bytes, 8-aligned).
+	virtual void loadRecord(const IPhys& /*p*/, void* /*record*/) const { }
+	// What the record carries back into the physics object (its constants are the object's own).
+	virtual void storeRecord(const void* /*record*/, IPhys& /*p*/) const { }
+	// contact() on a record: the same arithmetic in the same order; b.frame is always set.
+	// false: the contact is over. Never called while the scene traces energy.
+	virtual bool contactRecord(const Geometry& /*g*/, void* /*record*/, const Pair& /*b*/) { return true; }
+
 	// finishStep() of every FusedLaw among a dispatcher's law functors.
 	static void finishSteps(Scene* scene, const LawDispatcher& laws, const BodyArrays* bodies)
 	{

@@ -85,7 +85,8 @@ def set_up(spec, count_every=1):
     """spec = kind[+mod...]: kind 'plain' (YADE's InteractionLoop with the saved loop's functor
     objects, and BoundedRollingFriction after it), 'verlet' (the saved VerletInteractionLoop) or 'verlet_off' (it, with verlet=False);
     mods: 'collider_after', 'sorted' (loopOnSortedInteractions), 'callback' (SumIntrForcesCb),
-    'nofuse' (fuse=False), 'nocompact' (compact=False), 'again' (none: the same spec run twice).
+    'nofuse' (fuse=False), 'nocompact' (compact=False), 'norecords' (compactState=False), 'sync5'
+    (syncInterval=5), 'again' (none: the same spec run twice).
     The per-step counters are a PyRunner firing every count_every steps (0: none); a firing
     PyRunner is Python between two steps, so no step after it is quiet (StepWatch)."""
     kind, *mods = spec.split("+")
@@ -118,6 +119,10 @@ def set_up(spec, count_every=1):
                 loop.fuse = False
         elif m == "nocompact":
             loop.compact = False
+        elif m == "norecords":
+            loop.compactState = False
+        elif m == "sync5":
+            loop.syncInterval = 5
         else:
             raise ValueError(m)
     # Counters after the integrator, once per step: what this step's loop visited and checked.
@@ -262,6 +267,22 @@ def push():
     O.forces.addT(j, (0, 1e-7, 0))
 
 
+def contact_outputs():
+    """Every value a script reads of the real contacts (container order), as one digest, and
+    their count: normal and shear force, the law's outputs and spring, and the geometry."""
+    import hashlib
+    import struct
+    values = []
+    for i in O.interactions:
+        if not i.isReal:
+            continue
+        ph, g = i.phys, i.geom
+        values += [*ph.normalForce, *ph.shearForce, *ph.shearDisp, ph.kn, ph.ks, ph.elasticForce, ph.dampingForce,
+                   ph.cohesionForce, float(ph.isSliding), float(ph.patchOwner),
+                   *g.contactPoint, *g.normal, g.penetrationDepth, g.radius1, g.radius2, *g.shearInc]
+    return [hashlib.sha256(struct.pack(f"{len(values)}d", *values)).hexdigest(), len(values)]
+
+
 def in_run_changes(p):
     """Engines that change bodies during a run: p["kick"] a PyRunner calling kick() every that many
     steps (after the integrator, so the change lands between two steps); p["restate"] one calling
@@ -269,6 +290,13 @@ def in_run_changes(p):
     and permanent ones; p["translate"] a TranslationEngine (unknown to StepWatch) driving the sphere with
     the highest id along x."""
     engines = list(O.engines)
+    if p.get("probe"):  # a script reading every contact's values from a PyRunner: {"iterPeriod": n} or {"virtPeriodSteps": x} (x O.dt)
+        builtins._verlet_probes = []
+        builtins._verlet_probe = lambda: builtins._verlet_probes.append([O.iter] + contact_outputs())
+        period = {k: v for k, v in p["probe"].items() if k == "iterPeriod"}
+        if "virtPeriodSteps" in p["probe"]:
+            period["virtPeriod"] = p["probe"]["virtPeriodSteps"] * O.dt
+        engines.append(PyRunner(command="_verlet_probe()", **period))
     if p.get("kick"):
         builtins._verlet_kick = kick
         engines.append(PyRunner(iterPeriod=p["kick"], command="_verlet_kick()"))
@@ -320,7 +348,11 @@ def run_one(p, path, spec):
     if hasattr(loop, "nRebuilds"):
         out.update(nRebuilds=loop.nRebuilds, nSkipped=loop.nSkipped, nChecked=loop.nChecked, nVisited=loop.nVisited,
                    verlet=loop.verlet, fuse=getattr(loop, "fuse", None), quietSteps=loop.quietSteps,
-                   motionSteps=loop.motionSteps, nReclassified=loop.nReclassified)
+                   motionSteps=loop.motionSteps, nReclassified=loop.nReclassified,
+                   recordSteps=getattr(loop, "recordSteps", None), lateFlushes=getattr(loop, "lateFlushes", None))
+    if p.get("probe"):
+        out["probes"] = builtins._verlet_probes
+    out["outputs"] = contact_outputs()
     integrator = next(e for e in O.engines if isinstance(e, NewtonIntegrator))
     out.update(integrator=type(integrator).__name__, integrator_quiet=getattr(integrator, "quietSteps", None),
                integrator_compactions=getattr(integrator, "nStateCompactions", None),
@@ -335,6 +367,45 @@ def case_runs(p):
         prepare(p, path)
         runs = {spec: run_one(p, path, spec) for spec in p["runs"]}
     return dict(runs=runs, dt=O.dt)
+
+
+def case_pause(p):
+    """The saved drum run p["cycles"] times for a few milliseconds and paused from this (Python)
+    thread wherever the run happens to be, then run on to p["steps"] steps from the start; the
+    same with InteractionLoop in one run. An O.pause() that comes after the loop's step began
+    stops the run after a step on the records (about two thirds of a step's time): the next step
+    finds them newer than the objects."""
+    import time
+    with tempfile.TemporaryDirectory() as d:
+        path = os.path.join(d, "state.yade.gz")
+        prepare(p, path)
+        out = {}
+        for spec in ("plain", "verlet"):
+            O.load(path)
+            loop = set_up(spec, count_every=0)
+            start = O.iter
+            if spec == "verlet":
+                for _ in range(p["cycles"]):
+                    O.run()
+                    time.sleep(p.get("sleep", 0.003))
+                    O.pause()
+                    O.wait()
+                    assert O.iter - start < p["steps"], (O.iter - start, "ran too far between pauses")
+            O.run(start + p["steps"] - O.iter, True)
+            out[spec] = dict(bodies=body_state(), contacts=contact_state()[0], outputs=contact_outputs(), iter=O.iter,
+                             lateFlushes=getattr(loop, "lateFlushes", None), recordSteps=getattr(loop, "recordSteps", None))
+    return out
+
+
+def case_sync_interval(p):
+    """syncInterval set out of range: the error's text."""
+    O.reset()
+    from yade.wrapper import VerletInteractionLoop
+    try:
+        VerletInteractionLoop(syncInterval=p["value"])
+    except Exception as e:  # noqa: BLE001 (the message is the result)
+        return dict(error=f"{type(e).__name__}: {e}")
+    return dict(error=None)
 
 
 def case_handles(p):
