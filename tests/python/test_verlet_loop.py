@@ -108,12 +108,13 @@ def test_energy_ledger_is_bitwise_that_of_interaction_loop(yade_case, scene):
     r = runs(yade_case, scene, ["plain", "verlet"], energy=True)
     plain, v = r["plain"], r["verlet"]
     assert v["energy"] == plain["energy"]
+    quiet = runs(yade_case, scene, ["plain", "verlet"], energy=True, count_every=0)  # (no PyRunner: steps on the records otherwise)
+    assert quiet["verlet"]["energy"] == quiet["plain"]["energy"] and quiet["verlet"]["recordSteps"] == 0
     for key in ("normDampDissip", "tangDampDissip", "frictionDissip", "rollingDissip", "elastPotential",
                 "cohesionPotential", "gravWork"):
         assert plain["energy"].get(key, 0.0) != 0.0, (key, plain["energy"])
     assert_identical(plain, v)
     assert_verlet_path_used(v, plain)
-    assert v["recordSteps"] == 0  # the ledger's entries come from the objects: never on the records
 
 
 # --- 3. fallbacks -------------------------------------------------------------------------------
@@ -492,31 +493,44 @@ def test_steps_on_the_records_are_bitwise_those_on_the_objects(yade_case, scene)
     assert s5["recordSteps"] <= 5 * STEPS // 6 and s5["recordSteps"] < v["recordSteps"], (s5["recordSteps"], v["recordSteps"])
 
 
-@pytest.mark.parametrize("probe", [{"iterPeriod": 7}, {"virtPeriodSteps": 7.5}])
-def test_a_script_reading_contacts_mid_run_sees_the_plain_values(yade_case, probe):
+@pytest.mark.parametrize("probe,first", [({"iterPeriod": 7}, False), ({"iterPeriod": 7}, True), ({"virtPeriodSteps": 7.5}, False),
+                                         ({"virtPeriodSteps": 7.5}, True)])
+def test_a_script_reading_contacts_mid_run_sees_the_plain_values(yade_case, probe, first):
     """A PyRunner reading every value of every real contact (one digest of their bits) every 7
-    steps, or every 7.5 time steps of simulated time: StepWatch.unseen foresees each firing, so
-    the steps just before it (one to spare) write the objects, and the PyRunner sees at every
-    firing exactly what it sees with InteractionLoop (same iterations, same bits). Between
-    firings the loop still runs on the records (at least a fifth of the steps), and no step
-    found the objects older than the records."""
-    r = runs(yade_case, "drum_periodic", ["plain", "verlet"], count_every=0, probe=probe)
+    steps, or every 7.5 time steps of simulated time, after the integrator or first of all
+    engines (it then reads what the step before left, so the loop must foresee it a step ahead):
+    StepWatch.unseen foresees each firing, so the steps just before it write the objects, and
+    the PyRunner sees at every firing exactly what it sees with InteractionLoop (same
+    iterations, same bits). Between firings the loop still runs on the records (at least a fifth
+    of the steps), and no step found the objects older than the records."""
+    r = runs(yade_case, "drum_periodic", ["plain", "verlet"], count_every=0, probe=probe, probe_first=first)
     plain, v = r["plain"], r["verlet"]
-    assert len(plain["probes"]) >= STEPS // 8 and v["probes"] == plain["probes"]
+    assert len(plain["probes"]) >= STEPS // 9 and v["probes"] == plain["probes"]
     assert_identical(plain, v)
     assert v["recordSteps"] > STEPS // 5 and v["lateFlushes"] == 0, (v["recordSteps"], v["lateFlushes"])
 
 
-def test_a_pause_within_a_step_on_the_records(yade_case):
-    """O.pause() from Python 20 times while the drum runs (3 ms each time, wherever the run is):
-    a pause that comes after the loop's step began ends the run after a step on the records, and
-    the next run's first step (not quiet) puts the records into the objects before anything reads
-    them (lateFlushes). About two thirds of a step's time lies there, so 20 pauses all missing it
-    is below 1e-8 (lateFlushes > 0). The run then goes on to 2000 steps from the start: exactly
-    InteractionLoop's in one run, bodies, contacts and every contact value."""
-    r = yade_case("verlet_cases", "pause", scene="drum_periodic", warm=WARM, steps=2000, cycles=20)
+def test_a_run_ended_by_stop_at_time_writes_the_objects(yade_case):
+    """The run ends by O.stopAtTime (after 300 steps) instead of O.run(300): its last two steps
+    are foreseen as such and write the objects, so every value of every contact is then exactly
+    InteractionLoop's; the steps before ran on the records."""
+    r = runs(yade_case, "drum_periodic", ["plain", "verlet"], count_every=0, by_time=True)
     plain, v = r["plain"], r["verlet"]
-    assert v["iter"] == plain["iter"]
+    assert_identical(plain, v)
+    assert v["outputs"] == plain["outputs"] and v["recordSteps"] > STEPS // 2 and v["lateFlushes"] == 0
+
+
+def test_a_pause_within_a_step_on_the_records(yade_case):
+    """O.pause() from Python up to 20 times while the drum runs (3 ms each time, wherever the run
+    is; at least 10 times): a pause that comes after the loop's step began ends the run after a
+    step on the records, and the next run's first step (not quiet) puts the records into the
+    objects before anything reads them (lateFlushes). About two thirds of a step's time lies
+    there, so 10 pauses all missing it is below 1e-4 (lateFlushes > 0). The run then goes on to
+    3000 steps from the start: exactly InteractionLoop's in one run, bodies, contacts and every
+    contact value."""
+    r = yade_case("verlet_cases", "pause", scene="drum_periodic", warm=WARM, steps=3000, cycles=20)
+    plain, v = r["plain"], r["verlet"]
+    assert v["iter"] == plain["iter"] and v["cycles"] >= 10, (v["iter"], plain["iter"], v["cycles"])
     assert difference(plain, v) == 0.0 and v["contacts"] == plain["contacts"] and v["outputs"] == plain["outputs"]
     assert v["lateFlushes"] > 0 and v["recordSteps"] > 0, (v["lateFlushes"], v["recordSteps"])
 

@@ -31,10 +31,18 @@ bool quietSafe(const Engine& e)
 	return false;
 }
 
+bool readsContacts(const Engine& e) { return dynamic_cast<const InteractionLoop*>(&e) != nullptr; }
+
 const std::vector<Body::id_t>* drivenBodies(const Engine& e)
 {
 	if (typeid(e) == typeid(DrumRotationEngine)) return &static_cast<const DrumRotationEngine&>(e).ids;
 	return nullptr;
+}
+
+void recordsToObjects(const Scene& scene)
+{
+	for (const auto& e : scene.engines)
+		if (e && typeid(*e) == typeid(VerletInteractionLoop)) static_cast<VerletInteractionLoop&>(*e).flushAfterPause();
 }
 
 LeanNewtonIntegrator* leanIntegrator(Engine& e) { return typeid(e) == typeid(LeanNewtonIntegrator) ? static_cast<LeanNewtonIntegrator*>(&e) : nullptr; }

@@ -4,6 +4,7 @@
 #pragma once
 #include <core/Body.hpp>
 #include <core/Engine.hpp>
+#include <core/Scene.hpp>
 #include <vector>
 
 namespace yade {
@@ -17,9 +18,18 @@ long colliderRuns(const Engine& e);
 // runs: what a quiet step (StepWatch) lets run between two steps of the loop.
 bool quietSafe(const Engine& e);
 
+// Engines that read the interactions' geometry and physics in their step (the interaction
+// loops): no step on the compact records can have one beside the loop that keeps them.
+bool readsContacts(const Engine& e);
+
 // Bodies whose motion a known engine sets itself (a kinematic driver such as the drum): a quiet
 // step reads their motions again instead of taking the integrator's. Null: none.
 const std::vector<Body::id_t>* drivenBodies(const Engine& e);
+
+// Every VerletInteractionLoop's compact records into the interactions' objects (see
+// VerletInteractionLoop.compactState): for an engine that finds at the end of its step that the
+// run stops after it, unforeseen (an O.pause() asked during the step).
+void recordsToObjects(const Scene& scene);
 
 class LeanNewtonIntegrator;
 // e if it is exactly a LeanNewtonIntegrator (whose motion array the loop can take), else null.

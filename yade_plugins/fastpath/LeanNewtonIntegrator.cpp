@@ -1,6 +1,7 @@
 #include "fastpath/LeanNewtonIntegrator.hpp"
 #include "common/ForceArrays.hpp"
 #include "fastpath/kernels/leapfrog.hpp"
+#include <core/Omega.hpp>
 #include <core/Scene.hpp>
 #include <lib/pyutil/gil.hpp>
 #include "fastpath/KnownEngines.hpp"
@@ -160,6 +161,15 @@ void LeanNewtonIntegrator::readBounds()
 // the comments name the NewtonIntegrator function each part repeats.
 void LeanNewtonIntegrator::action()
 {
+	// An O.pause() asked during this step stops the run after it, which the loop could not foresee:
+	// its records go into the objects before Python can read or save them (on every way out).
+	struct AtTheEnd {
+		const Scene& scene;
+		~AtTheEnd()
+		{
+			if (!Omega::instance().isRunning()) recordsToObjects(scene);
+		}
+	} atTheEnd { *scene };
 	const auto& bodies = *scene->bodies;
 	const long  nb     = static_cast<long>(bodies.size());
 	// Body objects, flags and clumps change only from Python or unknown engines (see StepWatch).

@@ -51,7 +51,9 @@ bool StepWatch::unseen(const Scene* scene, const Engine* self)
 	if (scene->stopAtIter > 0 && left >= 0 && left <= 2) return false;
 	if (scene->stopAtTime > 0 && scene->time + 3 * scene->dt >= scene->stopAtTime) return false;
 	for (const auto& e : scene->engines) {
-		if (!e || e.get() == self || e->dead || quietSafe(*e)) continue;
+		if (!e || e.get() == self || e->dead) continue;
+		if (readsContacts(*e)) return false;
+		if (quietSafe(*e)) continue;
 		const auto* pe = dynamic_cast<const PeriodicEngine*>(e.get());
 		if (!pe || mayFire(*pe, scene)) return false;
 	}

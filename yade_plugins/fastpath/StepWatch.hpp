@@ -24,7 +24,8 @@ public:
 	// Whether nothing can read the bodies' or interactions' objects between the end of this call
 	// of the engine and its next, foreseen with a step to spare: a continuous run that goes on
 	// (not O.step, no O.pause() asked yet, neither this step nor the next the last of O.run(n)
-	// or of stopAtTime), and every other engine of O.engines either one quiet() lets pass or a
+	// or of stopAtTime), and every other engine of O.engines either one quiet() lets pass (but no
+	// other interaction loop) or a
 	// PeriodicEngine due neither in this step nor in the next (none with a wall-clock period,
 	// none before its first run). What it cannot foresee: an O.pause() from another thread once
 	// the engine has returned, and reads from another thread during the run.

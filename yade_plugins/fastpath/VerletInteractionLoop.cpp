@@ -80,6 +80,13 @@ void VerletInteractionLoop::postLoad(VerletInteractionLoop&)
 	if (syncInterval < 1) throw std::invalid_argument("VerletInteractionLoop.syncInterval=" + std::to_string(syncInterval) + " (allowed: >= 1 steps)");
 }
 
+void VerletInteractionLoop::flushAfterPause()
+{
+	if (!recordsHeld_) return;
+	lateFlushes++;
+	flushRecords();
+}
+
 // A rebuild's records: one per fused entry whose law has one, in the list's order (the order
 // the pass streams them in), all the rebuild's laws' records in one stride.
 void VerletInteractionLoop::assignRecords()
@@ -845,10 +852,7 @@ void VerletInteractionLoop::action()
 	const bool stale = listsStale(quiet);
 	// Python may have run since a step on the records and read older objects (O.pause() within
 	// that step): the records are the state; the objects get it before anything reads them.
-	if (recordsHeld_ && !quiet) {
-		lateFlushes++;
-		flushRecords();
-	}
+	if (!quiet) flushAfterPause();
 	const long rebuildsBefore = nRebuilds;
 	if (stale) rebuild(true);
 	keyIter_ = scene->iter;

@@ -19,6 +19,9 @@ class VerletInteractionLoop : public InteractionLoop {
 public:
 	void action() override;
 	void postLoad(VerletInteractionLoop&); // checks syncInterval
+	// The compact state into the objects after a step on it that the run stops after, unforeseen
+	// (KnownEngines' recordsToObjects: LeanNewtonIntegrator, at the end of its step).
+	void flushAfterPause();
 
 private:
 	// One interaction to visit, in the container's order (so forces are summed in the same order
@@ -225,9 +228,9 @@ private:
 		((long, nCompactions, 0, (Attr::readonly | Attr::noSave), "Times the fused contacts' objects were moved into a new block (see :yref:`compact<VerletInteractionLoop.compact>`) [count]."))
 		((long, quietSteps, 0, (Attr::readonly | Attr::noSave), "Steps on the Verlet path that followed the previous one with nothing but known engines in between (no Python, no unknown engine, no periodic engine such as PyRunner firing; see StepWatch): the container was not compared with the list, fused contacts were not checked for resets, and the bodies' flags, radii and objects were not read again [count]."))
 		((bool, compactState, true, Attr::noSave, "In steps after which nothing can read the interactions' objects until this engine's next step (a continuous run, not its last step nor the one before, with no PeriodicEngine such as PyRunner due in this step or the next, none with a wall-clock period, only engines StepWatch knows otherwise, energy not traced), compute the fused contacts on compact records (the law's state and constants, 112 + 24 bytes a contact for the cohesive Hertz-Mindlin law) instead of their geometry and physics objects (528 bytes), which are brought up to date first in every other step: at the end of a run and whenever a PyRunner fires, i.geom and i.phys hold exactly the values of the plain path. Read from another thread while the simulation runs (the shell, the inspector) they may be up to :yref:`syncInterval<VerletInteractionLoop.syncInterval>` steps old; after an O.pause() that comes within the last step, up to as old. Results are bit-identical either way [bool]."))
-		((long, syncInterval, 100, (Attr::noSave | Attr::triggerPostLoad), "Longest run of steps on the compact records (see :yref:`compactState<VerletInteractionLoop.compactState>`): the objects are written at least this often, and at every collider run [steps], >= 1."))
+		((long, syncInterval, 100, (Attr::noSave | Attr::triggerPostLoad), "Longest run of steps on the compact records (see :yref:`compactState<VerletInteractionLoop.compactState>`), after which a step writes the objects; so does every step with a collider run [steps], >= 1."))
 		((long, recordSteps, 0, (Attr::readonly | Attr::noSave), "Steps whose fused contacts were computed on the compact records (see :yref:`compactState<VerletInteractionLoop.compactState>`) [count, since the engine was made]."))
-		((long, lateFlushes, 0, (Attr::readonly | Attr::noSave), "Steps after a step on the records that were not quiet (see :yref:`quietSteps<VerletInteractionLoop.quietSteps>`): Python may have run in between and seen objects older than the records (an O.pause() within a step; an engine that fired unforeseen). The records are then taken as the contacts' state [count; 0 in a run left to run or stop by itself]."))
+		((long, lateFlushes, 0, (Attr::readonly | Attr::noSave), "Times the records were put into the objects only after a step on them that nothing foresaw would be seen: an O.pause() asked during that step (done by :yref:`LeanNewtonIntegrator` at the end of the step; by this engine at the start of the next, before it reads anything, if the pause came after the integrator or there is none, or after an engine raised an error). The forces of that step are in O.forces; i.phys and i.geom hold the contacts' state, but their other outputs may be up to syncInterval steps old until the next step [count; 0 in a run left to run or stop by itself]."))
 		((long, motionSteps, 0, (Attr::readonly | Attr::noSave), "Of :yref:`quietSteps<VerletInteractionLoop.quietSteps>`, those that took the bodies' motions as :yref:`LeanNewtonIntegrator` (the only integrator, after this engine) left them, instead of reading every body; the bodies of a :yref:`DrumRotationEngine` are read again [count]."))
 	);
 	// clang-format on

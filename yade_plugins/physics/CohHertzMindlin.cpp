@@ -217,8 +217,12 @@ bool Law2_ScGeom_CohHertzMindlinPhys_CohHertzMindlin::contact(ScGeom* g, IPhys* 
 	auto* p = static_cast<CohHertzMindlinPhys*>(ip); // fuses() / the dispatcher saw to that
 	if (!(g->penetrationDepth > 0)) {
 		if (!neverErase) return false;
+		// Every output, as a step in contact writes them all: a step on a record writes none.
 		p->normalForce = p->shearForce = Vector3r::Zero();
 		p->kn = p->ks = 0;
+		p->elasticForce = p->dampingForce = p->cohesionForce = 0;
+		p->isSliding  = false;
+		p->patchOwner = false;
 		return true;
 	}
 	Vector3r xi = p->shearDisp;
@@ -252,7 +256,7 @@ bool Law2_ScGeom_CohHertzMindlinPhys_CohHertzMindlin::law(const Geometry& g, con
 	const Vector3r   n  = g.normal;
 	const Real       K = c.K, Estar = c.Estar, Gstar = c.Gstar, Rstar = c.Rstar, mstar = c.mstar, beta = c.beta;
 	const Real       muS = c.muS, muR = c.muR, kCoh = c.kCoh;
-	const Real       ksOld = Objects ? p->ks : Real(0); // (energy only)
+	[[maybe_unused]] const Real ksOld = Objects ? p->ks : Real(0); // (energy only)
 	const k::CohesionPair<Real> pair { c.particleRadius, c.partnerRadius, Rstar };
 
 	const Vector3r relVel   = k::incidentVelocity(g.contactPoint, s1, s2, b.shift2, b.shiftVel);
@@ -262,13 +266,13 @@ bool Law2_ScGeom_CohHertzMindlinPhys_CohHertzMindlin::law(const Geometry& g, con
 	const auto     fn     = k::hertzNormal(K, Estar, Rstar, mstar, beta, delta, deltaDot, clipRepulsive);
 	const Real     fcoh   = kCoh > 0 ? k::cohesionForce(area_, pair, kCoh, delta) : Real(0);
 	const Real     fnet   = fn.total() - fcoh;
-	const Real     kn     = k::normalStiffness(Estar, Rstar, delta);
+	[[maybe_unused]] const Real kn = k::normalStiffness(Estar, Rstar, delta); // (an output only)
 	const Real     ks     = k::tangentialStiffness(Gstar, Rstar, delta);
 	const Vector3r normalForce = fnet * n;
 
 	// Tangential: Mindlin spring in the current tangent plane (xi, rotated by the caller),
 	// damping, Coulomb limit.
-	const Vector3r xiOld   = xi;
+	[[maybe_unused]] const Vector3r xiOld = xi; // (energy only)
 	const Vector3r dxi     = g.shearInc;
 	const Vector3r vt      = dxi / dt;
 	const Real     ct      = k::dampingCoefficient(beta, ks, mstar);
@@ -383,8 +387,7 @@ bool Law2_ScGeom_CohHertzMindlinPhys_CohHertzMindlin::law(const Geometry& g, con
 			scene->energy->add(tw.slip, "frictionDissip", frictionIx, false);
 			scene->energy->add(tw.stiffness, "shearStiffnessWork", shearStiffIx, false);
 		}
-	} else
-		(void)xiOld, (void)ksOld;
+	}
 	return true;
 }
 

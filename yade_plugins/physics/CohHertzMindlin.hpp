@@ -78,7 +78,7 @@ public:
 		((Vector3r, lastShearDamping, Vector3r::Zero(), (Attr::hidden | Attr::noSave), "Energy tracing: c_t v_t of the last step (zero while sliding) [N]."))
 		((Vector3r, lastShearVel, Vector3r::Zero(), (Attr::hidden | Attr::noSave), "Energy tracing: the tangential velocity v_t of the last step [m/s]."))
 		((long, lastEnergyIter, -2, (Attr::hidden | Attr::noSave), "Energy tracing: the iteration the four values above are from [-]."))
-		((bool, patchOwner, true, Attr::readonly, "Whether this contact carried force in the last step [bool]: false for a facet contact whose closest point lies on an edge or vertex shared with a neighbouring facet that is closer to the sphere (or as close and of smaller id), which then carries the contact (one contact per flat patch, see :yref:`facetPatches<Law2_ScGeom_CohHertzMindlinPhys_CohHertzMindlin.facetPatches>`). Its tangential spring goes on accumulating, so that it takes over smoothly; its forces are zero."))
+		((bool, patchOwner, true, Attr::readonly, "Whether this contact carried force in the last step [bool]: false while not overlapping (kept with :yref:`neverErase<Law2_ScGeom_CohHertzMindlinPhys_CohHertzMindlin.neverErase>`), and false for a facet contact whose closest point lies on an edge or vertex shared with a neighbouring facet that is closer to the sphere (or as close and of smaller id), which then carries the contact (one contact per flat patch, see :yref:`facetPatches<Law2_ScGeom_CohHertzMindlinPhys_CohHertzMindlin.facetPatches>`). Its tangential spring goes on accumulating, so that it takes over smoothly; its forces are zero."))
 		,
 		createIndex();
 	);

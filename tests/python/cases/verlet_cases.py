@@ -279,7 +279,7 @@ def contact_outputs():
         ph, g = i.phys, i.geom
         values += [*ph.normalForce, *ph.shearForce, *ph.shearDisp, ph.kn, ph.ks, ph.elasticForce, ph.dampingForce,
                    ph.cohesionForce, float(ph.isSliding), float(ph.patchOwner),
-                   *g.contactPoint, *g.normal, g.penetrationDepth, g.radius1, g.radius2, *g.shearInc]
+                   *g.contactPoint, *g.normal, g.penetrationDepth, g.refR1, g.refR2, *g.shearInc]
     return [hashlib.sha256(struct.pack(f"{len(values)}d", *values)).hexdigest(), len(values)]
 
 
@@ -296,7 +296,11 @@ def in_run_changes(p):
         period = {k: v for k, v in p["probe"].items() if k == "iterPeriod"}
         if "virtPeriodSteps" in p["probe"]:
             period["virtPeriod"] = p["probe"]["virtPeriodSteps"] * O.dt
-        engines.append(PyRunner(command="_verlet_probe()", **period))
+        runner = PyRunner(command="_verlet_probe()", **period)
+        if p.get("probe_first"):  # before the loop: it reads what the step before left
+            engines.insert(1, runner)
+        else:
+            engines.append(runner)
     if p.get("kick"):
         builtins._verlet_kick = kick
         engines.append(PyRunner(iterPeriod=p["kick"], command="_verlet_kick()"))
@@ -330,7 +334,12 @@ def run_one(p, path, spec):
     start_real = {(i.id1, i.id2) for i in O.interactions if i.isReal}
     erased = []
     done = 0
-    advance = (lambda n: [O.step() for _ in range(n)]) if p.get("stepwise") else (lambda n: O.run(n, True))
+    def by_time(n):  # a run that ends by O.stopAtTime after n steps
+        O.stopAtTime = O.time + (n - 0.5) * O.dt
+        O.run()
+        O.wait()
+    advance = ((lambda n: [O.step() for _ in range(n)]) if p.get("stepwise") else by_time if p.get("by_time")
+               else (lambda n: O.run(n, True)))
     for at, plan in p.get("between", []):
         advance(at - done)
         done = at
@@ -370,8 +379,9 @@ def case_runs(p):
 
 
 def case_pause(p):
-    """The saved drum run p["cycles"] times for a few milliseconds and paused from this (Python)
-    thread wherever the run happens to be, then run on to p["steps"] steps from the start; the
+    """The saved drum run up to p["cycles"] times (while short of half of p["steps"]) for a few
+    milliseconds and paused from this (Python) thread wherever the run happens to be, then run
+    on to p["steps"] steps from the start; the
     same with InteractionLoop in one run. An O.pause() that comes after the loop's step began
     stops the run after a step on the records (about two thirds of a step's time): the next step
     finds them newer than the objects."""
@@ -384,15 +394,16 @@ def case_pause(p):
             O.load(path)
             loop = set_up(spec, count_every=0)
             start = O.iter
-            if spec == "verlet":
-                for _ in range(p["cycles"]):
-                    O.run()
-                    time.sleep(p.get("sleep", 0.003))
-                    O.pause()
-                    O.wait()
-                    assert O.iter - start < p["steps"], (O.iter - start, "ran too far between pauses")
+            cycles = 0
+            while spec == "verlet" and cycles < p["cycles"] and O.iter - start < p["steps"] // 2:
+                O.run()
+                time.sleep(p.get("sleep", 0.003))
+                O.pause()
+                O.wait()
+                cycles += 1
+            assert O.iter - start < p["steps"], (O.iter - start, "ran too far between pauses")
             O.run(start + p["steps"] - O.iter, True)
-            out[spec] = dict(bodies=body_state(), contacts=contact_state()[0], outputs=contact_outputs(), iter=O.iter,
+            out[spec] = dict(bodies=body_state(), contacts=contact_state()[0], outputs=contact_outputs(), iter=O.iter, cycles=cycles,
                              lateFlushes=getattr(loop, "lateFlushes", None), recordSteps=getattr(loop, "recordSteps", None))
     return out
 
