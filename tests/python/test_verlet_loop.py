@@ -523,16 +523,16 @@ def test_a_run_ended_by_stop_at_time_writes_the_objects(yade_case):
 def test_a_pause_within_a_step_on_the_records(yade_case):
     """O.pause() from Python up to 20 times while the drum runs (3 ms each time, wherever the run
     is; at least 10 times): a pause that comes after the loop's step began ends the run after a
-    step on the records, and the next run's first step (not quiet) puts the records into the
-    objects before anything reads them (lateFlushes). About two thirds of a step's time lies
-    there, so 10 pauses all missing it is below 1e-4 (lateFlushes > 0). The run then goes on to
-    3000 steps from the start: exactly InteractionLoop's in one run, bodies, contacts and every
-    contact value."""
+    step on the records, and the integrator's end of that step (or the next run's first step)
+    puts the records into the objects (lateFlushes). Most of a step's time lies there (the loop's
+    pass and the integrator), so 10 pauses all missing it is improbable (below 1e-3 if half of
+    it does). The run then goes on to 3000 steps from the start: exactly InteractionLoop's in one
+    run, bodies, contacts and every contact value."""
     r = yade_case("verlet_cases", "pause", scene="drum_periodic", warm=WARM, steps=3000, cycles=20)
     plain, v = r["plain"], r["verlet"]
     assert v["iter"] == plain["iter"] and v["cycles"] >= 10, (v["iter"], plain["iter"], v["cycles"])
     assert difference(plain, v) == 0.0 and v["contacts"] == plain["contacts"] and v["outputs"] == plain["outputs"]
-    assert v["lateFlushes"] > 0 and v["recordSteps"] > 0, (v["lateFlushes"], v["recordSteps"])
+    assert v["lateFlushes"] > 0 and v["recordSteps"] > 0, (v["lateFlushes"], v["recordSteps"], v["cycles"], v.get("steps_per_cycle"))
 
 
 def test_sync_interval_out_of_range_is_refused_by_name(yade_case):

@@ -106,8 +106,11 @@ void VerletInteractionLoop::assignRecords()
 
 unsigned VerletInteractionLoop::newRecord(const Entry& e)
 {
-	// (an entry between rebuilds whose law came with it may need more than the stride: it stays on its objects)
+	// The first record sets the stride if the rebuild had none (after O.load no contact is fused
+	// until its first visit: the functor caches are not saved); after that, an entry whose law
+	// came between rebuilds and needs more stays on its objects.
 	const size_t need = (fusedFunctors_[e.fusedFunctors].law->recordBytes() + 7) / 8;
+	if (nRecords_ == 0) recordStride_ = std::max(recordStride_, need);
 	if (need == 0 || need > recordStride_) return noRecord;
 	const auto i = static_cast<unsigned>(nRecords_++);
 	if (records_.size() < nRecords_ * recordStride_) {

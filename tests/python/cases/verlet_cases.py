@@ -394,16 +394,22 @@ def case_pause(p):
             O.load(path)
             loop = set_up(spec, count_every=0)
             start = O.iter
-            cycles = 0
+            cycles, per_cycle = 0, []
             while spec == "verlet" and cycles < p["cycles"] and O.iter - start < p["steps"] // 2:
+                before = O.iter
                 O.run()
                 time.sleep(p.get("sleep", 0.003))
                 O.pause()
+                # O.wait() returns as soon as the pause is asked (YADE's pyOmega::wait reads the flag),
+                # while the step under way goes on: let it end, or the next O.run() lets that
+                # thread run on (one continuous run, no pause seen).
+                time.sleep(0.05)
                 O.wait()
                 cycles += 1
+                per_cycle.append(O.iter - before)
             assert O.iter - start < p["steps"], (O.iter - start, "ran too far between pauses")
             O.run(start + p["steps"] - O.iter, True)
-            out[spec] = dict(bodies=body_state(), contacts=contact_state()[0], outputs=contact_outputs(), iter=O.iter, cycles=cycles,
+            out[spec] = dict(bodies=body_state(), contacts=contact_state()[0], outputs=contact_outputs(), iter=O.iter, cycles=cycles, steps_per_cycle=per_cycle,
                              lateFlushes=getattr(loop, "lateFlushes", None), recordSteps=getattr(loop, "recordSteps", None))
     return out
 
