@@ -510,6 +510,22 @@ def test_a_script_reading_contacts_mid_run_sees_the_plain_values(yade_case, prob
     assert v["recordSteps"] > STEPS // 5 and v["lateFlushes"] == 0, (v["recordSteps"], v["lateFlushes"])
 
 
+@pytest.mark.parametrize("probe", [{"realPeriod": 1e6}, {"iterPeriod": 1, "nDo": 2}])
+def test_periodic_engines_by_wall_clock_or_done_with(yade_case, probe):
+    """A PyRunner with a wall-clock period (here one that never comes) could fire in any step:
+    no step runs on the records. One whose nDo runs are used up (a PyRunner runs at its first
+    call, then every step here, until nDo = 2) never fires again: the steps after it do.
+    Either way every contact value is InteractionLoop's at the end."""
+    r = runs(yade_case, "drum_periodic", ["plain", "verlet"], count_every=0, probe=probe)
+    plain, v = r["plain"], r["verlet"]
+    assert_identical(plain, v)
+    assert v["outputs"] == plain["outputs"] and v["probes"] == plain["probes"]
+    if "realPeriod" in probe:
+        assert v["recordSteps"] == 0 and v["probes"] == []
+    else:
+        assert len(v["probes"]) == 2 and v["recordSteps"] > STEPS // 2, (v["probes"], v["recordSteps"])
+
+
 def test_a_run_ended_by_stop_at_time_writes_the_objects(yade_case):
     """The run ends by O.stopAtTime (after 300 steps) instead of O.run(300): its last two steps
     are foreseen as such and write the objects, so every value of every contact is then exactly

@@ -293,7 +293,7 @@ def in_run_changes(p):
     if p.get("probe"):  # a script reading every contact's values from a PyRunner: {"iterPeriod": n} or {"virtPeriodSteps": x} (x O.dt)
         builtins._verlet_probes = []
         builtins._verlet_probe = lambda: builtins._verlet_probes.append([O.iter] + contact_outputs())
-        period = {k: v for k, v in p["probe"].items() if k == "iterPeriod"}
+        period = {k: v for k, v in p["probe"].items() if k in ("iterPeriod", "realPeriod", "nDo")}
         if "virtPeriodSteps" in p["probe"]:
             period["virtPeriod"] = p["probe"]["virtPeriodSteps"] * O.dt
         runner = PyRunner(command="_verlet_probe()", **period)
