@@ -542,9 +542,9 @@ def test_a_pause_within_a_step_on_the_records(yade_case):
     step on the records, and the integrator's end of that step (or the next run's first step)
     puts the records into the objects (lateFlushes). Most of a step's time lies there (the loop's
     pass and the integrator), so 10 pauses all missing it is improbable (below 1e-3 if half of
-    it does). The run then goes on to 3000 steps from the start: exactly InteractionLoop's in one
-    run, bodies, contacts and every contact value."""
-    r = yade_case("verlet_cases", "pause", scene="drum_periodic", warm=WARM, steps=3000, cycles=20)
+    it does). The run then goes on to 20000 steps from the start (room for 20 pauses on a far
+    faster machine): exactly InteractionLoop's in one run, bodies, contacts and every contact value."""
+    r = yade_case("verlet_cases", "pause", scene="drum_periodic", warm=WARM, steps=20000, cycles=20)
     plain, v = r["plain"], r["verlet"]
     assert v["iter"] == plain["iter"] and v["cycles"] >= 10, (v["iter"], plain["iter"], v["cycles"])
     assert difference(plain, v) == 0.0 and v["contacts"] == plain["contacts"] and v["outputs"] == plain["outputs"]
