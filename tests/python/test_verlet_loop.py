@@ -475,13 +475,15 @@ def test_a_detection_factor_above_one_between_rebuilds(yade_case):
 def test_steps_on_the_records_are_bitwise_those_on_the_objects(yade_case, scene):
     """Without a PyRunner, a quiet step without a collider run, other than the last two of the
     O.run (after which Python reads), runs the fused contacts on their compact records
-    (compactState, the default). The run is exactly InteractionLoop's and that of
-    compactState=False (no step on the records), and so is everything a script reads of every
-    contact at the end (forces, law outputs, spring, geometry: one digest of their bits), so the
-    objects were brought up to date. Counts: more than half of the 300 steps on the records
-    (the collider runs 10-15 times), at most STEPS - 3 (the first step is not quiet, the last two
-    are seen); with syncInterval 5 at most 5 in a row, so at most 5/6 of them, and fewer than
-    with the default of 100. No step found the objects older than the records (lateFlushes)."""
+    (compactState, the default), where LeanNewtonIntegrator follows the loop (the drums; it puts
+    the records back after an O.pause()); the box has YADE's NewtonIntegrator, so none does. The
+    run is exactly InteractionLoop's and that of compactState=False (no step on the records), and
+    so is everything a script reads of every contact at the end (forces, law outputs, spring,
+    geometry: one digest of their bits), so the objects were brought up to date. Counts in the
+    drums: more than half of the 300 steps on the records (the collider runs 10-15 times), at
+    most STEPS - 3 (the first step is not quiet, the last two are seen); with syncInterval 5 at
+    most 5 in a row, so at most 5/6 of them, and fewer than with the default of 100. No step found
+    the objects older than the records (lateFlushes)."""
     r = runs(yade_case, scene, ["plain", "verlet", "verlet+norecords", "verlet+sync5"], count_every=0)
     plain, v, off, s5 = r["plain"], r["verlet"], r["verlet+norecords"], r["verlet+sync5"]
     for other in (v, off, s5):
@@ -489,6 +491,9 @@ def test_steps_on_the_records_are_bitwise_those_on_the_objects(yade_case, scene)
         assert other["outputs"] == plain["outputs"], other["spec"]
         assert other["lateFlushes"] == 0, other["spec"]
     assert off["recordSteps"] == 0
+    if scene == "box":
+        assert v["integrator"] == "NewtonIntegrator" and v["recordSteps"] == s5["recordSteps"] == 0
+        return
     assert STEPS // 2 < v["recordSteps"] <= STEPS - 3, (v["recordSteps"], v["collider_runs"])
     assert s5["recordSteps"] <= 5 * STEPS // 6 and s5["recordSteps"] < v["recordSteps"], (s5["recordSteps"], v["recordSteps"])
 
@@ -526,6 +531,21 @@ def test_periodic_engines_by_wall_clock_or_done_with(yade_case, probe):
         assert len(v["probes"]) == 2 and v["recordSteps"] > STEPS // 2, (v["probes"], v["recordSteps"])
 
 
+def test_contacts_kept_by_never_erase(yade_case):
+    """neverErase: a contact whose overlap ends stays real, every output zeroed in each such step
+    (forces, stiffnesses, the law's elastic, damping and cohesive forces, isSliding, patchOwner).
+    Contacts that ended during steps on the records then show the same values as with
+    InteractionLoop (a step on a record writes no output, so an output left unwritten by the
+    zero-overlap branch would keep an older value than the plain path's). More interactions stay
+    real at the end than without neverErase."""
+    r = runs(yade_case, "drum_periodic", ["plain", "verlet"], count_every=0, never_erase=True)
+    plain, v = r["plain"], r["verlet"]
+    assert_identical(plain, v)
+    assert v["outputs"] == plain["outputs"] and v["recordSteps"] > STEPS // 2
+    control = runs(yade_case, "drum_periodic", ["plain"], count_every=0)["plain"]
+    assert plain["n_real_end"] > control["n_real_end"], (plain["n_real_end"], control["n_real_end"])
+
+
 def test_a_run_ended_by_stop_at_time_writes_the_objects(yade_case):
     """The run ends by O.stopAtTime (after 300 steps) instead of O.run(300): its last two steps
     are foreseen as such and write the objects, so every value of every contact is then exactly
@@ -537,18 +557,20 @@ def test_a_run_ended_by_stop_at_time_writes_the_objects(yade_case):
 
 
 def test_a_pause_within_a_step_on_the_records(yade_case):
-    """O.pause() from Python up to 20 times while the drum runs (3 ms each time, wherever the run
-    is; at least 10 times): a pause that comes after the loop's step began ends the run after a
-    step on the records, and the integrator's end of that step (or the next run's first step)
-    puts the records into the objects (lateFlushes). Most of a step's time lies there (the loop's
-    pass and the integrator), so 10 pauses all missing it is improbable (below 1e-3 if half of
-    it does). The run then goes on to 20000 steps from the start (room for 20 pauses on a far
+    """O.pause() from Python up to 20 times while the drum runs (1-5 ms each time, drawn with a
+    fixed seed, wherever the run is; at least 10 times): a pause that comes after the loop's step
+    began ends the run after a step on the records, and LeanNewtonIntegrator's end of that step
+    puts the records into the objects, before Python can read or save them: seen as lateFlushes
+    grown before the next O.run (the next run's first step would also put them back, later).
+    Most of a step's time lies there (the loop's pass and the integrator; in a trial 18 of 20
+    pauses did), so none of 10 doing so would point to a broken flush. The run then goes on to 20000 steps from the start (room for 20 pauses on a far
     faster machine): exactly InteractionLoop's in one run, bodies, contacts and every contact value."""
     r = yade_case("verlet_cases", "pause", scene="drum_periodic", warm=WARM, steps=20000, cycles=20)
     plain, v = r["plain"], r["verlet"]
     assert v["iter"] == plain["iter"] and v["cycles"] >= 10, (v["iter"], plain["iter"], v["cycles"])
     assert difference(plain, v) == 0.0 and v["contacts"] == plain["contacts"] and v["outputs"] == plain["outputs"]
-    assert v["lateFlushes"] > 0 and v["recordSteps"] > 0, (v["lateFlushes"], v["recordSteps"], v["cycles"], v.get("steps_per_cycle"))
+    assert v["lateFlushes"] >= v["flushed_in_step"] > 0 and v["recordSteps"] > 0, (
+        v["lateFlushes"], v["flushed_in_step"], v["recordSteps"], v["cycles"], v.get("steps_per_cycle"))
 
 
 def test_sync_interval_out_of_range_is_refused_by_name(yade_case):

@@ -325,6 +325,9 @@ def run_one(p, path, spec):
     in_run_changes(p)
     if p.get("energy"):
         O.trackEnergy = True
+    if p.get("never_erase"):  # contacts that end stay real, with zero forces
+        for f in loop.lawDispatcher.functors:
+            f.neverErase = True
     if "detection_factor" in p:  # set in every run the same way, as YADE scripts do after the first step
         ss = [f for f in loop.geomDispatcher.functors if type(f).__name__ == "Ig2_Sphere_Sphere_ScGeom"][0]
         ss.interactionDetectionFactor = p["detection_factor"]
@@ -385,7 +388,9 @@ def case_pause(p):
     same with InteractionLoop in one run. An O.pause() that comes after the loop's step began
     stops the run after a step on the records (about two thirds of a step's time): the next step
     finds them newer than the objects."""
+    import random
     import time
+    draw = random.Random(p.get("seed", 1))
     with tempfile.TemporaryDirectory() as d:
         path = os.path.join(d, "state.yade.gz")
         prepare(p, path)
@@ -394,11 +399,11 @@ def case_pause(p):
             O.load(path)
             loop = set_up(spec, count_every=0)
             start = O.iter
-            cycles, per_cycle = 0, []
+            cycles, per_cycle, flushed = 0, [], 0
             while spec == "verlet" and cycles < p["cycles"] and O.iter - start < p["steps"] // 2:
-                before = O.iter
+                before, late = O.iter, loop.lateFlushes
                 O.run()
-                time.sleep(p.get("sleep", 0.003))
+                time.sleep(draw.uniform(0.001, 0.005))
                 O.pause()
                 # O.wait() returns as soon as the pause is asked (YADE's pyOmega::wait reads the flag),
                 # while the step under way goes on: let it end, or the next O.run() lets that
@@ -407,9 +412,10 @@ def case_pause(p):
                 O.wait()
                 cycles += 1
                 per_cycle.append(O.iter - before)
+                flushed += loop.lateFlushes - late  # by the paused step itself (its integrator)
             assert O.iter - start < p["steps"], (O.iter - start, "ran too far between pauses")
             O.run(start + p["steps"] - O.iter, True)
-            out[spec] = dict(bodies=body_state(), contacts=contact_state()[0], outputs=contact_outputs(), iter=O.iter, cycles=cycles, steps_per_cycle=per_cycle,
+            out[spec] = dict(bodies=body_state(), contacts=contact_state()[0], outputs=contact_outputs(), iter=O.iter, cycles=cycles, steps_per_cycle=per_cycle, flushed_in_step=flushed,
                              lateFlushes=getattr(loop, "lateFlushes", None), recordSteps=getattr(loop, "recordSteps", None))
     return out
 
