@@ -203,6 +203,19 @@ bool VerletInteractionLoop::takeMotion(bool quiet)
 	return true;
 }
 
+bool VerletInteractionLoop::leanIntegratorAfter() const
+{
+	int  integrators = 0;
+	bool after = false, leanAfter = false;
+	for (const auto& e : scene->engines) {
+		if (e.get() == this) after = true;
+		if (!e || e->dead || !dynamic_cast<const NewtonIntegrator*>(e.get())) continue;
+		integrators++;
+		leanAfter = after && leanIntegrator(*e) != nullptr;
+	}
+	return integrators == 1 && leanAfter;
+}
+
 // Erasing one interaction and creating another keeps the count: compare the container itself.
 // The snapshot holds every listed interaction, so no address can be reused meanwhile.
 bool VerletInteractionLoop::sameInteractions() const
@@ -875,7 +888,7 @@ void VerletInteractionLoop::action()
 	// On the records only between collider runs (a rebuild's step writes the objects), and only
 	// if nothing can read the objects before this engine's next step.
 	const bool records = compactState && recordStride_ > 0 && nRecords_ > 0 && quiet && nRebuilds == rebuildsBefore && !scene->trackEnergy
-	        && sinceObjects_ < syncInterval && watch_.unseen(scene, this);
+	        && sinceObjects_ < syncInterval && watch_.unseen(scene, this) && leanIntegratorAfter();
 	if (!records) flushRecords();
 	const bool load = records && !recordsHeld_; // each record from its objects first
 	// Fused entries whose interaction was reset (erased from Python, by another engine) go to the
