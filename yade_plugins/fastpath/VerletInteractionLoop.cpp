@@ -178,19 +178,8 @@ bool VerletInteractionLoop::listsStale(bool quiet) const
 // integrator for the next step's motions either way.
 bool VerletInteractionLoop::takeMotion(bool quiet)
 {
-	LeanNewtonIntegrator* lean = nullptr;
-	int                   integrators = 0;
-	bool                  after       = false, leanAfter = false;
-	for (const auto& e : scene->engines) {
-		if (e.get() == this) after = true;
-		if (!e || e->dead || !dynamic_cast<const NewtonIntegrator*>(e.get())) continue;
-		integrators++;
-		if (auto* l = leanIntegrator(*e)) {
-			lean      = l;
-			leanAfter = after;
-		}
-	}
-	if (integrators != 1 || !lean || !leanAfter) return false;
+	LeanNewtonIntegrator* lean = leanIntegratorAfter();
+	if (!lean) return false;
 	lean->publishMotion();
 	// Outside a quiet step the cached states may be gone (bodies erased from Python).
 	if (!quiet || !lean->takeMotion(scene, scene->iter - 1, motion_) || motion_.size() != scene->bodies->size()) return false;
@@ -203,17 +192,18 @@ bool VerletInteractionLoop::takeMotion(bool quiet)
 	return true;
 }
 
-bool VerletInteractionLoop::leanIntegratorAfter() const
+LeanNewtonIntegrator* VerletInteractionLoop::leanIntegratorAfter() const
 {
-	int  integrators = 0;
-	bool after = false, leanAfter = false;
+	LeanNewtonIntegrator* lean        = nullptr;
+	int                   integrators = 0;
+	bool                  after       = false;
 	for (const auto& e : scene->engines) {
 		if (e.get() == this) after = true;
 		if (!e || e->dead || !dynamic_cast<const NewtonIntegrator*>(e.get())) continue;
 		integrators++;
-		leanAfter = after && leanIntegrator(*e) != nullptr;
+		lean = after ? leanIntegrator(*e) : nullptr;
 	}
-	return integrators == 1 && leanAfter;
+	return integrators == 1 ? lean : nullptr;
 }
 
 // Erasing one interaction and creating another keeps the count: compare the container itself.
@@ -888,7 +878,7 @@ void VerletInteractionLoop::action()
 	// On the records only between collider runs (a rebuild's step writes the objects), and only
 	// if nothing can read the objects before this engine's next step.
 	const bool records = compactState && recordStride_ > 0 && nRecords_ > 0 && quiet && nRebuilds == rebuildsBefore && !scene->trackEnergy
-	        && sinceObjects_ < syncInterval && watch_.unseen(scene, this) && leanIntegratorAfter();
+	        && sinceObjects_ < syncInterval && watch_.unseen(scene, this) && leanIntegratorAfter() != nullptr;
 	if (!records) flushRecords();
 	const bool load = records && !recordsHeld_; // each record from its objects first
 	// Fused entries whose interaction was reset (erased from Python, by another engine) go to the

@@ -156,9 +156,10 @@ private:
 	bool listsStale(bool quiet) const;
 	StepWatch watch_; // a quiet step keeps the previous step's reads of bodies and interactions
 	bool      takeMotion(bool quiet); // the bodies' motions from LeanNewtonIntegrator, if it is the only integrator
-	// Whether the only integrator is a LeanNewtonIntegrator after this engine: it puts the records
-	// into the objects at the end of a step that O.pause() stops (steps on records need it).
-	bool      leanIntegratorAfter() const;
+	// The only integrator if it is a LeanNewtonIntegrator after this engine (else null): it hands
+	// over the motions, and puts the records into the objects at the end of a step that O.pause()
+	// stops (steps on records need it).
+	LeanNewtonIntegrator* leanIntegratorAfter() const;
 	bool sameDetectionFactors() const;
 	bool sameInteractions() const;
 	void rebuild(bool skipFar);
