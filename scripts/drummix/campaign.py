@@ -603,7 +603,7 @@ def aggregate(sweep: Sweep, root: Path, results: Path, published: Path | None = 
               f"{', '.join(c[:7] for c in prov['commits']) or 'no commit'}. Time cap {sweep.max_time:g} s; intervals: "
               f"95 % t-intervals over seeds, the times read to the {resolution:g} s records (a uniform spread over one record "
               "added to each interval's variance); a run not mixed by the cap counts as > cap (drummix.stats).\n\n")
-    body = claims.markdown(est, verdicts) if single else ("Not decided: the sweep varies the baffle count or the speed "
+    body = claims.markdown(est, verdicts, rows) if single else ("Not decided: the sweep varies the baffle count or the speed "
                                                           "(the claims compare cohesions and baffle lengths at one of each).\n")
     atomic_write_bytes(results / "claims.md", (header + body).encode())
     if report is not None and not single:

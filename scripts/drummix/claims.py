@@ -217,12 +217,52 @@ def verdicts(est: dict, cohesions: list[float], ratios: list[float], cap: float 
     return out
 
 
+def seed_offsets(rows: list[dict]) -> list[dict]:
+    """Is some packing systematically off? (Seeds may also stand for the code they ran at: the
+    study's seed 1 ran at older commits with another collider floor.) Per seed: over the cases
+    where its run and at least one other seed's are mixed, the relative offset
+    t_R(seed) / mean(t_R of the other seeds) - 1; its mean with a 95 % t-interval over those
+    cases, and how many are slower. An interval holding 0: no offset seen at that resolution.
+    The interval treats the cases as independent draws of one offset; the cases of a seed share
+    its random cloud (an assumption, as C1's). Unmixed runs are left out (their time is unknown)."""
+    times: dict[tuple[float, float], dict[int, float | None]] = {}
+    commits: dict[int, set[str]] = {}
+    for r in rows:
+        times.setdefault((float(r["cohesion"]), float(r["baffle_ratio"])), {})[int(r["seed"])] = _num(r["t_mix_lacey"])
+        if r.get("commit"):
+            commits.setdefault(int(r["seed"]), set()).add(str(r["commit"])[:7])
+    out = []
+    for seed in sorted({s for by in times.values() for s in by}):
+        rel = []
+        for by in times.values():
+            others = [t for s, t in by.items() if s != seed and t is not None]
+            if by.get(seed) is not None and others:
+                rel.append(by[seed] / (sum(others) / len(others)) - 1.0)
+        out.append(dict(seed=seed, cases=len(rel), offset=t_interval(rel), slower=sum(x > 0 for x in rel),
+                        commits=sorted(commits.get(seed, ()))))
+    return out
+
+
+def _offsets_text(offsets: list[dict]) -> list[str]:
+    """One line per seed: its mean relative offset from the other seeds' mean t_R."""
+    lines = []
+    for o in offsets:
+        e, at = o["offset"], f" (runs at {', '.join(o['commits'])})" if o["commits"] else ""
+        if e.n < 2:
+            lines.append(f"- seed {o['seed']}{at}: {e.n} case with other mixed seeds, no interval")
+            continue
+        verdict = "no offset seen" if e.low <= 0 <= e.high else "slower" if e.low > 0 else "faster"
+        lines.append(f"- seed {o['seed']}{at}: {100 * e.mean:+.1f} % [{100 * e.low:+.1f}, {100 * e.high:+.1f}] over "
+                     f"{e.n} cases, slower in {o['slower']}: **{verdict}**")
+    return lines
+
+
 def _name(key: tuple[float, float]) -> str:
     return f"k={key[0]:g}, L_b/R={key[1]:g}"
 
 
-def markdown(est: dict, results: list[dict]) -> str:
-    """Tables of the estimates and the verdicts."""
+def markdown(est: dict, results: list[dict], rows: list[dict] | None = None) -> str:
+    """Tables of the estimates and the verdicts, and (rows given) each seed's offset from the others."""
     lines = ["| k [J/m³] | L_b/R | n | t_R | t(M = 0.5) | M at 5 s | M at 10 s |", "|---|---|---|---|---|---|---|"]
     for (k, r), e in sorted(est.items()):
         lines.append(f"| {k:g} | {r:g} | {e['n']} | {e['t_mix'].text()} | {e['t_half'].text()} | "
@@ -234,6 +274,9 @@ def markdown(est: dict, results: list[dict]) -> str:
     if any(v["claim"] == "C1, k = 0" for v in results):
         lines += ["", "C1 compares the cohesive beds only, as the paper's (1500 and 4500 J/m³); \"C1, k = 0\" asks the "
                   "same of the cohesionless bed against the lowest cohesion: not a claim of the paper."]
+    if rows:
+        lines += ["", "Each packing against the others (t_R / mean t_R of the other seeds - 1, mean and 95 % interval over "
+                  "the cases where both are mixed; `claims.seed_offsets`):", "", *_offsets_text(seed_offsets(rows))]
     return "\n".join(lines) + "\n"
 
 
@@ -282,5 +325,7 @@ def report_section(rows: list[dict], est: dict, results: list[dict], cap: float,
         counts = {x: sum(c["verdict"] == x for c in v["comparisons"]) for x in (SUPPORTED, CONTRADICTED)}
         lines.append(f"- {v['claim']}, {QUANTITIES[v['quantity']]}: **{v['verdict']}** ({counts[SUPPORTED]} of "
                      f"{len(v['comparisons'])} comparisons supported, {counts[CONTRADICTED]} contradicted)")
+    lines += ["", "Each packing against the others (t_R / mean t_R of the other seeds - 1; `study/claims.md`):", "",
+              *_offsets_text(seed_offsets(rows))]
     lines += ["", f"Cost: the {len(rows)} runs' wall times (build, settle and rotation, one core each) sum to {hours:.1f} h."]
     return "\n".join(lines) + "\n"

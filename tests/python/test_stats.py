@@ -239,3 +239,32 @@ def test_c4_looks_at_baffled_drums_only_and_c2_at_relative_gains():
     c4 = next(x for x in claims.verdicts(est, [1500.0, 4500.0], [0.0, 0.25, 0.5], 60.0)
               if x["claim"] == "C4" and x["quantity"] == "t_mix")
     assert c4["verdict"] == stats.INCONCLUSIVE and "L_b/R=0.25" in c4["comparisons"][0]["why"]
+
+
+def test_seed_offsets_by_hand_and_a_systematic_packing_is_named():
+    """Each seed's t_R against the mean of the other seeds' in the same case. Hand: seed 1 at
+    10 / 13 - 1 = -0.2308, 20 / 20 - 1 = 0 and 30 / 30 - 1 = 0: mean -0.0769, s = 0.1332, 95 %
+    half-width 4.3027 x 0.1332 / sqrt(3) = 0.3310, so [-40.8 %, +25.4 %] holds 0; seed 2 is
+    unmixed in the third case, which is left out (n = 2)."""
+    table = {(1500.0, 0.0): [10.0, 12.0, 14.0], (1500.0, 0.5): [20.0, 20.0, 20.0], (4500.0, 0.0): [30.0, None, 30.0]}
+    rows = rows_for(table)
+    for r in rows:
+        r["commit"] = "d3e1612aaaa" if r["seed"] == 1 else "0682141bbbb"
+    by = {o["seed"]: o for o in claims.seed_offsets(rows)}
+    one = by[1]["offset"]
+    assert (one.n, by[1]["slower"], by[1]["commits"]) == (3, 0, ["d3e1612"])
+    assert one.mean == pytest.approx(-1 / 13, abs=1e-9)
+    assert one.high - one.mean == pytest.approx(4.302653 * 0.1332346 / math.sqrt(3), rel=1e-5)
+    assert by[2]["cases"] == 2 and by[3]["slower"] == 1
+    text = "\n".join(claims._offsets_text(claims.seed_offsets(rows)))
+    assert "- seed 1 (runs at d3e1612): -7.7 % [-40.8, +25.4] over 3 cases, slower in 0: **no offset seen**" in text
+    # seed 1 slower by 20 % in every case, the others scattered: named as slower
+    skew = {(1500.0, r): [1.2 * t, t * 0.98, t * 1.02] for r, t in ((0.0, 10.0), (0.25, 12.0), (0.5, 15.0))}
+    o = claims.seed_offsets(rows_for(skew))[0]
+    assert o["offset"].low > 0.15 and o["slower"] == 3
+    assert "**slower**" in claims._offsets_text([o])[0]
+    # and it reaches the report section and claims.md
+    est = claims.case_estimates(rows, cap=60.0, resolution=0.1)
+    results = claims.verdicts(est, [1500.0, 4500.0], [0.0, 0.5], 60.0)
+    assert text.splitlines()[0] in claims.report_section(rows, est, results, 60.0, 9, "How.")
+    assert text.splitlines()[0] in claims.markdown(est, results, rows)
