@@ -759,6 +759,15 @@ def main(argv: list[str] | None = None) -> int:
     a.add_argument("--report", type=Path, default=None,
                    help="also rewrite the section between '<!-- campaign-aggregate: begin -->' and '<!-- campaign-aggregate: "
                         "end -->' of this file (e.g. results/REPORT.md) with the tables of t_R, the verdicts and the cost")
+    e = sub.add_parser("sensitivity", help="t_R and verdicts recomputed at other cell sizes and thresholds from the "
+                                           "runs' saved states (drummix.sensitivity)")
+    e.add_argument("sweep", nargs="?", default=None, help=sweep_help)
+    e.add_argument("--dir", required=True, type=Path)
+    e.add_argument("--cell-size", type=float, action="append", required=True, metavar="M",
+                   help="grid cell size [m], repeatable; include the runs' own (0.021 for the paper preset)")
+    e.add_argument("--threshold", type=float, action="append", required=True, metavar="X",
+                   help="Lacey threshold of t_R [-], repeatable; include the sweep's own")
+    e.add_argument("--results", type=Path, required=True, help="output folder, e.g. results/study/sensitivity")
     args = ap.parse_args(argv)
     args.dir = args.dir.resolve()  # yade-batch runs in the folder: every path it is given must be absolute
     try:
@@ -787,6 +796,11 @@ def main(argv: list[str] | None = None) -> int:
         if args.cmd == "publish":
             new = publish(sweep, args.dir, args.to, args.git_commit)
             print(f"published {len(new)} case{'s' if len(new) != 1 else ''} to {args.to}")
+            return 0
+        if args.cmd == "sensitivity":
+            from .sensitivity import sensitivity
+            rows = sensitivity(sweep, args.dir, args.results, args.cell_size, args.threshold)
+            print(f"{args.results}/sensitivity.md: {len(rows)} rows")
             return 0
         rows = aggregate(sweep, args.dir, args.results, args.published, args.overwrite, args.report)
     except ParameterError as exc:

@@ -55,17 +55,19 @@ QUANTITIES = {"t_mix": "t_R", "t_half": "t(M = 0.5)"}
 def case_estimates(rows: list[dict], cap: float, fixed_times: tuple[float, ...] = (5.0, 10.0),
                    resolution: float = 0.0) -> dict[tuple[float, float], dict]:
     """rows: one per finished run (cohesion, baffle_ratio, t_mix_lacey, t_half_lacey, and
-    lacey_at_<t>s for the fixed times); resolution: the record interval the times are read to [s].
+    lacey_at_<t>s for the fixed times; optionally its own "cap", the time a run that did not get
+    there is censored at, else ``cap``); resolution: the record interval the times are read to [s].
     Returns per (cohesion, ratio) the estimates."""
     groups: dict[tuple[float, float], list[dict]] = {}
     for r in rows:
         groups.setdefault((float(r["cohesion"]), float(r["baffle_ratio"])), []).append(r)
     out = {}
     for key, rs in sorted(groups.items()):
-        e: dict[str, Any] = dict(n=len(rs), seeds=sorted(int(r["seed"]) for r in rs), resolution=resolution)
+        e: dict[str, Any] = dict(n=len(rs), seeds=sorted(int(r["seed"]) for r in rs), resolution=resolution,
+                                 caps=[float(r["cap"]) if _num(r.get("cap")) is not None else float(cap) for r in rs])
         for q, column in (("t_mix", "t_mix_lacey"), ("t_half", "t_half_lacey")):
             e[f"{q}_values"] = [_num(r[column]) for r in rs]  # per seed, None: not mixed by the cap (C1's test)
-            e[q] = censored_interval(e[f"{q}_values"], cap, resolution=resolution)
+            e[q] = censored_interval(e[f"{q}_values"], e["caps"], resolution=resolution)
         for t in fixed_times:
             vals = [_num(r.get(f"lacey_at_{t:g}s")) for r in rs]
             e[f"M_{t:g}s"] = t_interval([v for v in vals if v is not None])
@@ -132,7 +134,11 @@ def rises_test(est: dict, pairs: list[tuple[tuple[float, float], tuple[float, fl
         va, vb = a[f"{q}_values"], b[f"{q}_values"]
         where = f"L_b/R={a_key[1]:g}"
         top = cap if cap is not None else max([v for v in va + vb if v is not None], default=0.0)
-        z = welch_z([top if v is None else v for v in va], [top if v is None else v for v in vb], a.get("resolution", 0.0))
+
+        def filled(e: dict, vs: list) -> list[float]:  # an unmixed run at its own cap where known
+            caps = e.get("caps") or [top] * len(vs)
+            return [c if v is None else v for v, c in zip(vs, caps)]
+        z = welch_z(filled(a, va), filled(b, vb), a.get("resolution", 0.0))
         if z is None:
             left_out.append(f"{where} (n < 2)")
             continue

@@ -268,3 +268,23 @@ def test_seed_offsets_by_hand_and_a_systematic_packing_is_named():
     results = claims.verdicts(est, [1500.0, 4500.0], [0.0, 0.5], 60.0)
     assert text.splitlines()[0] in claims.report_section(rows, est, results, 60.0, 9, "How.")
     assert text.splitlines()[0] in claims.markdown(est, results, rows)
+
+
+def test_a_run_with_its_own_cap_is_censored_there():
+    """Rows may carry their own cap (drummix.sensitivity: a run that ended before mixing at another
+    setting is censored at its end): the mean's lower bound and C1's test use it, not the sweep's."""
+    rows = rows_for({(1500.0, 0.0): [5.0, 6.0], (4500.0, 0.0): [None, None]})
+    for r in rows:
+        if r["cohesion"] == 4500.0:
+            r["cap"] = 12.0
+    est = claims.case_estimates(rows, cap=60.0, resolution=0.1)
+    assert est[(4500.0, 0.0)]["t_mix"].at_least == pytest.approx(12.0)
+    assert est[(1500.0, 0.0)]["caps"] == [60.0, 60.0]
+    z, used, _ = claims.rises_test(est, [((1500.0, 0.0), (4500.0, 0.0))], "t_mix", cap=60.0)
+    # Welch by hand on 5, 6 against 12, 12 (s^2 = 0.5 + 0.01/12 and 0.01/12): t = 6.5 / 0.5008, 1.0 df
+    from scipy.stats import norm
+    from scipy.stats import t as student_t
+    va, vb = 0.5 + 0.01 / 12, 0.01 / 12
+    se2 = va / 2 + vb / 2
+    df = se2 ** 2 / ((va / 2) ** 2 + (vb / 2) ** 2)
+    assert used == 1 and z == pytest.approx(norm.ppf(student_t.cdf(6.5 / se2 ** 0.5, df)), rel=1e-9)
