@@ -523,6 +523,12 @@ def tracked_by_git(path: Path) -> bool:
     return proc.returncode == 0
 
 
+def record_resolution(sweep: Sweep) -> float:
+    """The runs' record interval [s]: t_R and t(M = 0.5) are record times, read to it."""
+    from .main import option_actions
+    return float(sweep.options.get("record_interval", option_actions()["record_interval"].default))
+
+
 def aggregate(sweep: Sweep, root: Path, results: Path, published: Path | None = None, overwrite: bool = False,
               report: Path | None = None) -> list[dict]:
     """results/summary.csv (one row per finished run), claims.md / claims.json (C1-C4 with
@@ -587,9 +593,7 @@ def aggregate(sweep: Sweep, root: Path, results: Path, published: Path | None = 
     # Cases are grouped by (cohesion, L_b/R): only a sweep with one baffle count and one speed
     # has one case per group.
     single = len(sweep.baffle_count) == 1 and len(sweep.rpm) == 1
-    from .main import option_actions
-    # t_R and t(M = 0.5) are record times: read to the runs' record interval
-    resolution = float(sweep.options.get("record_interval", option_actions()["record_interval"].default))
+    resolution = record_resolution(sweep)
     est = claims.case_estimates(rows, sweep.max_time, FIXED_TIMES, resolution) if single else {}
     verdicts = claims.verdicts(est, list(sweep.cohesion), list(sweep.baffle_ratio), sweep.max_time) if single else []
     prov = dict(tree, campaign=str(root), published=str(published) if published else None, sweep=sweep.__dict__,

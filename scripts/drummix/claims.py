@@ -43,6 +43,7 @@ from __future__ import annotations
 import math
 from typing import Any
 
+from scipy.stats import f as f_dist
 from scipy.stats import norm
 from scipy.stats import t as student_t
 
@@ -124,8 +125,9 @@ def rises_test(est: dict, pairs: list[tuple[tuple[float, float], tuple[float, fl
                cap: float | None = None) -> tuple[float | None, int, list[str]]:
     """Stouffer's Z over the pairs of cases (one per baffle length) of "t(b) > t(a)", the number
     of lengths in it, and notes: lengths left out (fewer than two runs a side) and lengths with
-    unmixed runs, counted at the cap (an unmixed a leans the test towards "rises", an unmixed b
-    towards "falls": a verdict against that lean is conservative)."""
+    unmixed runs, counted at their cap (each run's, from case_estimates; else ``cap``, else the
+    largest time seen; an unmixed a leans the test towards "rises", an unmixed b towards "falls":
+    a verdict against that lean is conservative)."""
     scores, left_out = [], []
     for a_key, b_key in pairs:
         if a_key not in est or b_key not in est:
@@ -160,8 +162,9 @@ Z_CRITICAL = float(norm.ppf(0.975))  # 1.96: one-sided 2.5 % each way
 
 
 def verdicts(est: dict, cohesions: list[float], ratios: list[float], cap: float | None = None) -> list[dict]:
-    """C1-C4 for each quantity, with the comparisons that decided them; cap: the time cap, the
-    value a censored run counts with in C1's test (None: the largest time seen)."""
+    """C1-C4 for each quantity, with the comparisons that decided them; cap: the value a censored
+    run counts with in C1's test where the estimates hold no caps of their own (case_estimates
+    always stores each run's; None: the largest time seen)."""
     out = []
     ks, rs = sorted(cohesions), sorted(ratios)
     k_hi = ks[-1]
@@ -223,44 +226,63 @@ def verdicts(est: dict, cohesions: list[float], ratios: list[float], cap: float 
     return out
 
 
-def seed_offsets(rows: list[dict]) -> list[dict]:
-    """Is some packing systematically off? (Seeds may also stand for the code they ran at: the
-    study's seed 1 ran at older commits with another collider floor.) Per seed: over the cases
-    where its run and at least one other seed's are mixed, the relative offset
-    t_R(seed) / mean(t_R of the other seeds) - 1; its mean with a 95 % t-interval over those
-    cases, and how many are slower. An interval holding 0: no offset seen at that resolution.
-    The interval treats the cases as independent draws of one offset; the cases of a seed share
-    its random cloud (an assumption, as C1's). Unmixed runs are left out (their time is unknown)."""
+def seed_effects(rows: list[dict]) -> dict:
+    """Is some packing (seed) systematically faster or slower? (A seed may also stand for the code
+    it ran at: the study's seed 1 ran at older commits with another collider floor.) Over the
+    cases where every seed mixed, ln t_R = case + seed + noise (two-way analysis of variance
+    without interaction; logs, since a seed effect would scale the times): one F-test of "no seed
+    effect", and each seed's effect as a factor on t_R against the cases' geometric means, with
+    95 % t-intervals from the residual variance. Cases with an unmixed run (whose time is
+    unknown) or a missing seed are left out and counted."""
     times: dict[tuple[float, float], dict[int, float | None]] = {}
     commits: dict[int, set[str]] = {}
     for r in rows:
         times.setdefault((float(r["cohesion"]), float(r["baffle_ratio"])), {})[int(r["seed"])] = _num(r["t_mix_lacey"])
         if r.get("commit"):
             commits.setdefault(int(r["seed"]), set()).add(str(r["commit"])[:7])
-    out = []
-    for seed in sorted({s for by in times.values() for s in by}):
-        rel = []
-        for by in times.values():
-            others = [t for s, t in by.items() if s != seed and t is not None]
-            if by.get(seed) is not None and others:
-                rel.append(by[seed] / (sum(others) / len(others)) - 1.0)
-        out.append(dict(seed=seed, cases=len(rel), offset=t_interval(rel), slower=sum(x > 0 for x in rel),
-                        commits=sorted(commits.get(seed, ()))))
+    seeds = sorted({s for by in times.values() for s in by})
+    used = [by for by in times.values() if set(by) == set(seeds) and all(t is not None and t > 0 for t in by.values())]
+    out: dict[str, Any] = dict(seeds=seeds, cases=len(used), unmixed=sum(any(t is None for t in by.values()) for by in times.values()),
+                               incomplete=sum(set(by) != set(seeds) for by in times.values()), F=None, p=None, df=None,
+                               effects=[], commits={s: sorted(commits.get(s, ())) for s in seeds})
+    c, k = len(used), len(seeds)
+    if c < 2 or k < 2:
+        return out
+    y = [[math.log(by[s]) for s in seeds] for by in used]
+    grand = sum(map(sum, y)) / (c * k)
+    case_mean = [sum(row) / k for row in y]
+    seed_mean = [sum(y[i][j] for i in range(c)) / c for j in range(k)]
+    ss_seed = c * sum((m - grand) ** 2 for m in seed_mean)
+    ss_res = sum((y[i][j] - case_mean[i] - seed_mean[j] + grand) ** 2 for i in range(c) for j in range(k))
+    df_seed, df_res = k - 1, (c - 1) * (k - 1)
+    ms_res = ss_res / df_res
+    out.update(df=(df_seed, df_res))
+    if ms_res > 0:
+        out.update(F=(ss_seed / df_seed) / ms_res, p=float(f_dist.sf((ss_seed / df_seed) / ms_res, df_seed, df_res)))
+    half = float(student_t.ppf(0.975, df_res)) * math.sqrt(ms_res * (k - 1) / (k * c))
+    out["effects"] = [dict(seed=s, factor=math.exp(m - grand), low=math.exp(m - grand - half), high=math.exp(m - grand + half))
+                      for s, m in zip(seeds, seed_mean)]
     return out
 
 
-def _offsets_text(offsets: list[dict]) -> list[str]:
-    """One line per seed: its mean relative offset from the other seeds' mean t_R."""
-    lines = []
-    for o in offsets:
-        e, at = o["offset"], f" (runs at {', '.join(o['commits'])})" if o["commits"] else ""
-        if e.n < 2:
-            lines.append(f"- seed {o['seed']}{at}: {e.n} case with other mixed seeds, no interval")
-            continue
-        verdict = "no offset seen" if e.low <= 0 <= e.high else "slower" if e.low > 0 else "faster"
-        lines.append(f"- seed {o['seed']}{at}: {100 * e.mean:+.1f} % [{100 * e.low:+.1f}, {100 * e.high:+.1f}] over "
-                     f"{e.n} cases, slower in {o['slower']}: **{verdict}**")
+def seed_effects_text(e: dict) -> list[str]:
+    """The seed effects as report lines (one per seed, then the F-test)."""
+    if not e["effects"]:
+        return [f"- too few cases mixed at every seed ({e['cases']}) to compare the seeds"]
+    lines = [f"- seed {x['seed']}" + (f" (runs at {', '.join(e['commits'][x['seed']])})" if e["commits"].get(x["seed"]) else "")
+             + f": {100 * (x['factor'] - 1):+.1f} % [{100 * (x['low'] - 1):+.1f}, {100 * (x['high'] - 1):+.1f}]"
+             for x in e["effects"]]
+    left = f"; left out: {e['unmixed']} with an unmixed run, {e['incomplete']} not run at every seed" if e["unmixed"] or e["incomplete"] else ""
+    if e["F"] is None:
+        lines.append(f"- over {e['cases']} cases{left}: no residual spread, no test")
+    else:
+        seen = "**a seed effect**" if e["p"] < 0.05 else "**no seed effect seen**"
+        lines.append(f"- over {e['cases']} cases{left}: F = {e['F']:.2f} on ({e['df'][0]}, {e['df'][1]}) df, p = {e['p']:.2g}: {seen}")
     return lines
+
+
+SEED_EFFECTS_HEAD = ("Packings against each other (t_R of each seed as a factor on the cases' geometric mean, 95 % interval; "
+                     "one F-test of any seed effect: two-way analysis of variance of ln t_R, cases x seeds; `claims.seed_effects`):")
 
 
 def _name(key: tuple[float, float]) -> str:
@@ -281,8 +303,7 @@ def markdown(est: dict, results: list[dict], rows: list[dict] | None = None) -> 
         lines += ["", "C1 compares the cohesive beds only, as the paper's (1500 and 4500 J/m³); \"C1, k = 0\" asks the "
                   "same of the cohesionless bed against the lowest cohesion: not a claim of the paper."]
     if rows:
-        lines += ["", "Each packing against the others (t_R / mean t_R of the other seeds - 1, mean and 95 % interval over "
-                  "the cases where both are mixed; `claims.seed_offsets`):", "", *_offsets_text(seed_offsets(rows))]
+        lines += ["", SEED_EFFECTS_HEAD, "", *seed_effects_text(seed_effects(rows))]
     return "\n".join(lines) + "\n"
 
 
@@ -331,7 +352,6 @@ def report_section(rows: list[dict], est: dict, results: list[dict], cap: float,
         counts = {x: sum(c["verdict"] == x for c in v["comparisons"]) for x in (SUPPORTED, CONTRADICTED)}
         lines.append(f"- {v['claim']}, {QUANTITIES[v['quantity']]}: **{v['verdict']}** ({counts[SUPPORTED]} of "
                      f"{len(v['comparisons'])} comparisons supported, {counts[CONTRADICTED]} contradicted)")
-    lines += ["", "Each packing against the others (t_R / mean t_R of the other seeds - 1; `study/claims.md`):", "",
-              *_offsets_text(seed_offsets(rows))]
+    lines += ["", SEED_EFFECTS_HEAD, "", *seed_effects_text(seed_effects(rows))]
     lines += ["", f"Cost: the {len(rows)} runs' wall times (build, settle and rotation, one core each) sum to {hours:.1f} h."]
     return "\n".join(lines) + "\n"

@@ -57,14 +57,27 @@ def write_figures(out: Path, rows: Sequence[dict], summary: dict, threshold: flo
                          title=f"t = {t[-1]:.1f} s: transverse velocity, active layer outlined")
 
 
-def recompute(run_dir: Path, settings: IndexSettings, threshold: float, into: Path, figures: bool = True) -> dict:
-    """Indices and diagnostics of every saved state of ``run_dir`` with ``settings``."""
+def saved_states(run_dir: Path) -> tuple[dict, list[Path]]:
+    """A run's params.json and its saved states, one per record of its timeseries.csv (state_<record>.npz):
+    states beyond its last record are left over from an earlier, longer attempt, not the run's."""
     params = json.loads((run_dir / "params.json").read_text())
-    pre = params["preset"]
-    radius, diameter = pre["drum_radius"], pre["particle_diameter"]
     states = sorted((run_dir / "states").glob("state_*.npz"))
     if not states:
         raise ParameterError(f"{run_dir}/states: no saved states (was the run made with --no-states?)")
+    if (run_dir / "timeseries.csv").exists():
+        wanted = [run_dir / "states" / f"state_{int(r['record']):05d}.npz" for r in read_rows(run_dir / "timeseries.csv")]
+        missing = [f.name for f in wanted if not f.exists()]
+        if missing:
+            raise ParameterError(f"{run_dir}/states: {len(missing)} of the time series' records have no state ({missing[0]}, ...)")
+        states = wanted
+    return params, states
+
+
+def recompute(run_dir: Path, settings: IndexSettings, threshold: float, into: Path, figures: bool = True) -> dict:
+    """Indices and diagnostics of every saved state of ``run_dir`` with ``settings``."""
+    params, states = saved_states(run_dir)
+    pre = params["preset"]
+    radius, diameter = pre["drum_radius"], pre["particle_diameter"]
     settings.validate()
     grid = Grid.covering(0.0, 0.0, radius, settings.cell_size)
     into.mkdir(parents=True, exist_ok=True)

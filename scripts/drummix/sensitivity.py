@@ -6,15 +6,18 @@
 
 For every finished run of the campaign folder that kept its particle states (`states/*.npz`, one
 per record; heavy files, never committed) the Lacey index is recomputed at each cell size, and
-t_R, t(M = 0.5) and M at 5 and 10 s are read off at each threshold, as the run's own recorder
-does (drummix.mixing). A run ends 2 s after its index held above the sweep's threshold at the
-sweep's cell size; under another setting it may not have mixed by then: it is censored at its
-own end (`cap`), as the cap censors in the study. Each setting's runs then go through the same
-estimates and verdicts as the study (drummix.claims). The run's own setting recomputed is a
-check of the recomputation: its times must equal the committed ones.
+t_R and t(M = 0.5) are read off at each threshold as the run's own recorder does
+(drummix.mixing). A run stopped once its index had held above the sweep's threshold, at the
+sweep's cell size, for `stop_when_mixed`; under another setting it counts as mixed only if it
+held as long before the run ended (or the run reached the cap, as in the study); otherwise it
+is not mixed by its end and censored there (its row's `cap`). Each setting's runs then go through
+the study's estimates and verdicts (drummix.claims). A verdict that counts censored runs at
+their end is marked: such a run's end is only a lower bound of its time, which leans the test
+(an unmixed low cohesion towards "rises").
 
-Writes sensitivity.csv (one row per run and setting), sensitivity.md (per setting: runs,
-censored, C1's combined score and every verdict, t_R relative to the run's own setting) and
+Writes sensitivity.csv (one row per run and setting), sensitivity.md (per setting: runs, those
+not mixed by their end, t_R against the runs' own setting, every verdict; and the check that the
+runs' own setting recomputed gives their recorded Lacey index and t_R) and
 sensitivity.provenance.json.
 """
 from __future__ import annotations
@@ -22,121 +25,139 @@ from __future__ import annotations
 import csv
 import io
 import json
+import math
 import statistics
 import sys
 from pathlib import Path
-from typing import Sequence
+from typing import Callable, Sequence
 
 import numpy as np
 
 from .mixing import Grid, IndexSettings, cell_counts, lacey, mixing_time
+from .postprocess import saved_states
 from .presets import ParameterError, check_range
-from .recorder import atomic_write_bytes, atomic_write_json
+from .recorder import atomic_write_bytes, atomic_write_json, read_rows
 
-COLUMNS = ["case", "cohesion", "baffle_ratio", "seed", "cell_size", "threshold", "t_mix_lacey", "t_half_lacey",
-           "lacey_at_5s", "lacey_at_10s", "cap", "own_t_mix_lacey"]
+COLUMNS = ["case", "cohesion", "baffle_ratio", "seed", "cell_size", "threshold", "t_mix_lacey", "t_half_lacey", "cap",
+           "recorded_t_mix_lacey", "commit"]
 
 
-def lacey_series(run_dir: Path, cell_sizes: Sequence[float], n_min: int = 10,
-                 weighting: str = "count") -> tuple[np.ndarray, dict[float, np.ndarray]]:
-    """Times of the saved states and the Lacey index at each cell size (one pass over the states)."""
-    params = json.loads((run_dir / "params.json").read_text())
-    radius = params["preset"]["drum_radius"]
-    states = sorted((run_dir / "states").glob("state_*.npz"))
-    if not states:
-        raise ParameterError(f"{run_dir}/states: no saved states (was the run made with --no-states?)")
+def lacey_series(states: Sequence[Path], radius: float, cell_sizes: Sequence[float],
+                 settings: IndexSettings) -> tuple[np.ndarray, dict[float, np.ndarray]]:
+    """Times of the states and the Lacey index at each cell size (one pass over the states)."""
     grids = {c: Grid.covering(0.0, 0.0, radius, c) for c in cell_sizes}
     t, m = [], {c: [] for c in cell_sizes}
     for f in states:
         d = np.load(f)
         t.append(float(d["time"]))
         for c, g in grids.items():
-            m[c].append(lacey(cell_counts(g, d["x"], d["z"], d["color"], 2), n_min, weighting))
+            m[c].append(lacey(cell_counts(g, d["x"], d["z"], d["color"]), settings.n_min, settings.weighting))
     return np.array(t), {c: np.array(v) for c, v in m.items()}
 
 
-def run_rows(case: dict, run_dir: Path, cell_sizes: Sequence[float], thresholds: Sequence[float],
-             fixed_times: Sequence[float] = (5.0, 10.0)) -> list[dict]:
-    """One row per (cell size, threshold) of one run: the times and indices as the study reads them."""
+def held_mixing_time(t: np.ndarray, m: np.ndarray, threshold: float, hold: float, cap: float, resolution: float) -> float | None:
+    """mixing_time, counted only if the index held above the threshold for ``hold`` before the run
+    ended (records are ``resolution`` apart) or the run reached the cap (the study's rule there)."""
+    tm = mixing_time(t, m, threshold)
+    if tm is None or t[-1] >= cap - 0.5 * resolution or t[-1] - tm >= hold - 0.5 * resolution:
+        return tm
+    return None
+
+
+def run_rows(case: dict, run_dir: Path, cell_sizes: Sequence[float], thresholds: Sequence[float], hold: float,
+             cap: float, resolution: float) -> tuple[list[dict], float | None]:
+    """One row per (cell size, threshold) of one run, and the largest difference of the recomputed
+    index at the run's own cell size from its recorded one (None: its cell size not among those)."""
+    params, states = saved_states(run_dir)
     summary = json.loads((run_dir / "summary.json").read_text())
-    settings = IndexSettings(**summary.get("index_settings", json.loads((run_dir / "params.json").read_text())["index_settings"]))
-    t, by_cell = lacey_series(run_dir, cell_sizes, settings.n_min, settings.weighting)
+    settings = IndexSettings(**params["index_settings"])
+    if settings.volume_weighted:
+        raise ParameterError(f"{run_dir}: volume_weighted indices need particle volumes, which the states do not hold")
+    t, by_cell = lacey_series(states, params["preset"]["drum_radius"], cell_sizes, settings)
+    own = next((c for c in cell_sizes if math.isclose(c, settings.cell_size)), None)
+    recorded = np.array([float(r["lacey"]) for r in read_rows(run_dir / "timeseries.csv")])
+    diff = None if own is None else float(np.nanmax(np.abs(by_cell[own] - recorded))) if len(recorded) else None
     out = []
     for c in cell_sizes:
         m = by_cell[c]
         for thr in thresholds:
-            at = {f"lacey_at_{x:g}s": (float(np.interp(x, t, m)) if t[-1] >= x - 1e-9 else None) for x in fixed_times}
             out.append(dict(case=case["description"], cohesion=case["cohesion"], baffle_ratio=case["baffle_ratio"],
-                            seed=case["seed"], cell_size=c, threshold=thr, t_mix_lacey=mixing_time(t, m, thr),
-                            t_half_lacey=mixing_time(t, m, 0.5), **at, cap=float(t[-1]),
-                            own_t_mix_lacey=summary["t_mix_lacey"]))
-    return out
+                            seed=case["seed"], cell_size=c, threshold=thr,
+                            t_mix_lacey=held_mixing_time(t, m, thr, hold, cap, resolution),
+                            t_half_lacey=mixing_time(t, m, 0.5), cap=float(t[-1]),
+                            recorded_t_mix_lacey=summary["t_mix_lacey"], commit=summary.get("commit")))
+    return out, diff
+
+
+def _same(a: float | None, b: float | None) -> bool:
+    return (a is None and b is None) or (a is not None and b is not None and abs(a - b) <= 1e-6)  # summary.json: 9 digits
 
 
 def markdown(rows: list[dict], cohesions: list[float], ratios: list[float], own: tuple[float, float],
-             resolution: float) -> str:
-    """Per setting: runs, censored, every verdict, and t_R against the runs' own setting."""
+             resolution: float, lacey_diff: float) -> str:
+    """Per setting: runs, those not mixed by their end, t_R against the own setting's, every verdict."""
     from . import claims
-    from .claims import QUANTITIES
     settings = sorted({(r["cell_size"], r["threshold"]) for r in rows})
-    own_t = {(r["case"]): r["t_mix_lacey"] for r in rows if (r["cell_size"], r["threshold"]) == own}
-    names = None
-    lines = []
+    own_t = {r["case"]: r["t_mix_lacey"] for r in rows if (r["cell_size"], r["threshold"]) == own}
+    lines: list[str] = []
     for s in settings:
         rs = [r for r in rows if (r["cell_size"], r["threshold"]) == s]
         est = claims.case_estimates(rs, cap=max(r["cap"] for r in rs), resolution=resolution)
-        v = claims.verdicts(est, cohesions, ratios)
-        if names is None:
-            names = [(x["claim"], x["quantity"]) for x in v]
-            lines += ["| cell [mm] | threshold | runs | not mixed by their end | t_R / own setting's (median, range) | "
-                      + " | ".join(f"{c}, {QUANTITIES[q]}" for c, q in names) + " |",
-                      "|---" * (5 + len(names)) + "|"]
+        verdicts = claims.verdicts(est, cohesions, ratios)
+        if not lines:
+            lines += ["| cell [mm] | threshold | runs | not mixed by their end | t_R / own setting's, runs mixed at both "
+                      "(median, range) | " + " | ".join(f"{v['claim']}, {claims.QUANTITIES[v['quantity']]}" for v in verdicts)
+                      + " |", "|---" * (5 + len(verdicts)) + "|"]
         rel = [r["t_mix_lacey"] / own_t[r["case"]] for r in rs if r["t_mix_lacey"] is not None and own_t.get(r["case"])]
         spread = f"{statistics.median(rel):.2f} ({min(rel):.2f}–{max(rel):.2f})" if rel else "–"
         cells = []
-        for x in v:
-            z = next((c.get("z") for c in x["comparisons"] if c.get("decides")), None)
-            cells.append(f"{x['verdict']}" + (f" (Z = {z:+.2f})" if z is not None else ""))
+        for v in verdicts:
+            decides = next((c for c in v["comparisons"] if c.get("decides")), None)
+            z = f" (Z = {decides['z']:+.2f})" if decides and decides.get("z") is not None else ""
+            lean = " \\*" if decides and "unmixed runs at the cap" in decides["why"] else ""
+            cells.append(f"{v['verdict']}{z}{lean}")
         mark = " (the runs' own)" if s == own else ""
         lines.append(f"| {1000 * s[0]:g}{mark} | {s[1]:g} | {len(rs)} | {sum(r['t_mix_lacey'] is None for r in rs)} | {spread} | "
                      + " | ".join(cells) + " |")
     same = [r for r in rows if (r["cell_size"], r["threshold"]) == own]
-    equal = sum(r["own_t_mix_lacey"] is not None and r["t_mix_lacey"] is not None
-                and abs(r["t_mix_lacey"] - r["own_t_mix_lacey"]) <= 1e-6 for r in same)  # summary.json: 9 digits
-    mixed = sum(r["own_t_mix_lacey"] is not None for r in same)
-    lines += ["", f"Check: at the runs' own setting the recomputed t_R equals the recorded one (to its 9 digits) in {equal} "
-              f"of {mixed} mixed runs."]
+    agree = sum(_same(r["t_mix_lacey"], r["recorded_t_mix_lacey"]) for r in same)
+    lines += ["", "\\* C1's combined test counts runs not mixed by their end at that end, a lower bound of their time "
+              "(drummix.claims: an unmixed low cohesion leans it towards \"rises\", an unmixed high one towards \"falls\").",
+              "", f"Check of the recomputation, at the runs' own setting: t_R as recorded in {agree} of {len(same)} runs; "
+              f"the Lacey index differs from the recorded one by at most {lacey_diff:.1e} (timeseries.csv holds 9 digits)."]
     return "\n".join(lines) + "\n"
 
 
 def sensitivity(sweep, root: Path, results: Path, cell_sizes: Sequence[float], thresholds: Sequence[float],
-                progress=print) -> list[dict]:
-    """Recompute every finished run of the folder that kept its states; write the three files."""
-    from .campaign import case_status, expected_parameters
-    from .main import option_actions
+                progress: Callable[[str], None] = print) -> list[dict]:
+    """Recompute every finished run of the folder that kept its states; write the three files.
+    ``sweep``: the campaign.Sweep the folder was run with."""
+    from .campaign import case_status, expected_parameters, record_resolution
     from .recorder import provenance
-    for c in cell_sizes:
+    cells, thrs = sorted(set(map(float, cell_sizes))), sorted(set(map(float, thresholds)))
+    for c in cells:
         check_range("--cell-size", c, 0 < c < 0.5, "0 < cell size < 0.5 m")
-    for x in thresholds:
+    for x in thrs:
         check_range("--threshold", x, 0 < x < 1, "0 < threshold < 1")
     tree = provenance(sys.argv)
-    rows, runs = [], 0
-    cases = sweep.cases()
-    for i, c in enumerate(cases, 1):
-        d = root / "cases" / c["description"]
-        if case_status(d, expected_parameters(sweep, c)) != "done" or not any((d / "states").glob("state_*.npz")):
-            continue
-        rows += run_rows(c, d, cell_sizes, thresholds)
-        runs += 1
-        progress(f"[{i}/{len(cases)}] {c['description']}")
-    if not rows:
+    runs = [(c, root / "cases" / c["description"]) for c in sweep.cases()]
+    runs = [(c, d) for c, d in runs
+            if case_status(d, expected_parameters(sweep, c)) == "done" and any((d / "states").glob("state_*.npz"))]
+    if not runs:
         raise ParameterError(f"--dir {root}: no finished run with saved states")
-    own_cell = float(json.loads((root / "cases" / rows[0]["case"] / "params.json").read_text())["index_settings"]["cell_size"])
-    own = (own_cell, float(sweep.threshold))
-    if own[0] not in cell_sizes or own[1] not in thresholds:
-        raise ParameterError(f"--cell-size {list(cell_sizes)} --threshold {list(thresholds)}: include the runs' own "
-                             f"setting ({own_cell:g} m, {sweep.threshold:g}), the one the others are compared with")
-    resolution = float(sweep.options.get("record_interval", option_actions()["record_interval"].default))
+    own_cell = float(json.loads((runs[0][1] / "params.json").read_text())["index_settings"]["cell_size"])
+    own = (next((c for c in cells if math.isclose(c, own_cell)), None), next((x for x in thrs if math.isclose(x, sweep.threshold)), None))
+    if None in own:
+        raise ParameterError(f"--cell-size {cells} --threshold {thrs}: include the runs' own setting ({own_cell:g} m, "
+                             f"{sweep.threshold:g}), the one the others are compared with")
+    resolution = record_resolution(sweep)
+    rows: list[dict] = []
+    diffs = []
+    for i, (c, d) in enumerate(runs, 1):
+        got, diff = run_rows(c, d, cells, thrs, sweep.stop_when_mixed, sweep.max_time, resolution)
+        rows += got
+        diffs.append(diff)
+        progress(f"[{i}/{len(runs)}] {c['description']}")
     buf = io.StringIO()
     w = csv.DictWriter(buf, COLUMNS, lineterminator="\n")
     w.writeheader()
@@ -144,13 +165,19 @@ def sensitivity(sweep, root: Path, results: Path, cell_sizes: Sequence[float], t
         w.writerow({k: "" if r[k] is None else r[k] for k in COLUMNS})
     results.mkdir(parents=True, exist_ok=True)
     atomic_write_bytes(results / "sensitivity.csv", buf.getvalue().encode())
-    prov = dict(tree, campaign=str(root), runs=runs, cell_sizes=list(cell_sizes), thresholds=list(thresholds), own=own)
+    prov = dict(tree, campaign=str(root), sweep=sweep.__dict__, runs=len(runs), cell_sizes=cells, thresholds=thrs, own=own,
+                commits=sorted({r["commit"] for r in rows if r["commit"]}))
     atomic_write_json(results / "sensitivity.provenance.json", prov)
-    head = (f"# Mixing-index settings: {runs} runs recomputed from their saved states\n\nCommand: `{prov['command']}` at "
-            f"{prov['commit'][:7]}{' (dirty)' if prov['dirty'] else ''}. Lacey index on square cells, cells with "
-            f"≥ n_min particles as the runs'; t_R: first record from which Lacey stays ≥ the threshold; a run is not mixed "
-            "if it ended (2 s after mixing at its own setting, or at the cap) before that; verdicts as `study/claims.md` "
-            "(drummix.claims), each run censored at its own end.\n\n")
+    skipped = len([c for c in sweep.cases() if case_status(root / "cases" / c["description"]) == "done"]) - len(runs)
+    head = (f"# Mixing-index settings: {len(runs)} runs recomputed from their saved states\n\nCommand: `{prov['command']}` at "
+            f"{prov['commit'][:7]}{' (dirty)' if prov['dirty'] else ''}; runs made at "
+            f"{', '.join(c[:7] for c in prov['commits'])}" + (f"; {skipped} finished runs without states left out" if skipped else "")
+            + ". Lacey index on square cells, cells with at least n_min particles as the runs'; t_R: first record from "
+            "which Lacey stays at or above the threshold, counted if it held "
+            f"{sweep.stop_when_mixed:g} s before the run ended (each run stopped {sweep.stop_when_mixed:g} s after mixing at its "
+            "own setting) or the run reached the cap; otherwise not mixed by its end, and censored there. Verdicts as "
+            "`study/claims.md` (drummix.claims).\n\n")
+    worst = max((x for x in diffs if x is not None), default=float("nan"))
     atomic_write_bytes(results / "sensitivity.md",
-                       (head + markdown(rows, list(sweep.cohesion), list(sweep.baffle_ratio), own, resolution)).encode())
+                       (head + markdown(rows, list(sweep.cohesion), list(sweep.baffle_ratio), own, resolution, worst)).encode())
     return rows

@@ -241,33 +241,46 @@ def test_c4_looks_at_baffled_drums_only_and_c2_at_relative_gains():
     assert c4["verdict"] == stats.INCONCLUSIVE and "L_b/R=0.25" in c4["comparisons"][0]["why"]
 
 
-def test_seed_offsets_by_hand_and_a_systematic_packing_is_named():
-    """Each seed's t_R against the mean of the other seeds' in the same case. Hand: seed 1 at
-    10 / 13 - 1 = -0.2308, 20 / 20 - 1 = 0 and 30 / 30 - 1 = 0: mean -0.0769, s = 0.1332, 95 %
-    half-width 4.3027 x 0.1332 / sqrt(3) = 0.3310, so [-40.8 %, +25.4 %] holds 0; seed 2 is
-    unmixed in the third case, which is left out (n = 2)."""
-    table = {(1500.0, 0.0): [10.0, 12.0, 14.0], (1500.0, 0.5): [20.0, 20.0, 20.0], (4500.0, 0.0): [30.0, None, 30.0]}
+def test_seed_effects_by_hand():
+    """ln t_R = case + seed + residual with seed effects -0.1, 0, +0.1, case effects 1, 2, 3 and
+    residuals [[.01, -.02, .01], [-.02, .04, -.02], [.01, -.02, .01]] (rows and columns sum to 0,
+    so the seed means give the effects exactly). By hand: SS_seed = 3 x 0.02 = 0.06 on 2 df,
+    SS_res = 4 x 1e-4 + 4 x 4e-4 + 16e-4 = 0.0036 on 4 df: F = 0.03 / 0.0009 = 33.3 (p = 0.0032);
+    each effect +- t(0.975, 4) sqrt(0.0009 x 2 / 9) = 2.7764 x 0.014142 = 0.03926 in ln t, so seed 3
+    is a factor exp(0.1) = 1.105 [exp(0.0607), exp(0.1393)] = [1.063, 1.149]. A fourth case with a
+    run not mixed by the cap is left out and counted."""
+    res = [[0.01, -0.02, 0.01], [-0.02, 0.04, -0.02], [0.01, -0.02, 0.01]]
+    table = {(1500.0, r): [math.exp(case + seed + res[i][j]) for j, seed in enumerate((-0.1, 0.0, 0.1))]
+             for i, (r, case) in enumerate(((0.0, 1.0), (0.25, 2.0), (0.5, 3.0)))}
+    table[(4500.0, 0.0)] = [30.0, None, 40.0]
     rows = rows_for(table)
     for r in rows:
         r["commit"] = "d3e1612aaaa" if r["seed"] == 1 else "0682141bbbb"
-    by = {o["seed"]: o for o in claims.seed_offsets(rows)}
-    one = by[1]["offset"]
-    assert (one.n, by[1]["slower"], by[1]["commits"]) == (3, 0, ["d3e1612"])
-    assert one.mean == pytest.approx(-1 / 13, abs=1e-9)
-    assert one.high - one.mean == pytest.approx(4.302653 * 0.1332346 / math.sqrt(3), rel=1e-5)
-    assert by[2]["cases"] == 2 and by[3]["slower"] == 1
-    text = "\n".join(claims._offsets_text(claims.seed_offsets(rows)))
-    assert "- seed 1 (runs at d3e1612): -7.7 % [-40.8, +25.4] over 3 cases, slower in 0: **no offset seen**" in text
-    # seed 1 slower by 20 % in every case, the others scattered: named as slower
-    skew = {(1500.0, r): [1.2 * t, t * 0.98, t * 1.02] for r, t in ((0.0, 10.0), (0.25, 12.0), (0.5, 15.0))}
-    o = claims.seed_offsets(rows_for(skew))[0]
-    assert o["offset"].low > 0.15 and o["slower"] == 3
-    assert "**slower**" in claims._offsets_text([o])[0]
+    e = claims.seed_effects(rows)
+    assert (e["cases"], e["unmixed"], e["df"]) == (3, 1, (2, 4))
+    assert e["F"] == pytest.approx(0.03 / 0.0009, rel=1e-9)
+    from scipy.stats import f
+    assert e["p"] == pytest.approx(f.sf(0.03 / 0.0009, 2, 4), rel=1e-9) and e["p"] < 0.01
+    three = e["effects"][2]
+    assert three["factor"] == pytest.approx(math.exp(0.1), rel=1e-9)
+    half = 2.776445 * math.sqrt(0.0009 * 2 / 9)
+    assert (three["low"], three["high"]) == (pytest.approx(math.exp(0.1 - half), rel=1e-6), pytest.approx(math.exp(0.1 + half), rel=1e-6))
+    text = claims.seed_effects_text(e)
+    assert text[0] == "- seed 1 (runs at d3e1612): -9.5 % [-13.0, -5.9]"
+    assert text[-1].startswith("- over 3 cases; left out: 1 with an unmixed run, 0 not run at every seed: F = 33.33 on (2, 4) df")
+    assert text[-1].endswith("**a seed effect**")
+    # the same cases without the seed effect: F = 0, no effect seen
+    flat = rows_for({(1500.0, r): [math.exp(case + res[i][j]) for j in range(3)]
+                     for i, (r, case) in enumerate(((0.0, 1.0), (0.25, 2.0), (0.5, 3.0)))})
+    e0 = claims.seed_effects(flat)
+    assert e0["F"] == pytest.approx(0.0, abs=1e-9) and claims.seed_effects_text(e0)[-1].endswith("**no seed effect seen**")
     # and it reaches the report section and claims.md
     est = claims.case_estimates(rows, cap=60.0, resolution=0.1)
-    results = claims.verdicts(est, [1500.0, 4500.0], [0.0, 0.5], 60.0)
-    assert text.splitlines()[0] in claims.report_section(rows, est, results, 60.0, 9, "How.")
-    assert text.splitlines()[0] in claims.markdown(est, results, rows)
+    results = claims.verdicts(est, [1500.0, 4500.0], [0.0, 0.25, 0.5], 60.0)
+    assert text[0] in claims.report_section(rows, est, results, 60.0, 12, "How.")
+    assert text[0] in claims.markdown(est, results, rows)
+    assert claims.seed_effects_text(claims.seed_effects(rows_for({(0.0, 0.0): [1.0, 2.0]}))) == [
+        "- too few cases mixed at every seed (1) to compare the seeds"]
 
 
 def test_a_run_with_its_own_cap_is_censored_there():
