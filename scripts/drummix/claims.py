@@ -182,7 +182,7 @@ def verdicts(est: dict, cohesions: list[float], ratios: list[float], cap: float 
             what = (f"{label}(k={b:g}) > {label}(k={a:g}) over L_b/R (Welch per length, Stouffer): "
                     + (f"Z = {z:+.2f} over {used} lengths" if z is not None else "no length with two runs a side")
                     + (f"; {'; '.join(left_out)}" if left_out else ""))
-            pooled = dict(verdict=v, a=f"k={a:g}", b=f"k={b:g}", why=what, decides=True, z=z)
+            pooled = dict(verdict=v, a=f"k={a:g}", b=f"k={b:g}", why=what, decides=True, z=z, lengths=used)
             return [pooled] + [cmp((a, r), (b, r), f"{label}(k={a:g}) < {label}(k={b:g}) at L_b/R={r:g}") for r in rs]
         c1 = [c for a, b in zip(cohesive, cohesive[1:]) for c in rises(a, b)]
         out.append(dict(claim="C1", quantity=q, verdict=combine(c["verdict"] for c in c1 if c.get("decides")), comparisons=c1))
@@ -218,7 +218,8 @@ def verdicts(est: dict, cohesions: list[float], ratios: list[float], cap: float 
                 c = cmp((k_lo, best), (k_lo, 0.5), f"{label}(L_b/R={best:g}) < {label}(L_b/R=0.5) at k={k_lo:g}")
                 c4.append(c)
                 verdict = SUPPORTED if c["verdict"] == SUPPORTED else INCONCLUSIVE
-            against = [cmp((k_lo, 0.5), (k_lo, r), f"{label}(L_b/R=0.5) < {label}(L_b/R={r:g}) at k={k_lo:g}") for r in shorter]
+            against = [dict(cmp((k_lo, 0.5), (k_lo, r), f"{label}(L_b/R=0.5) < {label}(L_b/R={r:g}) at k={k_lo:g}"), against=True)
+                       for r in shorter]
             c4 += against
             if against and all(c["verdict"] == SUPPORTED for c in against):
                 verdict = CONTRADICTED
@@ -285,6 +286,13 @@ SEED_EFFECTS_HEAD = ("Packings against each other (t_R of each seed as a factor 
                      "one F-test of any seed effect: two-way analysis of variance of ln t_R, cases x seeds; `claims.seed_effects`):")
 
 
+def evidence(c: dict) -> int:
+    """A comparison's weight for its claim: +1 for, -1 against, 0 inconclusive (a comparison marked
+    `against` states the claim's opposite: C4's "0.5 beats a shorter baffle")."""
+    v = {SUPPORTED: 1, CONTRADICTED: -1}.get(c["verdict"], 0)
+    return -v if c.get("against") else v
+
+
 def _name(key: tuple[float, float]) -> str:
     return f"k={key[0]:g}, L_b/R={key[1]:g}"
 
@@ -349,9 +357,16 @@ def report_section(rows: list[dict], est: dict, results: list[dict], cap: float,
              "mean with those at the cap, a lower bound of the mean (`study/claims.md`, `drummix.stats`):", "", *means, "",
              "Verdicts (every comparison in `study/claims.md`):", ""]
     for v in results:
-        counts = {x: sum(c["verdict"] == x for c in v["comparisons"]) for x in (SUPPORTED, CONTRADICTED)}
-        lines.append(f"- {v['claim']}, {QUANTITIES[v['quantity']]}: **{v['verdict']}** ({counts[SUPPORTED]} of "
-                     f"{len(v['comparisons'])} comparisons supported, {counts[CONTRADICTED]} contradicted)")
+        pooled = [c for c in v["comparisons"] if c.get("decides")]
+        single = [c for c in v["comparisons"] if not c.get("decides")]
+        sense = [evidence(c) for c in single]
+        tally = f"{sense.count(1)} for it, {sense.count(-1)} against"
+        if pooled and pooled[0].get("z") is not None:
+            n = pooled[0]["lengths"]
+            what = f"Z = {pooled[0]['z']:+.2f} over {n} length{'s' if n != 1 else ''}; intervals apart at single lengths: {tally}"
+        else:
+            what = f"{len(single)} comparisons of intervals: {tally}"
+        lines.append(f"- {v['claim']}, {QUANTITIES[v['quantity']]}: **{v['verdict']}** ({what})")
     lines += ["", SEED_EFFECTS_HEAD, "", *seed_effects_text(seed_effects(rows))]
     lines += ["", f"Cost: the {len(rows)} runs' wall times (build, settle and rotation, one core each) sum to {hours:.1f} h."]
     return "\n".join(lines) + "\n"

@@ -177,7 +177,7 @@ def test_report_section_tables_and_counts():
     assert "| 1500 | 11.0 [8.5, 13.5] (3) |" in text and "| 4500 | > 43.3 (3) |" in text
     # C1 at one length: Welch t = 32.3 / 8.84 = 3.66 with 2.0 df, one-sided p 0.033, z = 1.84 < 1.96;
     # the intervals overlap too (the censored case's bound, 43.3 - 4.303 x 15.28 / sqrt(3) = 5.4 s)
-    assert "- C1, t_R: **inconclusive** (0 of 2 comparisons supported, 0 contradicted)" in text
+    assert "- C1, t_R: **inconclusive** (Z = +1.84 over 1 length; intervals apart at single lengths: 0 for it, 0 against)" in text
     assert text.rstrip().endswith("sum to 4.5 h.")
     # a case with seeds 1 and 3 only: a place kept for seed 2
     gap = [r for r in rows if not (r["cohesion"] == 1500.0 and r["seed"] == 2)]
@@ -301,3 +301,16 @@ def test_a_run_with_its_own_cap_is_censored_there():
     se2 = va / 2 + vb / 2
     df = se2 ** 2 / ((va / 2) ** 2 + (vb / 2) ** 2)
     assert used == 1 and z == pytest.approx(norm.ppf(student_t.cdf(6.5 / se2 ** 0.5, df)), rel=1e-9)
+
+
+def test_the_report_counts_evidence_for_and_against_each_claim():
+    """C4 at k = 1500: 0.125 beats 0.5 (for the claim; so is "0.5 beats 0.125" contradicted) but 0.5
+    beats 0.25 (against it, though that comparison's own verdict reads "supported")."""
+    table = {(1500.0, 0.0): [11.3, 11.4, 11.5], (1500.0, 0.125): [10.0, 10.1, 10.2], (1500.0, 0.25): [12.0, 12.1, 12.2],
+             (1500.0, 0.5): [11.0, 11.1, 11.2]}
+    rows = rows_for(table)
+    est = claims.case_estimates(rows, cap=60.0, resolution=0.1)
+    results = claims.verdicts(est, [1500.0, 4500.0], [0.0, 0.125, 0.25, 0.5], 60.0)
+    assert by_claim(results)[("C4", "t_mix")] == stats.SUPPORTED
+    text = claims.report_section(rows, est, results, 60.0, 12, "How.")
+    assert "- C4, t_R: **supported** (3 comparisons of intervals: 2 for it, 1 against)" in text
