@@ -41,6 +41,7 @@ faster with 95 % intervals apart; see drummix.stats):
 from __future__ import annotations
 
 import math
+import statistics
 from typing import Any
 
 from scipy.stats import f as f_dist
@@ -286,6 +287,24 @@ SEED_EFFECTS_HEAD = ("Packings against each other (t_R of each seed as a factor 
                      "one F-test of any seed effect: two-way analysis of variance of ln t_R, cases x seeds; `claims.seed_effects`):")
 
 
+def cost_text(rows: list[dict]) -> str:
+    """The runs' summed wall time, per seed, and the range of their lengths and speeds."""
+    timed = [r for r in rows if _num(r.get("wall_time")) is not None]
+    hours = sum(float(r["wall_time"]) for r in timed) / 3600
+    text = f"Cost: the {len(rows)} runs' wall times (build, settle and rotation, one core each) sum to {hours:.1f} h"
+    seeds = sorted({int(r["seed"]) for r in timed})
+    if len(seeds) > 1:
+        text += " (" + ", ".join(f"seed {s}: {sum(float(r['wall_time']) for r in timed if int(r['seed']) == s) / 3600:.1f} h"
+                                 for s in seeds) + ")"
+    if timed:
+        minutes = sorted(float(r["wall_time"]) / 60 for r in timed)
+        text += f"; a run took {minutes[0]:.0f}–{minutes[-1]:.0f} min"
+    rates = sorted(x for x in (_num(r.get("particle_steps_per_second")) for r in timed) if x is not None)
+    if rates:
+        text += f" at {rates[0] / 1e6:.2f}–{rates[-1] / 1e6:.2f}e6 particle-steps/s (median {statistics.median(rates) / 1e6:.2f}e6)"
+    return text + "."
+
+
 def evidence(c: dict) -> int:
     """A comparison's weight for its claim: +1 for, -1 against, 0 inconclusive (a comparison marked
     `against` states the claim's opposite: C4's "0.5 beats a shorter baffle")."""
@@ -349,7 +368,6 @@ def report_section(rows: list[dict], est: dict, results: list[dict], cap: float,
                             for k in ks]
     means = [head, rule] + [f"| {k:g} | " + " | ".join(_estimate_cell(est[(k, r)]["t_mix"]) if (k, r) in est else "" for r in rs)
                             + " |" for k in ks]
-    hours = sum(float(r["wall_time"]) for r in rows if r.get("wall_time") not in (None, "")) / 3600
     lines = [f"{len(rows)} of {cases} runs finished. {how}", "",
              f"t_R [s] (Lacey ≥ 0.9) of each packing, seed {'; '.join(map(str, all_seeds))} (–: not run yet; "
              "**> cap**: not mixed by the cap):", "", *seeds, "",
@@ -368,5 +386,5 @@ def report_section(rows: list[dict], est: dict, results: list[dict], cap: float,
             what = f"{len(single)} comparisons of intervals: {tally}"
         lines.append(f"- {v['claim']}, {QUANTITIES[v['quantity']]}: **{v['verdict']}** ({what})")
     lines += ["", SEED_EFFECTS_HEAD, "", *seed_effects_text(seed_effects(rows))]
-    lines += ["", f"Cost: the {len(rows)} runs' wall times (build, settle and rotation, one core each) sum to {hours:.1f} h."]
+    lines += ["", cost_text(rows)]
     return "\n".join(lines) + "\n"

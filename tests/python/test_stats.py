@@ -178,7 +178,10 @@ def test_report_section_tables_and_counts():
     # C1 at one length: Welch t = 32.3 / 8.84 = 3.66 with 2.0 df, one-sided p 0.033, z = 1.84 < 1.96;
     # the intervals overlap too (the censored case's bound, 43.3 - 4.303 x 15.28 / sqrt(3) = 5.4 s)
     assert "- C1, t_R: **inconclusive** (Z = +1.84 over 1 length; intervals apart at single lengths: 0 for it, 0 against)" in text
-    assert text.rstrip().endswith("sum to 4.5 h.")
+    assert text.rstrip().endswith("sum to 4.5 h (seed 1: 1.5 h, seed 2: 1.5 h, seed 3: 1.5 h); a run took 30–60 min.")
+    for r in rows:
+        r["particle_steps_per_second"] = 1.0e6 if r["seed"] == 1 else 2.0e6
+    assert claims.cost_text(rows).endswith("at 1.00–2.00e6 particle-steps/s (median 2.00e6).")
     # a case with seeds 1 and 3 only: a place kept for seed 2
     gap = [r for r in rows if not (r["cohesion"] == 1500.0 and r["seed"] == 2)]
     est = claims.case_estimates(gap, cap=60.0, resolution=0.1)
