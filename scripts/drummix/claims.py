@@ -274,7 +274,8 @@ def seed_effects_text(e: dict) -> list[str]:
     lines = [f"- seed {x['seed']}" + (f" (runs at {', '.join(e['commits'][x['seed']])})" if e["commits"].get(x["seed"]) else "")
              + f": {100 * (x['factor'] - 1):+.1f} % [{100 * (x['low'] - 1):+.1f}, {100 * (x['high'] - 1):+.1f}]"
              for x in e["effects"]]
-    left = f"; left out: {e['unmixed']} with an unmixed run, {e['incomplete']} not run at every seed" if e["unmixed"] or e["incomplete"] else ""
+    left = (f"; left out: {e['unmixed']} with an unmixed run, {e['incomplete']} not run at every seed"
+            if e["unmixed"] or e["incomplete"] else "")
     if e["F"] is None:
         lines.append(f"- over {e['cases']} cases{left}: no residual spread, no test")
     else:
