@@ -132,7 +132,7 @@ def sensitivity(sweep, root: Path, results: Path, cell_sizes: Sequence[float], t
                 progress: Callable[[str], None] = print) -> list[dict]:
     """Recompute every finished run of the folder that kept its states; write the three files.
     ``sweep``: the campaign.Sweep the folder was run with."""
-    from .campaign import case_status, expected_parameters, record_resolution
+    from .campaign import finished_case, record_resolution
     from .recorder import provenance
     cells, thrs = sorted(set(map(float, cell_sizes))), sorted(set(map(float, thresholds)))
     for c in cells:
@@ -140,9 +140,8 @@ def sensitivity(sweep, root: Path, results: Path, cell_sizes: Sequence[float], t
     for x in thrs:
         check_range("--threshold", x, 0 < x < 1, "0 < threshold < 1")
     tree = provenance(sys.argv)
-    runs = [(c, root / "cases" / c["description"]) for c in sweep.cases()]
-    runs = [(c, d) for c, d in runs
-            if case_status(d, expected_parameters(sweep, c)) == "done" and any((d / "states").glob("state_*.npz"))]
+    done = [(c, d) for c in sweep.cases() if (d := finished_case(sweep, root, c, None)) is not None]
+    runs = [(c, d) for c, d in done if any((d / "states").glob("state_*.npz"))]
     if not runs:
         raise ParameterError(f"--dir {root}: no finished run with saved states")
     own_cell = float(json.loads((runs[0][1] / "params.json").read_text())["index_settings"]["cell_size"])
@@ -168,7 +167,7 @@ def sensitivity(sweep, root: Path, results: Path, cell_sizes: Sequence[float], t
     prov = dict(tree, campaign=str(root), sweep=sweep.__dict__, runs=len(runs), cell_sizes=cells, thresholds=thrs, own=own,
                 commits=sorted({r["commit"] for r in rows if r["commit"]}))
     atomic_write_json(results / "sensitivity.provenance.json", prov)
-    skipped = len([c for c in sweep.cases() if case_status(root / "cases" / c["description"]) == "done"]) - len(runs)
+    skipped = len(done) - len(runs)
     head = (f"# Mixing-index settings: {len(runs)} runs recomputed from their saved states\n\nCommand: `{prov['command']}` at "
             f"{prov['commit'][:7]}{' (dirty)' if prov['dirty'] else ''}; runs made at "
             f"{', '.join(c[:7] for c in prov['commits'])}" + (f"; {skipped} finished runs without states left out" if skipped else "")
