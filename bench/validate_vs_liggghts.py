@@ -36,7 +36,7 @@ from drummix import liggghts, stats  # noqa: E402
 from drummix.geometry import paper_variant_name  # noqa: E402
 from drummix.mixing import mixing_time  # noqa: E402
 from drummix.presets import paper_preset  # noqa: E402
-from drummix.recorder import atomic_write_bytes, atomic_write_json, provenance, read_rows  # noqa: E402
+from drummix.recorder import atomic_write_bytes, atomic_write_json, provenance, read_rows, replace_section  # noqa: E402
 
 CASES = [(1500.0, 0, 0.0), (4500.0, 4, 0.25), (4500.0, 4, 0.75)]  # (k [J/m^3], baffles, L_b/R)
 THRESHOLD = 0.9
@@ -159,14 +159,30 @@ def main(argv: list[str] | None = None) -> int:
     return 0
 
 
+BED_FIELDS = (("angle_of_repose", "angle of repose [°]"), ("active_speed", "active-layer speed [m/s]"),
+              ("active_thickness", "active-layer thickness [m]"))
+BED_FROM = 1.0  # [s] the bed's state is averaged from here (the first second is the start-up of the turning bed)
+
+
+def bed_state(rows: list[dict], t_end: float) -> dict[str, float]:
+    """Means of the bed's state (BED_FIELDS) over the records from BED_FROM to t_end [s], and the
+    fewest particles of any record (LIGGGHTS loses atoms that leave its domain)."""
+    kept = [r for r in rows if BED_FROM <= float(r["time"]) <= t_end]
+    if not kept:
+        raise ValueError(f"no record between {BED_FROM:g} s and {t_end:g} s (a run shorter than {BED_FROM:g} s?)")
+    out = {f: float(np.mean([float(r[f]) for r in kept])) for f, _ in BED_FIELDS}
+    out["particles"] = min(int(float(r["particles"])) for r in rows)
+    return out
+
+
 def report(a, runs, done) -> None:
     from drummix import plots
     plt = plots.pyplot()
-    table, out = [], {}
+    table, beds, out = [], [], {}
     fig, axes = plt.subplots(1, len(CASES), figsize=(4.2 * len(CASES), 3.5), squeeze=False, sharey=True)
     for ci, (k, nb, lb) in enumerate(CASES):
         ax = axes[0][ci]
-        t_ours, t_theirs, caps_ours, caps_theirs = [], [], [], []
+        t_ours, t_theirs, caps_ours, caps_theirs, bed_ours, bed_theirs, speed = [], [], [], [], [], [], []
         for (r, (ours, theirs)) in zip(runs, done):
             if r[:3] != (k, nb, lb):
                 continue
@@ -179,6 +195,12 @@ def report(a, runs, done) -> None:
             t_theirs.append(mixing_time(tt, mt, THRESHOLD))
             caps_ours.append(to[-1])  # a run not mixed is censored at its own end
             caps_theirs.append(series["duration"])
+            # The beds over the time both codes turned them (LIGGGHTS runs --extra longer).
+            common = min(to[-1], tt[-1])
+            bed_ours.append(bed_state(o, common))
+            bed_theirs.append(bed_state(th, common))
+            s_ours = json.loads((ours / "summary.json").read_text()).get("particle_steps_per_second")
+            speed.append((s_ours, series.get("psps")))
             ax.plot(to, mo, color="tab:blue", lw=1, label="drummix" if r[3] == 1 else None)
             ax.plot(tt, mt, color="tab:orange", lw=1, label="LIGGGHTS 3.8" if r[3] == 1 else None)
         eo, et = stats.censored_interval(t_ours, caps_ours, resolution=0.1), stats.censored_interval(t_theirs, caps_theirs, resolution=0.1)
@@ -189,7 +211,19 @@ def report(a, runs, done) -> None:
         table.append(f"| {k:g} | {nb} × {lb:g} | {eo.text()} | {et.text()} | {diff} | "
                      f"{', '.join('—' if v is None else f'{v:.1f}' for v in t_ours)} | "
                      f"{', '.join('—' if v is None else f'{v:.1f}' for v in t_theirs)} |")
-        out[f"k={k:g},nb={nb},lb={lb:g}"] = dict(drummix=t_ours, liggghts=t_theirs, paired_difference=pairs)
+        cells = []
+        for f, _ in BED_FIELDS:
+            eo_f = stats.t_interval([b[f] for b in bed_ours])
+            et_f = stats.t_interval([b[f] for b in bed_theirs])
+            dp = stats.t_interval([o[f] - t[f] for o, t in zip(bed_ours, bed_theirs)])
+            digits = 1 if f == "angle_of_repose" else 3
+            cells.append(f"{eo_f.mean:.{digits}f} / {et_f.mean:.{digits}f} ({dp.mean:+.{digits}f} [{dp.low:+.{digits}f}, {dp.high:+.{digits}f}])"
+                         if len(bed_ours) > 1 else f"{eo_f.mean:.{digits}f} / {et_f.mean:.{digits}f}")
+        lost = max(o["particles"] - t["particles"] for o, t in zip(bed_ours, bed_theirs))
+        sp = [f"{o / t:.2f}" for o, t in speed if o and t]
+        beds.append(f"| {k:g} | {nb} × {lb:g} | {' | '.join(cells)} | {lost} | {', '.join(sp) or '—'} |")
+        out[f"k={k:g},nb={nb},lb={lb:g}"] = dict(drummix=t_ours, liggghts=t_theirs, paired_difference=pairs,
+                                                  bed_drummix=bed_ours, bed_liggghts=bed_theirs, particle_steps_per_second=speed)
         ax.axhline(THRESHOLD, color="0.5", ls="--", lw=1)
         ax.set_title(f"k = {k:g} J/m$^3$, {nb} × $L_b/R$ = {lb:g}", fontsize=9)
         ax.set_xlabel("time [s]")
@@ -205,8 +239,19 @@ def report(a, runs, done) -> None:
           f"settled; relative rolling model (= cdt), same STL, dt and materials; t_R: Lacey >= {THRESHOLD} to the end "
           "of the run, both series computed with drummix's indices; intervals: 95 % over seeds.", "",
           "| k [J/m³] | baffles | drummix t_R | LIGGGHTS t_R | drummix − LIGGGHTS, paired by seed | drummix per seed [s] | LIGGGHTS per seed [s] |",
-          "|---|---|---|---|---|---|---|", *table, "", "![M(t) of both codes](validation_curves.png)", ""]
-    atomic_write_bytes(a.results / "validation.md", "\n".join(md).encode())
+          "|---|---|---|---|---|---|---|", *table, "",
+          f"The beds from {BED_FROM:g} s to the end of the shorter run of each pair, drummix / LIGGGHTS, mean over "
+          "seeds (the paired difference, drummix − LIGGGHTS, with its 95 % interval); particles lost: the most "
+          "LIGGGHTS lost in one run; speed: drummix's particle-steps/s over LIGGGHTS' per seed, each run on one "
+          "core of its own (two jobs at a time), so a ratio only as steady as the machine:", "",
+          "| k [J/m³] | baffles | " + " | ".join(label for _, label in BED_FIELDS) + " | particles lost | speed, drummix / LIGGGHTS |",
+          "|---|---|" + "---|" * len(BED_FIELDS) + "---|---|", *beds, "",
+          "![M(t) of both codes](validation_curves.png)"]
+    path = a.results / "validation.md"
+    if path.exists():
+        replace_section(path, "validation", "\n".join(md[2:]))  # the title and the reading around it are written by hand
+    else:
+        atomic_write_bytes(path, "\n".join([*md[:2], "<!-- validation: begin -->", *md[2:], "<!-- validation: end -->", ""]).encode())
 
 
 if __name__ == "__main__":
