@@ -12,6 +12,7 @@
 #include <boost/smart_ptr/make_shared.hpp>
 #include <cmath>
 #include <cstdint>
+#include <exception>
 #include <limits>
 #include <stdexcept>
 #include <string>
@@ -176,9 +177,8 @@ bool VerletInteractionLoop::listsStale(bool quiet) const
 // the motions the integrator left (if it is the only one, and comes after this engine, so it
 // wrote them in the previous iteration) and read the drum engines' bodies again. Asks the
 // integrator for the next step's motions either way.
-bool VerletInteractionLoop::takeMotion(bool quiet)
+bool VerletInteractionLoop::takeMotion(bool quiet, LeanNewtonIntegrator* lean)
 {
-	LeanNewtonIntegrator* lean = leanIntegratorAfter();
 	if (!lean) return false;
 	lean->publishMotion();
 	// Outside a quiet step the cached states may be gone (bodies erased from Python).
@@ -663,7 +663,7 @@ VerletInteractionLoop::Gathered VerletInteractionLoop::gatherBodies(bool rebuild
 
 // A real sphere-sphere contact: Ig2_Sphere_Sphere_ScGeom::go on an existing geometry, then the
 // law, in the same order of operations (results are bit-identical to the functor path).
-template <bool Records> void VerletInteractionLoop::fused(Entry& e, Vector3r* forces, Vector3r* torques, bool load)
+template <bool Records> void VerletInteractionLoop::fused(Entry& e, Vector3r* forces, Vector3r* torques, int thread, bool load)
 {
 	namespace k = drummix::kernels;
 	const auto&          m1 = motion_[e.id1];
@@ -682,13 +682,14 @@ template <bool Records> void VerletInteractionLoop::fused(Entry& e, Vector3r* fo
 	// ScGeom::precompute on an existing geometry (isNew false).
 	const Vector3r relVel = f.ss->avoidGranularRatcheting ? k::incidentVelocityNoRatcheting(r1, r2, geo.penetrationDepth, geo.normal, m1, m2, sh.shiftVel)
 	                                                      : k::incidentVelocity(geo.contactPoint, m1, m2, sh.shift2, sh.shiftVel);
-	frameAndLaw<Records>(e, geo, relVel, forces, torques, load);
+	frameAndLaw<Records>(e, geo, relVel, forces, torques, thread, load);
 }
 
 // The rest of ScGeom::precompute on an existing geometry (the frame change to the new normal),
 // then the law; a contact that ends goes back to the dispatchers.
 template <bool Records>
-DRUMMIX_HOT_INLINE void VerletInteractionLoop::frameAndLaw(Entry& e, FusedLaw::Geometry& geo, const Vector3r& relVel, Vector3r* forces, Vector3r* torques, bool load)
+DRUMMIX_HOT_INLINE void
+VerletInteractionLoop::frameAndLaw(Entry& e, FusedLaw::Geometry& geo, const Vector3r& relVel, Vector3r* forces, Vector3r* torques, int thread, bool load)
 {
 	const auto&  m1 = motion_[e.id1];
 	const auto&  m2 = motion_[e.id2];
@@ -707,7 +708,7 @@ DRUMMIX_HOT_INLINE void VerletInteractionLoop::frameAndLaw(Entry& e, FusedLaw::G
 		g->shearInc         = geo.shearInc;
 	}
 	const FusedLaw::Pair pair {
-		e.id1, e.id2, &m1, &m2, dynamic_[e.id1] != 0, dynamic_[e.id2] != 0, sh.shift2, sh.shiftVel, forces, torques, &u
+		e.id1, e.id2, &m1, &m2, dynamic_[e.id1] != 0, dynamic_[e.id2] != 0, sh.shift2, sh.shiftVel, forces, torques, &u, thread
 	};
 	FusedLaw* law = fusedFunctors_[e.fusedFunctors].law;
 	if (!(Records ? law->contactRecord(geo, recordAt(e.record), pair) : law->contact(g, e.phys, pair))) {
@@ -718,7 +719,7 @@ DRUMMIX_HOT_INLINE void VerletInteractionLoop::frameAndLaw(Entry& e, FusedLaw::G
 
 // A real facet-sphere contact: Ig2_Facet_Sphere_ScGeom::go on an existing geometry, then the law;
 // false: left to the full visit (on the objects: a record's state is put back into them first).
-template <bool Records> bool VerletInteractionLoop::fusedFacet(Entry& e, Vector3r* forces, Vector3r* torques, bool load)
+template <bool Records> bool VerletInteractionLoop::fusedFacet(Entry& e, Vector3r* forces, Vector3r* torques, int thread, bool load)
 {
 	namespace k = drummix::kernels;
 	FusedLaw::Geometry geo;
@@ -735,7 +736,7 @@ template <bool Records> bool VerletInteractionLoop::fusedFacet(Entry& e, Vector3
 	geo.radius2      = r;
 	// ScGeom::precompute on an existing geometry, without the ratcheting correction (sphere pairs only).
 	const Vector3r relVel = k::incidentVelocity(geo.contactPoint, m1, m2, sh.shift2, sh.shiftVel);
-	frameAndLaw<Records>(e, geo, relVel, forces, torques, load);
+	frameAndLaw<Records>(e, geo, relVel, forces, torques, thread, load);
 	return true;
 }
 
@@ -862,7 +863,8 @@ void VerletInteractionLoop::action()
 	const long rebuildsBefore = nRebuilds;
 	if (stale) rebuild(true);
 	keyIter_ = scene->iter;
-	if (takeMotion(quiet && !stale)) motionSteps++;
+	LeanNewtonIntegrator* const lean = leanIntegratorAfter(); // (a scan of the engines: once a step)
+	if (takeMotion(quiet && !stale, lean)) motionSteps++;
 	else {
 		const Gathered found = gatherBodies(stale, threads);
 		if (found.changed || (found.moved && nSkipped > 0)) {
@@ -878,7 +880,7 @@ void VerletInteractionLoop::action()
 	// On the records only between collider runs (a rebuild's step writes the objects), and only
 	// if nothing can read the objects before this engine's next step.
 	const bool records = compactState && recordStride_ > 0 && nRecords_ > 0 && quiet && nRebuilds == rebuildsBefore && !scene->trackEnergy
-	        && sinceObjects_ < syncInterval && watch_.unseen(scene, this) && leanIntegratorAfter() != nullptr;
+	        && sinceObjects_ < syncInterval && watch_.unseen(scene, this) && lean != nullptr;
 	if (!records) flushRecords();
 	const bool load = records && !recordsHeld_; // each record from its objects first
 	// Fused entries whose interaction was reset (erased from Python, by another engine) go to the
@@ -929,6 +931,22 @@ void VerletInteractionLoop::action()
 	// visits whose position falls in its range.
 	constexpr long chunk  = 512;
 	const long     chunks = std::max<long>(1, (n + chunk - 1) / chunk);
+	// A step ended by an exception (a functor's error; on one thread: OpenMP ends the run) leaves
+	// nothing of itself behind: the next step may be this iteration again, after Python changed
+	// the scene (the laws' prepared step and unapplied shares, this thread's sink).
+	struct Unwinding {
+		Scene*               scene;
+		const LawDispatcher& laws;
+		const int            before = std::uncaught_exceptions();
+		~Unwinding()
+		{
+			if (std::uncaught_exceptions() <= before) return;
+			FusedLaw::sink = {};
+			FusedLaw::finishSteps(scene, laws, nullptr);
+		}
+	} unwinding { scene, *lawDispatcher };
+	// The laws' per-step set-up (the facets' vertices), on this thread before the pass.
+	FusedLaw::beginSteps(scene, *lawDispatcher);
 	const auto     sideFrom = [this](unsigned at) {
                 return std::lower_bound(side_.begin(), side_.end(), at, [](const Side& s, unsigned a) { return s.at < a; });
 	};
@@ -965,13 +983,13 @@ void VerletInteractionLoop::action()
 				case Kind::Fused:
 					if (records && e.record != noRecord) {
 						myFused++;
-						fused<true>(e, forces, torques, load);
+						fused<true>(e, forces, torques, t, load);
 						if (e.kind != Kind::Fused) changed.push_back(tag);
 						return;
 					}
 					if (!guard || (e.I->geom.get() == e.geom && e.I->phys.get() == e.phys)) {
 						myFused++;
-						fused<false>(e, forces, torques, false);
+						fused<false>(e, forces, torques, t, false);
 						if (e.kind != Kind::Fused) changed.push_back(tag); // the contact ended
 						return;
 					}
@@ -983,8 +1001,8 @@ void VerletInteractionLoop::action()
 					e.kind = Kind::Full;
 					break;
 				case Kind::FusedFacet:
-					if (records && e.record != noRecord ? fusedFacet<true>(e, forces, torques, load)
-					                                    : (!guard || (e.I->geom.get() == e.geom && e.I->phys.get() == e.phys)) && fusedFacet<false>(e, forces, torques, false)) {
+					if (records && e.record != noRecord ? fusedFacet<true>(e, forces, torques, t, load)
+					                                    : (!guard || (e.I->geom.get() == e.geom && e.I->phys.get() == e.phys)) && fusedFacet<false>(e, forces, torques, t, false)) {
 						myFused++;
 						myFacets++;
 						if (e.kind != Kind::FusedFacet) changed.push_back(tag);

@@ -155,7 +155,7 @@ private:
 	bool canUseVerlet();
 	bool listsStale(bool quiet) const;
 	StepWatch watch_; // a quiet step keeps the previous step's reads of bodies and interactions
-	bool      takeMotion(bool quiet); // the bodies' motions from LeanNewtonIntegrator, if it is the only integrator
+	bool      takeMotion(bool quiet, LeanNewtonIntegrator* lean); // the bodies' motions from lean (leanIntegratorAfter())
 	// The only integrator if it is a LeanNewtonIntegrator after this engine (else null): it hands
 	// over the motions, and puts the records into the objects at the end of a step that O.pause()
 	// stops (steps on records need it).
@@ -172,9 +172,11 @@ private:
 	void finishLaws(bool gathered); // gathered: state_ and dynamic_ hold this step's bodies
 	// A fused contact on its objects (Records false) or on its record (true; load: from its
 	// objects first). The same arithmetic either way.
-	template <bool Records> void fused(Entry& e, Vector3r* forces, Vector3r* torques, bool load);
-	template <bool Records> bool fusedFacet(Entry& e, Vector3r* forces, Vector3r* torques, bool load);
-	template <bool Records> void frameAndLaw(Entry& e, FusedLaw::Geometry& geo, const Vector3r& relVel, Vector3r* forces, Vector3r* torques, bool load);
+	// forces, torques: this thread's arrays (FusedLaw::Pair); thread: its OpenMP number.
+	template <bool Records> void fused(Entry& e, Vector3r* forces, Vector3r* torques, int thread, bool load);
+	template <bool Records> bool fusedFacet(Entry& e, Vector3r* forces, Vector3r* torques, int thread, bool load);
+	template <bool Records>
+	void frameAndLaw(Entry& e, FusedLaw::Geometry& geo, const Vector3r& relVel, Vector3r* forces, Vector3r* torques, int thread, bool load);
 	// The compact state (docs/fast-path.md): in a step after which nothing can read the
 	// interactions' objects before this engine's next step (StepWatch::unseen), each fused
 	// contact whose law has a record (FusedLaw::recordBytes) is computed on it: its record and

@@ -325,7 +325,7 @@ bool Law2_ScGeom_CohHertzMindlinPhys_CohHertzMindlin::law(const Geometry& g, con
 	// follow per body in finishStep(), once all contacts are known.
 	if (muR > 0 && (b.dyn1 || b.dyn2)) {
 		const Real    fr = rollingForce_ == RollingForce::Elastic ? fn.elastic : (rollingForce_ == RollingForce::Net ? fnet : fn.total());
-		ThreadShares& t  = shares_[threadIndex()];
+		ThreadShares& t  = shares_[b.thread >= 0 ? b.thread : threadIndex()];
 		if (t.iter != scene->iter || t.scene != scene) {
 			if (t.pending && t.scene == scene) {
 				std::cerr << "FATAL Law2_ScGeom_CohHertzMindlinPhys_CohHertzMindlin: the rolling friction (mu_r > 0) of iteration " << t.iter
@@ -391,8 +391,14 @@ bool Law2_ScGeom_CohHertzMindlinPhys_CohHertzMindlin::law(const Geometry& g, con
 	return true;
 }
 
+void Law2_ScGeom_CohHertzMindlinPhys_CohHertzMindlin::beginStep(Scene* s)
+{
+	if (facetPatches) patches_.prepare(s);
+}
+
 void Law2_ScGeom_CohHertzMindlinPhys_CohHertzMindlin::finishStep(Scene* s, const BodyArrays* bodies)
 {
+	patches_.release(); // the facets move before the next step's contacts
 	int threads = 0; // the shares written in this step
 	for (int t = 0; t < maxThreads; t++)
 		if (shares_[t].pending && shares_[t].scene == s && shares_[t].iter == s->iter) threads = t + 1;

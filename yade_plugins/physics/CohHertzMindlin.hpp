@@ -115,6 +115,7 @@ public:
 	// FusedLaw: what an interaction loop needs to compute this law's contacts without dispatch.
 	bool              fuses(const IPhys& phys, const IPhysFunctor& ip2) const override;
 	bool              contact(ScGeom* g, IPhys* p, const Pair& b) override; // the law itself, on an up-to-date ScGeom
+	void              beginStep(Scene* scene) override; // the facets' vertices of the step (facetPatches)
 	void              finishStep(Scene* scene, const BodyArrays* bodies) override; // rolling torques per body (kernels/rolling_friction.hpp)
 	shared_ptr<IPhys> copyPhys(const IPhys& p, const std::shared_ptr<drummix::Arena>& arena) const override;
 	size_t            physBytes() const override { return sizeof(CohHertzMindlinPhys); }

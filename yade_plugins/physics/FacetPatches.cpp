@@ -49,6 +49,7 @@ std::shared_ptr<const FacetPatches::Adjacency> FacetPatches::build(const Scene* 
 	for (const auto& b : bodies) {
 		const Facet* f = facetOf(b);
 		if (!f) continue;
+		adj->facets.push_back(b->id);
 		const auto v = globalVertices(*b, *f);
 		for (unsigned char i = 0; i < 3; i++) {
 			vertices.push_back({ b->id, i, v[i] });
@@ -109,23 +110,56 @@ std::shared_ptr<const FacetPatches::Adjacency> FacetPatches::current(const Scene
 	return adj;
 }
 
+void FacetPatches::prepare(const Scene* scene)
+{
+	preparedIter_ = -1;
+	const auto adj = std::atomic_load(&adjacency_);
+	if (!adj || adj->scene != scene || adj->bodies != scene->bodies->size()) return;
+	if (adj != preparedAdjacency_) {
+		preparedAdjacency_ = adj;
+		slot_.assign(adj->bodies, -1);
+		for (size_t i = 0; i < adj->facets.size(); i++)
+			slot_[adj->facets[i]] = static_cast<int>(i);
+		triangles_.resize(adj->facets.size());
+	}
+	for (size_t i = 0; i < adj->facets.size(); i++) {
+		const shared_ptr<Body>& b = Body::byId(adj->facets[i], const_cast<Scene*>(scene));
+		triangles_[i].facet       = facetOf(b);
+		if (triangles_[i].facet) triangles_[i].v = globalVertices(*b, *triangles_[i].facet);
+	}
+	preparedScene_ = scene;
+	preparedIter_  = scene->iter;
+}
+
+bool FacetPatches::triangle(const Scene* scene, Body::id_t id, bool prepared, std::array<Vector3r, 3>& v) const
+{
+	if (prepared && id >= 0 && static_cast<size_t>(id) < slot_.size() && slot_[id] >= 0 && triangles_[slot_[id]].facet) {
+		v = triangles_[slot_[id]].v;
+		return true;
+	}
+	const shared_ptr<Body>& b = Body::byId(id, const_cast<Scene*>(scene));
+	const Facet*            f = facetOf(b);
+	if (!f) return false;
+	v = globalVertices(*b, *f);
+	return true;
+}
+
 bool FacetPatches::owns(const Scene* scene, Body::id_t facet, const Vector3r& centre, Real radius)
 {
-	const shared_ptr<Body>& b = Body::byId(facet, const_cast<Scene*>(scene));
-	const Facet*            f = facetOf(b);
-	if (!f) return true;
-	const auto v   = globalVertices(*b, *f);
+	// (prepare() ran for this step: the facets and the adjacency without a body read or an atomic load)
+	const bool              prepared = preparedIter_ == scene->iter && preparedScene_ == scene;
+	std::array<Vector3r, 3> v;
+	if (!triangle(scene, facet, prepared, v)) return true;
 	const auto cp  = k::closestPointOnTriangle(centre, v[0], v[1], v[2]);
 	const Real tol = 1e-6 * radius;
 	if (cp.interior && !k::nearBoundary(cp.point, v[0], v[1], v[2], tol)) return true;
-	const auto adj = current(scene);
-	if (static_cast<size_t>(facet) >= adj->neighbours.size()) return true;
+	const std::shared_ptr<const Adjacency> fetched = prepared ? nullptr : current(scene);
+	const Adjacency&                       adj     = prepared ? *preparedAdjacency_ : *fetched;
+	if (static_cast<size_t>(facet) >= adj.neighbours.size()) return true;
 	const Real distance = (centre - cp.point).norm();
-	for (const Neighbour& n : adj->neighbours[facet]) {
-		const shared_ptr<Body>& nb = Body::byId(n.id, const_cast<Scene*>(scene));
-		const Facet*            nf = facetOf(nb);
-		if (!nf) continue;
-		auto w = globalVertices(*nb, *nf);
+	for (const Neighbour& n : adj.neighbours[facet]) {
+		std::array<Vector3r, 3> w;
+		if (!triangle(scene, n.id, prepared, w)) continue;
 		// The neighbour's image that touches this facet (a periodic cell: across the period). A
 		// shift of rounding size is not applied, so that this facet and the neighbour see each
 		// other's triangle with the same bits and a tie has exactly one owner.

@@ -32,6 +32,9 @@ public:
 		// The step's frame change when the caller computed it instead of ScGeom::precompute
 		// (whose private copy is then left as it was: only ScGeom::rotate reads it).
 		const drummix::kernels::TangentUpdate<Vector3r>* frame = nullptr;
+		// The caller's OpenMP thread number when it knows it (asking OpenMP is a call per
+		// contact); -1: contact() asks.
+		int thread = -1;
 	};
 
 	// Where the law's own go() sends forces on this thread (contacts a fused loop visits through
@@ -58,6 +61,10 @@ public:
 		const char*         dynamic = nullptr;
 		size_t              count   = 0;
 	};
+	// Once before a pass over the step's contacts, on one thread: what all of them read alike
+	// (the facets' vertices) may be computed here instead of per contact, valid until
+	// finishStep(); without the call contact() computes it itself, with the same bits.
+	virtual void beginStep(Scene* /*scene*/) { }
 	// Per-body terms that need every contact of the step (rolling friction), once after the
 	// loop; a second call in the same step does nothing. bodies: null, or arrays of every body.
 	virtual void finishStep(Scene* scene, const BodyArrays* bodies) = 0;
@@ -90,7 +97,12 @@ public:
 	// false: the contact is over. Never called while the scene traces energy.
 	virtual bool contactRecord(const Geometry& /*g*/, void* /*record*/, const Pair& /*b*/) { return true; }
 
-	// finishStep() of every FusedLaw among a dispatcher's law functors.
+	// beginStep() and finishStep() of every FusedLaw among a dispatcher's law functors.
+	static void beginSteps(Scene* scene, const LawDispatcher& laws)
+	{
+		for (const auto& functor : laws.functors)
+			if (auto* law = dynamic_cast<FusedLaw*>(functor.get())) law->beginStep(scene);
+	}
 	static void finishSteps(Scene* scene, const LawDispatcher& laws, const BodyArrays* bodies)
 	{
 		for (const auto& functor : laws.functors)
