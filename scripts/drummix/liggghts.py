@@ -211,6 +211,14 @@ def check_same_scene(preset: DrumPreset, deck: Deck) -> None:
         raise ValueError(f"liggghts: duration={deck.duration} (allowed: > 0 s)")
     if not deck.skin > 0:
         raise ValueError(f"liggghts: skin={deck.skin} (allowed: > 0 m)")
+    # The rolling models that are the same model in the two codes (docs/contact-physics.md says
+    # what still differs), and what the deck has no way to say.
+    same_rolling = {"cdt": "relative"}
+    if same_rolling.get(deck.rolling) != preset.rolling_model:
+        raise ValueError(f"liggghts: rolling_friction {deck.rolling} with rolling_model={preset.rolling_model!r} "
+                         f"(allowed: {', '.join(f'{k} with {v!r}' for k, v in same_rolling.items())})")
+    if preset.ramp_time != 0:
+        raise ValueError(f"liggghts: ramp_time={preset.ramp_time} (allowed: 0 s; the deck turns the drum at full speed from the start)")
 
 
 def bed_series(dump_dir: Path, dt: float, colors, preset: DrumPreset, cell_size: float | None = None,

@@ -56,6 +56,12 @@ def test_deck_matches_the_preset(tmp_path):
             L.check_same_scene(p, L.Deck(**kw))
     with pytest.raises(ValueError, match="periodic=False"):
         L.check_same_scene(p.with_overrides(periodic=False), deck)
+    with pytest.raises(ValueError, match="rolling_friction cdt with rolling_model='standard'"):
+        L.check_same_scene(p.with_overrides(rolling_model="standard"), deck)
+    with pytest.raises(ValueError, match="rolling_friction epsd2 with rolling_model='relative'"):
+        L.check_same_scene(p, L.Deck(duration=1.0, dt=1e-4, skin=0.00175, rolling="epsd2"))
+    with pytest.raises(ValueError, match="ramp_time=1.0"):
+        L.check_same_scene(p.with_overrides(ramp_time=1.0), deck)
 
 
 @pytest.mark.skipif(L.available() is None, reason="liggghts not installed (scripts/test.sh installs Debian's liggghts)")
