@@ -179,7 +179,8 @@ def report(a, runs, done) -> None:
     from drummix import plots
     plt = plots.pyplot()
     table, beds, out = [], [], {}
-    fig, axes = plt.subplots(1, len(CASES), figsize=(4.2 * len(CASES), 3.5), squeeze=False, sharey=True)
+    # Top: M(t) of every run of both codes; below: their dynamic angle of repose (what the beds' flow shares).
+    fig, axes = plt.subplots(2, len(CASES), figsize=(4.2 * len(CASES), 6.4), squeeze=False, sharey="row", sharex="col")
     for ci, (k, nb, lb) in enumerate(CASES):
         ax = axes[0][ci]
         t_ours, t_theirs, caps_ours, caps_theirs, bed_ours, bed_theirs, speed = [], [], [], [], [], [], []
@@ -203,6 +204,8 @@ def report(a, runs, done) -> None:
             speed.append((s_ours, series.get("psps")))
             ax.plot(to, mo, color="tab:blue", lw=1, label="drummix" if r[3] == 1 else None)
             ax.plot(tt, mt, color="tab:orange", lw=1, label="LIGGGHTS 3.8" if r[3] == 1 else None)
+            axes[1][ci].plot(to, [float(x["angle_of_repose"]) for x in o], color="tab:blue", lw=0.8)
+            axes[1][ci].plot(tt, [float(x["angle_of_repose"]) for x in th], color="tab:orange", lw=0.8)
         eo, et = stats.censored_interval(t_ours, caps_ours, resolution=0.1), stats.censored_interval(t_theirs, caps_theirs, resolution=0.1)
         # Both codes start each seed from the same bed: the difference is paired by seed.
         pairs = [o - t for o, t in zip(t_ours, t_theirs) if o is not None and t is not None]
@@ -226,9 +229,11 @@ def report(a, runs, done) -> None:
                                                   bed_drummix=bed_ours, bed_liggghts=bed_theirs, particle_steps_per_second=speed)
         ax.axhline(THRESHOLD, color="0.5", ls="--", lw=1)
         ax.set_title(f"k = {k:g} J/m$^3$, {nb} × $L_b/R$ = {lb:g}", fontsize=9)
-        ax.set_xlabel("time [s]")
+        axes[1][ci].set_xlabel("time [s]")
         ax.grid(alpha=0.3)
+        axes[1][ci].grid(alpha=0.3)
     axes[0][0].set_ylabel("Lacey index M [-]")
+    axes[1][0].set_ylabel("angle of repose [°]")
     axes[0][0].legend(fontsize=8)
     a.results.mkdir(parents=True, exist_ok=True)
     plots.save(fig, a.results / "validation_curves.png")
@@ -246,7 +251,7 @@ def report(a, runs, done) -> None:
           "core of its own (two jobs at a time), so a ratio only as steady as the machine:", "",
           "| k [J/m³] | baffles | " + " | ".join(label for _, label in BED_FIELDS) + " | particles lost | speed, drummix / LIGGGHTS |",
           "|---|---|" + "---|" * len(BED_FIELDS) + "---|---|", *beds, "",
-          "![M(t) of both codes](validation_curves.png)"]
+          "![M(t) and the angle of repose of both codes](validation_curves.png)"]
     path = a.results / "validation.md"
     if path.exists():
         replace_section(path, "validation", "\n".join(md[2:]))  # the title and the reading around it are written by hand
