@@ -473,17 +473,15 @@ def test_a_detection_factor_above_one_between_rebuilds(yade_case):
 # --- 7. the compact state ---------------------------------------------------------------------
 @pytest.mark.parametrize("scene", ["drum_periodic", "drum_walls", "box"])
 def test_steps_on_the_records_are_bitwise_those_on_the_objects(yade_case, scene):
-    """Without a PyRunner, a quiet step, with a collider run or not (the rebuild carries the
-    records over), other than the last two of the O.run (after which Python reads), runs the
-    fused contacts on their compact records
+    """Without a PyRunner, a quiet step without a collider run, other than the last two of the
+    O.run (after which Python reads), runs the fused contacts on their compact records
     (compactState, the default), where LeanNewtonIntegrator follows the loop (the drums; it puts
     the records back after an O.pause()); the box has YADE's NewtonIntegrator, so none does. The
     run is exactly InteractionLoop's and that of compactState=False (no step on the records), and
     so is everything a script reads of every contact at the end (forces, law outputs, spring,
     geometry: one digest of their bits), so the objects were brought up to date. Counts in the
-    drums: all of the 300 steps on the records but the first (not quiet), the last two (seen) and
-    one after each 100 on the records (syncInterval), so STEPS - 3 - STEPS // 100 at least; the
-    steps of two or more collider runs on the objects would take that below; with syncInterval 5 at
+    drums: more than half of the 300 steps on the records (the collider runs 10-15 times), at
+    most STEPS - 3 (the first step is not quiet, the last two are seen); with syncInterval 5 at
     most 5 in a row, so at most 5/6 of them, and fewer than with the default of 100. No step found
     the objects older than the records (lateFlushes)."""
     r = runs(yade_case, scene, ["plain", "verlet", "verlet+norecords", "verlet+sync5"], count_every=0)
@@ -496,7 +494,7 @@ def test_steps_on_the_records_are_bitwise_those_on_the_objects(yade_case, scene)
     if scene == "box":
         assert v["integrator"] == "NewtonIntegrator" and v["recordSteps"] == s5["recordSteps"] == 0
         return
-    assert v["collider_runs"] >= 2 and STEPS - 3 - STEPS // 100 <= v["recordSteps"] <= STEPS - 3, (v["recordSteps"], v["collider_runs"])
+    assert STEPS // 2 < v["recordSteps"] <= STEPS - 3, (v["recordSteps"], v["collider_runs"])
     assert s5["recordSteps"] <= 5 * STEPS // 6 and s5["recordSteps"] < v["recordSteps"], (s5["recordSteps"], v["recordSteps"])
 
 

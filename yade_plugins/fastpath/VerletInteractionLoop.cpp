@@ -12,7 +12,6 @@
 #include <boost/smart_ptr/make_shared.hpp>
 #include <cmath>
 #include <cstdint>
-#include <cstring>
 #include <exception>
 #include <limits>
 #include <stdexcept>
@@ -239,44 +238,14 @@ void VerletInteractionLoop::rebuild(bool skipFar)
 	// Between collider runs most interactions keep their place in the container: their shared
 	// pointers move from the last lists instead of being copied (an atomic add on a scattered
 	// control block each, the largest cost of a rebuild), and the rest are released at the end.
-	// With the compact state held, the records go over to the new list instead of into the
-	// objects: a fused contact still fused at the same place in the container, on the same
-	// objects and by the same law, keeps its record (so a collider run's step is on records
-	// too); every other record goes back into its objects before anything copies or reads them.
-	// (The last lists go to members kept for the next rebuild, which keeps their capacity.)
-	const bool carry      = recordsHeld_;
-	const size_t lastStride = recordStride_;
-	auto&      lastEntries = last_.entries;
-	auto&      lastExtra   = last_.extra;
-	auto&      lastFunctors = last_.functors;
-	auto&      lastRecords = last_.records;
-	auto&      lastNormals = last_.normals;
-	auto&      lastRecordAt = last_.recordAt; // by the old container position: its fused entry's record and law
-	auto&      carriedFrom  = last_.carriedFrom; // by new entry: the old record it keeps, or noRecord
-	lastEntries.swap(entries_);
-	lastExtra.swap(extra_);
-	lastFunctors.swap(fusedFunctors_);
-	lastRecords.swap(records_);
-	lastNormals.swap(recordNormals_);
-	lastRecordAt.clear();
-	carriedFrom.clear();
-	if (carry) {
-		lastRecordAt.assign(snapshot_.size(), { noRecord, nullptr });
-		for (const auto* list : { &lastEntries, &lastExtra })
-			for (const Entry& e : *list)
-				if (isFused(e.kind) && e.record != noRecord && e.at < lastRecordAt.size()) lastRecordAt[e.at] = { e.record, lastFunctors[e.fusedFunctors].law };
-	}
-	recordsHeld_ = false; // (until the kept and the loaded records are in place, below)
+	flushRecords(); // the entries about to be dropped hold the fused contacts' state
 	std::vector<shared_ptr<Interaction>> lastSnapshot;
 	std::vector<std::pair<shared_ptr<IGeom>, shared_ptr<IPhys>>> lastHeld;
 	lastSnapshot.swap(snapshot_);
 	lastHeld.swap(held_);
 	entries_.clear();
-	extra_.clear();
-	fusedFunctors_.clear();
-	records_.clear();
-	recordNormals_.clear();
 	shifts_.clear();
+	fusedFunctors_.clear();
 	physBytes_ = 0;
 	fusedLaws_.clear(); // (a freed law's address may be reused by another functor)
 	detectionFactors_.clear();
@@ -285,6 +254,7 @@ void VerletInteractionLoop::rebuild(bool skipFar)
 	for (auto& list : changedCandidates_)
 		list.clear();
 	candidates_.clear();
+	extra_.clear();
 	retired_ = 0;
 	nSkipped                  = 0;
 	const Matrix3r cellHsize  = scene->isPeriodic ? scene->cell->hSize : Matrix3r::Zero();
@@ -320,58 +290,20 @@ void VerletInteractionLoop::rebuild(bool skipFar)
 			nSkipped++;
 			continue;
 		}
-		unsigned from = noRecord;
 		if (isFused(e.kind)) {
-			const bool sameObjects = sameAsLast && i < lastHeld.size() && lastHeld[i].first.get() == e.geom && lastHeld[i].second.get() == e.phys;
-			if (carry && sameObjects && i < lastRecordAt.size() && lastRecordAt[i].second == fusedFunctors_[e.fusedFunctors].law)
-				from = lastRecordAt[i].first;
-			if (sameObjects) held_[i] = std::move(lastHeld[i]);
+			if (sameAsLast && i < lastHeld.size() && lastHeld[i].first.get() == e.geom && lastHeld[i].second.get() == e.phys)
+				held_[i] = std::move(lastHeld[i]);
 			else
 				held_[i] = { I->geom, I->phys };
 		}
 		if (e.kind == Kind::Candidate) candidates_.push_back(candidateOf(e));
-		else {
+		else
 			entries_.push_back(e);
-			if (carry) carriedFrom.push_back(from);
-		}
-	}
-	if (carry) {
-		// The records no entry keeps, into their objects (held by lastHeld or the new list until
-		// the end), before compactFused copies them or a new record is loaded from them.
-		std::vector<char> kept(lastStride > 0 ? lastRecords.size() / lastStride : 0, 0);
-		for (const unsigned from : carriedFrom)
-			if (from != noRecord && from < kept.size()) kept[from] = 1;
-		for (const auto* list : { &lastEntries, &lastExtra })
-			for (const Entry& e : *list) {
-				if (!isFused(e.kind) || e.record == noRecord || (e.record < kept.size() && kept[e.record])) continue;
-				lastFunctors[e.fusedFunctors].law->storeRecord(lastRecords.data() + e.record * lastStride, *e.phys);
-				static_cast<ScGeom*>(e.geom)->normal = lastNormals[e.record];
-			}
 	}
 	if (compact) compactFused();
 	assignRecords();
-	if (carry) {
-		// Each record kept as it was (the same bytes: the law's state and constants), the rest
-		// loaded from their objects, which now hold their state.
-		for (size_t k = 0; k < entries_.size(); k++) {
-			const Entry& e = entries_[k];
-			if (!isFused(e.kind) || (e.record == noRecord && carriedFrom[k] == noRecord)) continue;
-			if (carriedFrom[k] == noRecord) loadRecord(e);
-			else if (e.record == noRecord) { // (cannot happen: the stride fits every fused law's record) its state into its objects
-				fusedFunctors_[e.fusedFunctors].law->storeRecord(lastRecords.data() + carriedFrom[k] * lastStride, *e.phys);
-				static_cast<ScGeom*>(e.geom)->normal = lastNormals[carriedFrom[k]];
-			} else {
-				const size_t bytes = fusedFunctors_[e.fusedFunctors].law->recordBytes();
-				std::memcpy(recordAt(e.record), lastRecords.data() + carriedFrom[k] * lastStride, bytes);
-				recordNormals_[e.record] = lastNormals[carriedFrom[k]];
-			}
-		}
-		recordsHeld_ = nRecords_ > 0;
-	}
 	lastSnapshot.clear(); // the interactions no longer listed (erased ones, most of them) go now
 	lastHeld.clear();
-	lastEntries.clear();
-	lastExtra.clear();
 	keyScene_        = scene;
 	keyFuse_         = fuse;
 	keyColliderRuns_ = colliderRuns(*collider_);
@@ -928,6 +860,7 @@ void VerletInteractionLoop::action()
 	// Python may have run since a step on the records and read older objects (O.pause() within
 	// that step): the records are the state; the objects get it before anything reads them.
 	if (!quiet) flushAfterPause();
+	const long rebuildsBefore = nRebuilds;
 	if (stale) rebuild(true);
 	keyIter_ = scene->iter;
 	LeanNewtonIntegrator* const lean = leanIntegratorAfter(); // (a scan of the engines: once a step)
@@ -944,9 +877,9 @@ void VerletInteractionLoop::action()
 	reclassify();
 	reclassifyCandidates();
 	quietSteps += quiet;
-	// On the records (a rebuild's step too: the records are carried over) only if nothing can
-	// read the objects before this engine's next step.
-	const bool records = compactState && recordStride_ > 0 && nRecords_ > 0 && quiet && !scene->trackEnergy
+	// On the records only between collider runs (a rebuild's step writes the objects), and only
+	// if nothing can read the objects before this engine's next step.
+	const bool records = compactState && recordStride_ > 0 && nRecords_ > 0 && quiet && nRebuilds == rebuildsBefore && !scene->trackEnergy
 	        && sinceObjects_ < syncInterval && watch_.unseen(scene, this) && lean != nullptr;
 	if (!records) flushRecords();
 	const bool load = records && !recordsHeld_; // each record from its objects first

@@ -194,15 +194,6 @@ private:
 	void                  loadRecord(const Entry& e);
 	void                  storeRecord(const Entry& e);
 	void                  flushRecords();             // every record into its objects; recordsHeld_ false
-	// What a rebuild takes over from the last lists (members: their capacity is kept).
-	struct LastLists {
-		std::vector<Entry>                                entries, extra;
-		std::vector<FusedFunctors>                        functors;
-		std::vector<double>                               records;
-		std::vector<Vector3r>                             normals;
-		std::vector<std::pair<unsigned, const FusedLaw*>> recordAt;
-		std::vector<unsigned>                             carriedFrom;
-	} last_;
 	// With more than one thread, the fused pass sums forces and torques per thread here and adds
 	// them to scene->forces after the loop (see FusedLaw::Pair).
 	std::vector<std::vector<Vector3r>> threadForces_, threadTorques_;
@@ -243,7 +234,7 @@ private:
 		((long, nCompactions, 0, (Attr::readonly | Attr::noSave), "Times the fused contacts' objects were moved into a new block (see :yref:`compact<VerletInteractionLoop.compact>`) [count]."))
 		((long, quietSteps, 0, (Attr::readonly | Attr::noSave), "Steps on the Verlet path that followed the previous one with nothing but known engines in between (no Python, no unknown engine, no periodic engine such as PyRunner firing; see StepWatch): the container was not compared with the list, fused contacts were not checked for resets, and the bodies' flags, radii and objects were not read again [count]."))
 		((bool, compactState, true, Attr::noSave, "In steps after which nothing can read the interactions' objects until this engine's next step (a continuous run, not its last step nor the one before, with no PeriodicEngine such as PyRunner due in this step or the next, none with a wall-clock period, only engines StepWatch knows otherwise, energy not traced), compute the fused contacts on compact records (the law's state and constants, 112 + 24 bytes a contact for the cohesive Hertz-Mindlin law) instead of their geometry and physics objects (528 bytes), which are brought up to date first in every other step: at the end of a run and whenever a PyRunner fires, i.geom and i.phys hold exactly the values of the plain path. Read from another thread while the simulation runs (the shell, the inspector) they may be up to :yref:`syncInterval<VerletInteractionLoop.syncInterval>` steps old; after an O.pause() that comes within the last step, up to as old (the state carried on is put back by LeanNewtonIntegrator at the end of that step: steps on the records need it as the only integrator, after this engine). Results are bit-identical either way. Not saved: a loaded scene starts with true [bool]."))
-		((long, syncInterval, 100, (Attr::noSave | Attr::triggerPostLoad), "Longest run of steps on the compact records (see :yref:`compactState<VerletInteractionLoop.compactState>`), after which a step writes the objects (a collider run does not: the records go over to the new lists, each contact that stays fused at its place keeping its own) [steps], >= 1."))
+		((long, syncInterval, 100, (Attr::noSave | Attr::triggerPostLoad), "Longest run of steps on the compact records (see :yref:`compactState<VerletInteractionLoop.compactState>`), after which a step writes the objects; so does every step with a collider run [steps], >= 1."))
 		((long, recordSteps, 0, (Attr::readonly | Attr::noSave), "Steps whose fused contacts were computed on the compact records (see :yref:`compactState<VerletInteractionLoop.compactState>`) [count, since the engine was made]."))
 		((long, lateFlushes, 0, (Attr::readonly | Attr::noSave), "Times the records were put into the objects only after a step on them that nothing foresaw would be seen: an O.pause() asked during that step (done by :yref:`LeanNewtonIntegrator` at the end of the step; by this engine at the start of the next, before it reads anything, if the pause came after the integrator or there is none, or after an engine raised an error). The forces of that step are in O.forces; i.phys and i.geom hold the contacts' state, but their other outputs may be up to syncInterval steps old until the next step [count; 0 in a run left to run or stop by itself]."))
 		((long, motionSteps, 0, (Attr::readonly | Attr::noSave), "Of :yref:`quietSteps<VerletInteractionLoop.quietSteps>`, those that took the bodies' motions as :yref:`LeanNewtonIntegrator` (the only integrator, after this engine) left them, instead of reading every body; the bodies of a :yref:`DrumRotationEngine` are read again [count]."))
