@@ -32,7 +32,7 @@ REPO = Path(__file__).resolve().parents[1]
 sys.path.insert(0, str(REPO / "scripts"))
 import numpy as np  # noqa: E402
 
-from drummix import liggghts, stats  # noqa: E402
+from drummix import liggghts, postprocess, stats  # noqa: E402
 from drummix.geometry import paper_variant_name  # noqa: E402
 from drummix.mixing import mixing_time  # noqa: E402
 from drummix.presets import paper_preset  # noqa: E402
@@ -160,17 +160,16 @@ def main(argv: list[str] | None = None) -> int:
 
 
 BED_FIELDS = (("angle_of_repose", "angle of repose [°]"), ("active_speed", "active-layer speed [m/s]"),
-              ("active_thickness", "active-layer thickness [m]"))
+              ("active_thickness", "active-layer thickness [m]"))  # (of postprocess.FLOW_COLUMNS, in the table's order)
 BED_FROM = 1.0  # [s] the bed's state is averaged from here (the first second is the start-up of the turning bed)
 
 
 def bed_state(rows: list[dict], t_end: float) -> dict[str, float]:
     """Means of the bed's state (BED_FIELDS) over the records from BED_FROM to t_end [s], and the
     fewest particles of any record (LIGGGHTS loses atoms that leave its domain)."""
-    kept = [r for r in rows if BED_FROM <= float(r["time"]) <= t_end]
-    if not kept:
+    if not any(BED_FROM <= float(r["time"]) <= t_end for r in rows):
         raise ValueError(f"no record between {BED_FROM:g} s and {t_end:g} s (a run shorter than {BED_FROM:g} s?)")
-    out = {f: float(np.mean([float(r[f]) for r in kept])) for f, _ in BED_FIELDS}
+    out = {f: (float("nan") if m is None else m) for f, m in postprocess.flow_means(rows, BED_FROM, t_end).items()}
     out["particles"] = min(int(float(r["particles"])) for r in rows)
     return out
 

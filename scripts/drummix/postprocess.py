@@ -9,6 +9,8 @@ OUT/post-<cell>mm-n<N>-<weighting>). Plain Debian python3 with numpy, scipy and 
 """
 from __future__ import annotations
 
+import math
+
 import argparse
 import json
 import sys
@@ -20,6 +22,21 @@ import numpy as np
 from .mixing import Grid, IndexSettings, active_mask, bed_metrics, fit_exponential, mixing_time
 from .presets import ParameterError
 from .recorder import CsvSeries, atomic_write_json, provenance, read_rows
+
+
+FLOW_COLUMNS = ("angle_of_repose", "active_thickness", "active_speed")
+
+
+def flow_means(rows: Sequence[dict], t_from: float, t_to: float = math.inf) -> dict[str, float | None]:
+    """The flow diagnostics (FLOW_COLUMNS) averaged over the records with t_from <= time <= t_to
+    (NaN records left out; None where none is finite)."""
+    t = np.array([float(r["time"]) for r in rows])
+    kept = (t >= t_from) & (t <= t_to)
+    out: dict[str, float | None] = {}
+    for col in FLOW_COLUMNS:
+        vals = np.array([float(r[col]) for r in rows])[kept]
+        out[col] = float(np.nanmean(vals)) if np.isfinite(vals).any() else None
+    return out
 
 
 def summarise(rows: Sequence[dict], threshold: float, rev_per_s: float, late_window: float = 2.0) -> dict:
@@ -35,10 +52,8 @@ def summarise(rows: Sequence[dict], threshold: float, rev_per_s: float, late_win
         out[f"t_mix_{name}_revolutions"] = None if tm is None else tm * rev_per_s
         out[f"fit_{name}"] = None if fit is None else dict(tau=fit.tau, m_inf=fit.m_inf, m0=fit.m0, r2=fit.r2)
         out[f"final_{name}"] = float(v[-1])
-    late = t >= t[-1] - late_window
-    for col in ("angle_of_repose", "active_thickness", "active_speed"):
-        vals = np.array([float(r[col]) for r in rows])[late]
-        out[f"{col}_mean_last_{late_window:g}s"] = float(np.nanmean(vals)) if np.isfinite(vals).any() else None
+    for col, mean in flow_means(rows, t[-1] - late_window).items():
+        out[f"{col}_mean_last_{late_window:g}s"] = mean
     return out
 
 

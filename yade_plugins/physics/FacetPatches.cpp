@@ -127,8 +127,7 @@ void FacetPatches::prepare(const Scene* scene)
 		triangles_[i].facet       = facetOf(b);
 		if (triangles_[i].facet) triangles_[i].v = globalVertices(*b, *triangles_[i].facet);
 	}
-	preparedScene_ = scene;
-	preparedIter_  = scene->iter;
+	preparedIter_ = scene->iter;
 }
 
 bool FacetPatches::triangle(const Scene* scene, Body::id_t id, bool prepared, std::array<Vector3r, 3>& v) const
@@ -147,7 +146,7 @@ bool FacetPatches::triangle(const Scene* scene, Body::id_t id, bool prepared, st
 bool FacetPatches::owns(const Scene* scene, Body::id_t facet, const Vector3r& centre, Real radius)
 {
 	// (prepare() ran for this step: the facets and the adjacency without a body read or an atomic load)
-	const bool              prepared = preparedIter_ == scene->iter && preparedScene_ == scene;
+	const bool              prepared = preparedIter_ == scene->iter && preparedAdjacency_->scene == scene;
 	std::array<Vector3r, 3> v;
 	if (!triangle(scene, facet, prepared, v)) return true;
 	const auto cp  = k::closestPointOnTriangle(centre, v[0], v[1], v[2]);

@@ -50,8 +50,7 @@ private:
 	bool triangle(const Scene* scene, Body::id_t id, bool prepared, std::array<Vector3r, 3>& v) const;
 	std::vector<Triangle>            triangles_; // the prepared step's, one per facet of preparedAdjacency_
 	std::vector<int>                 slot_;      // by body id: its index in triangles_, or -1
-	const Scene*                     preparedScene_ = nullptr;
-	long                             preparedIter_  = -1;
+	long                             preparedIter_ = -1; // for preparedAdjacency_->scene
 	std::shared_ptr<const Adjacency> preparedAdjacency_;
 	std::shared_ptr<const Adjacency> adjacency_; // replaced whole (atomic_load/store), never changed
 	std::mutex                       buildMutex_;
