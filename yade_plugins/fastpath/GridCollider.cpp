@@ -306,6 +306,10 @@ void GridCollider::candidate(Body::id_t id1, Body::id_t id2, std::vector<NewPair
 	// Collider::mayCollide's mask conditions first, from the array (facets of one drum all share a mask).
 	const mask_t m1 = mask_[id1], m2 = mask_[id2];
 	if ((m1 & m2) == 0 || (m1 == m2 && (m1 & avoidSelfInteractionMask) != 0)) return;
+	// Most pairs the prefilter passes already have an interaction (a few partners in one list):
+	// asked before the exact periodic test, which is then only made for the new pairs. The tests
+	// are independent, so the pairs found are the same.
+	if (exists(id1, id2)) return;
 	Vector3i cellDist;
 	if (!overlap(id1, id2, cellDist)) return;
 	// For two standalone bodies the masks were all of mayCollide: no need to read the bodies.
@@ -316,7 +320,6 @@ void GridCollider::candidate(Body::id_t id1, Body::id_t id2, std::vector<NewPair
 		const auto& bodies = *scene->bodies;
 		if (!mayCollide(bodies[id1].get(), bodies[id2].get())) return;
 	}
-	if (exists(id1, id2)) return;
 	out.push_back({ id1, id2, cellDist });
 }
 

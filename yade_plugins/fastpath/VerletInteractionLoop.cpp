@@ -584,6 +584,18 @@ VerletInteractionLoop::FacetTest VerletInteractionLoop::facetGeometry(const Entr
 	return FacetTest::Contact;
 }
 
+// facetGeometry's first test (distance to the facet's plane above the sphere's radius: Apart for
+// a contact that is not real) on the global plane of this step: the same distance in another order
+// of operations, so a margin far above their rounding (~1e-16 of the distances involved) decides
+// only pairs certainly apart; the others go to the exact test. NaN is never apart.
+bool VerletInteractionLoop::planeApart(const Entry& e) const
+{
+	const FacetPlane& f = facetPlanes_[e.id1];
+	const Vector3r    d = motion_[e.id2].pos + shifts_[e.shift].shift2 - f.pos;
+	const Real        r = radius_[e.id2];
+	return std::abs(f.normal.dot(d)) - r > Real(1e-9) * (r + f.normalL1 * d.cwiseAbs().maxCoeff());
+}
+
 VerletInteractionLoop::Gathered VerletInteractionLoop::gatherBodies(bool rebuilding, int threads)
 {
 	const size_t nb  = scene->bodies->size();
@@ -595,6 +607,7 @@ VerletInteractionLoop::Gathered VerletInteractionLoop::gatherBodies(bool rebuild
 		facet_.assign(nb, nullptr);
 		facetIds_.clear();
 		facetAxisT_.resize(nb);
+		facetPlanes_.resize(nb);
 		radius_.assign(nb, nan);
 		for (size_t id = 0; id < nb; id++) {
 			const shared_ptr<Body>& b = (*scene->bodies)[id];
@@ -891,7 +904,12 @@ void VerletInteractionLoop::action()
 	// potential contacts (several a facet) all read the same matrix (orientations do not change
 	// within the loop).
 	for (const Body::id_t id : facetIds_)
-		if (const State* s = state_[id]) facetAxisT_[id] = s->se3.orientation.toRotationMatrix();
+		if (const State* s = state_[id]) {
+			facetAxisT_[id]     = s->se3.orientation.toRotationMatrix();
+			const Vector3r n    = facetAxisT_[id] * facet_[id]->normal;
+			facetPlanes_[id]    = { s->se3.position, n, n.cwiseAbs().sum() };
+		} else
+			facetPlanes_[id] = {}; // a zero normal: never apart (the exact test defers)
 	const Matrix3r cellHsize = scene->isPeriodic ? scene->cell->hSize : Matrix3r::Zero();
 	for (auto& sh : shifts_)
 		sh.shiftVel = scene->isPeriodic ? scene->cell->intrShiftVel(sh.cellDist) : Vector3r::Zero();
@@ -1013,10 +1031,13 @@ void VerletInteractionLoop::action()
 				case Kind::Facet: {
 					myChecked++;
 					// Real since the rebuild: visited in full. Otherwise the functor is only called
-					// for an overlap, where it makes the contact.
+					// for an overlap, where it makes the contact. In a quiet step a facet entry is
+					// not real: one the functor made real was classified again before this step, and
+					// nothing else touched the interactions (so its object is not read).
+					if (guard && e.I->isReal()) break;
 					Vector3r normal;
 					Real     depth;
-					if (!e.I->isReal() && facetGeometry(e, false, normal, depth) == FacetTest::Apart) return;
+					if (planeApart(e) || facetGeometry(e, false, normal, depth) == FacetTest::Apart) return;
 					break;
 				}
 				case Kind::Full: break;
@@ -1041,7 +1062,7 @@ void VerletInteractionLoop::action()
 			for (long i = begin; i < end; i++) {
 				// Fused and facet entries read one field of the interaction (is it still this contact? is it
 				// real?): fetch it ahead, the objects are scattered on the heap.
-				if (i + 16 < n && entries_[i + 16].readsI && (guard || entries_[i + 16].kind == Kind::Facet)) __builtin_prefetch(&entries_[i + 16].I->geom);
+				if (i + 16 < n && guard && entries_[i + 16].readsI) __builtin_prefetch(&entries_[i + 16].I->geom);
 				// A fused contact's geometry and physics (several cache lines each, all read and
 				// written), or its record: asked for a few contacts ahead, for writing, every line.
 				if (i + 4 < n && isFused(entries_[i + 4].kind)) {

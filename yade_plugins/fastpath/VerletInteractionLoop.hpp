@@ -140,6 +140,15 @@ private:
 	std::vector<const Facet*>  facet_;
 	std::vector<Body::id_t>    facetIds_;   // the bodies with a facet_
 	std::vector<Matrix3r>      facetAxisT_; // their rotation matrices in this step (by id)
+	// Each facet's plane in this step (by id): global position and normal, and the normal's
+	// 1-norm for the rounding margin. A potential facet contact farther from the plane than the
+	// sphere's radius is apart without reading the facet, its state or the interaction.
+	struct FacetPlane {
+		Vector3r pos = Vector3r::Zero(), normal = Vector3r::Zero();
+		Real     normalL1 = 0;
+	};
+	std::vector<FacetPlane> facetPlanes_;
+	bool                    planeApart(const Entry& e) const;
 	std::vector<shared_ptr<Interaction>> snapshot_; // the container as listed
 	std::vector<Real>     radius_;
 	std::vector<char>     dynamic_;
