@@ -51,7 +51,7 @@ target_include_directories(drummix_kernels INTERFACE ${CMAKE_CURRENT_SOURCE_DIR}
 
 enable_testing()
 find_package(GTest REQUIRED)
-add_executable(kernel_tests tests/cpp/test_kernels.cpp tests/cpp/test_arena.cpp tests/cpp/test_collider_kernels.cpp)
+add_executable(kernel_tests tests/cpp/test_kernels.cpp tests/cpp/test_arena.cpp tests/cpp/test_collider_kernels.cpp tests/cpp/test_facet_plane.cpp)
 target_link_libraries(kernel_tests PRIVATE drummix_kernels Eigen3::Eigen GTest::gtest GTest::gtest_main)
 target_compile_options(kernel_tests PRIVATE -Wall -Wextra -Wpedantic -Werror)
 include(GoogleTest)

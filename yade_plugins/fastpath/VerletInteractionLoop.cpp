@@ -4,6 +4,7 @@
 #include "fastpath/LeanNewtonIntegrator.hpp"
 #include <core/Scene.hpp>
 #include "fastpath/KnownEngines.hpp"
+#include "fastpath/kernels/facet_plane.hpp"
 #include <pkg/common/Facet.hpp>
 #include <pkg/common/Sphere.hpp>
 #include <pkg/dem/Ig2_Facet_Sphere_ScGeom.hpp>
@@ -584,16 +585,12 @@ VerletInteractionLoop::FacetTest VerletInteractionLoop::facetGeometry(const Entr
 	return FacetTest::Contact;
 }
 
-// facetGeometry's first test (distance to the facet's plane above the sphere's radius: Apart for
-// a contact that is not real) on the global plane of this step: the same distance in another order
-// of operations, so a margin far above their rounding (~1e-16 of the distances involved) decides
-// only pairs certainly apart; the others go to the exact test. NaN is never apart.
+// facetGeometry's first test on the facet's plane of this step (the kernel's margin: only pairs
+// certainly apart are decided here, the others go to the exact test).
 bool VerletInteractionLoop::planeApart(const Entry& e) const
 {
 	const FacetPlane& f = facetPlanes_[e.id1];
-	const Vector3r    d = motion_[e.id2].pos + shifts_[e.shift].shift2 - f.pos;
-	const Real        r = radius_[e.id2];
-	return std::abs(f.normal.dot(d)) - r > Real(1e-9) * (r + f.normalL1 * d.cwiseAbs().maxCoeff());
+	return drummix::kernels::certainlyBeyondPlane(f.normal, f.normalL1, f.pos, Vector3r(motion_[e.id2].pos + shifts_[e.shift].shift2), radius_[e.id2]);
 }
 
 VerletInteractionLoop::Gathered VerletInteractionLoop::gatherBodies(bool rebuilding, int threads)
