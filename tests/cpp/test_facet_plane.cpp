@@ -23,9 +23,9 @@ double functorDistance(const Eigen::Quaterniond& ori, const V& facetPos, const V
 // Safety, the property the loop's bit-identity rests on: whatever the kernel calls apart, the
 // functor finds farther from the plane than the radius. Spheres are placed within a few
 // rounding units to 1 mm of touching (|distance - r| from 1e-17 m up), facets up to 2 m from the
-// origin. Usefulness: every sphere more than 1e-8 m beyond touching is called apart (the margin
-// here is at most ~2e-9 m, 1e-9 of the radius plus |normal|_1 |d|_inf < 1.7 m: a kernel that never
-// decides, or with a margin ten times as wide, fails this).
+// origin. Usefulness: every sphere more than 2e-9 m beyond touching is called apart (the margin
+// here is at most ~1.6e-9 m, 1e-9 of the radius plus |normal|_1 |d|_inf < 1.6 m: a kernel that
+// never decides, or with a margin ten times as wide, fails this).
 TEST(FacetPlane, ApartOnlyWhereTheFunctorFindsApart)
 {
 	std::mt19937_64                        rng(11);
@@ -48,13 +48,15 @@ TEST(FacetPlane, ApartOnlyWhereTheFunctorFindsApart)
 			ASSERT_GT(functorDistance(ori, pos, localNormal, centre), r) << "offset " << offset;
 			decided++;
 		}
-		if (offset > 1e-8) {
+		if (offset > 2e-9) {
 			ASSERT_TRUE(apart) << "offset " << offset << " radius " << r;
 			near++;
 		}
 	}
-	EXPECT_GT(decided, 50000); // both kinds well sampled
-	EXPECT_GT(near, 50000);
+	// Both kinds well sampled: half the spheres lie beyond touching, 5.7 of the offsets' 14 decades
+	// above 2e-9 m (~40 000 of 200 000 expected), a few more decided below that.
+	EXPECT_GT(near, 30000);
+	EXPECT_GT(decided, near);
 }
 
 TEST(FacetPlane, TouchingOrNanIsNeverApart)
