@@ -407,11 +407,15 @@ def scaling_rows(results: list[dict]) -> list[dict]:
     """Per thread count, each drum length's medians and its cost per particle-step relative to the
     paper drum's in the same benchmark (default collider only)."""
     out = []
+    series = lambda r: (r["threads"], r.get("duration"), bool(r.get("concurrent")))  # noqa: E731
     runs = [r for r in results if not r.get("collider_options")]
+    # Only series (thread count, rotation time, method) that have a longer drum: a paper-drum run on
+    # its own is no scaling figure.
+    scaled = {series(r) for r in runs if r.get("length_factor", 1) != 1}
+    runs = [r for r in runs if series(r) in scaled]
     for r in sorted(runs, key=lambda r: (r["threads"], r.get("length_factor", 1))):
-        # the paper drum of the same thread count and rotation time (the cost per step depends on the phase)
-        base = next((b for b in runs if b["threads"] == r["threads"] and b.get("length_factor", 1) == 1
-                     and b.get("duration") == r.get("duration")), None)
+        # the paper drum of the same series (the cost per step depends on the phase and the method)
+        base = next((b for b in runs if series(b) == series(r) and b.get("length_factor", 1) == 1), None)
         row = dict(threads=r["threads"], factor=r.get("length_factor", 1), particles=r["rows"][0]["particles"],
                    commit=r["provenance"]["commit"][:7])
         for code in ("drummix", "liggghts"):

@@ -243,9 +243,14 @@ def test_scaling_rows_give_the_cost_per_particle_step_relative_to_the_paper_drum
     assert rows[1]["drummix_cost"] == pytest.approx(1.25) and rows[1]["liggghts_cost"] == pytest.approx(1.0)
     assert any("| 1 | 4 | 22000 |" in line for line in vs.scaling_table([res(4, 1.0e6, 2.0e6), res(1, 1.25e6, 2.0e6)]))
     assert vs.scaling_table([res(1, 1.25e6, 2.0e6)]) == []
-    # the paper drum of another rotation time is not the base (a run's cost per step depends on its phase)
+    # the paper drum of another rotation time is not the base (a run's cost per step depends on its
+    # phase), nor one run at once on one CPU (another method); paper-drum runs of a series without a
+    # longer drum are not listed
     short, long_ = dict(res(4, 1.0e6, 2.0e6), duration=2.0), dict(res(1, 1.25e6, 2.0e6), duration=10.0)
-    assert vs.scaling_rows([short, long_])[1]["drummix_cost"] is None
+    concurrent = dict(res(1, 0.6e6, 1.0e6), duration=2.0, concurrent=True)
+    for other in (long_, concurrent):
+        rows = vs.scaling_rows([short, other])
+        assert [r["factor"] for r in rows] == [4] and rows[0]["drummix_cost"] is None
 
 
 def test_breakdown_gives_each_codes_shares_of_the_rotation():
