@@ -12,6 +12,7 @@ orientation at the window's end) unless --allow-differences.
         [--steps 3000] [--warmup 200] [--rounds 6] [--out results/bench/ab-NAME.json]
     /usr/bin/python3 bench/ab_builds.py --a . --b . --b-set GridCollider.maxSweepFactor=4 --state ... --allow-differences
     /usr/bin/python3 bench/ab_builds.py --a ../before --b . --state s1.yade.bz2 --concurrent 20
+    /usr/bin/python3 bench/ab_builds.py --a ../before --b . --state s1.yade.bz2 --threads 2 --rounds 8
 
 With --concurrent the two windows of a round run at the same time on one CPU, for the same wall
 time from a common start: the scheduler interleaves them in slices of milliseconds, so a drift of
@@ -43,9 +44,10 @@ def commit_of(clone: Path) -> str:
     return out.stdout.strip() or "unknown"
 
 
-def window(build: Path, state: Path, steps: int, warmup: int, settings: list[str] | None = None, cpu: int | None = None) -> dict:
-    """One window.py run by `build`'s bin/yade (pinned to `cpu` if given): its JSON line."""
-    cmd = [str(build / "bin" / "yade"), "-n", "-j", "1", "-x", str(REPO / "bench" / "window.py"), str(state), str(steps),
+def window(build: Path, state: Path, steps: int, warmup: int, settings: list[str] | None = None, cpu: int | None = None,
+           threads: int = 1) -> dict:
+    """One window.py run by `build`'s bin/yade on `threads` threads (pinned to `cpu` if given): its JSON line."""
+    cmd = [str(build / "bin" / "yade"), "-n", "-j", str(threads), "-x", str(REPO / "bench" / "window.py"), str(state), str(steps),
            str(warmup), *(settings or [])]
     if cpu is not None:
         cmd = ["taskset", "-c", str(cpu), *cmd]
@@ -124,6 +126,9 @@ def main(argv: list[str] | None = None) -> int:
     ap.add_argument("--steps", type=int, default=3000, help="timed steps per window (default 3000)")
     ap.add_argument("--warmup", type=int, default=200, help="steps before the timed window (default 200)")
     ap.add_argument("--rounds", type=int, default=6, help="interleaved rounds (default 6)")
+    ap.add_argument("--threads", type=int, default=1,
+                    help="threads of the timed windows (default 1; > 1: sequential rounds only, the trajectories "
+                         "compared on separate one-thread windows, as the threads' force sums differ in the last bits)")
     ap.add_argument("--out", type=Path, help="JSON of every window and the summary")
     ap.add_argument("--allow-differences", action="store_true", help="do not fail when the trajectories differ")
     ap.add_argument("--concurrent", type=float, metavar="SECONDS",
@@ -136,7 +141,7 @@ def main(argv: list[str] | None = None) -> int:
                              "GridCollider.maxSweepFactor=4: two settings of one build (--a and --b the same clone)")
     args = ap.parse_args(argv)
     for name, value, ok in (("--steps", args.steps, args.steps > 0), ("--warmup", args.warmup, args.warmup >= 0),
-                            ("--rounds", args.rounds, args.rounds > 0)):
+                            ("--rounds", args.rounds, args.rounds > 0), ("--threads", args.threads, args.threads > 0)):
         if not ok:
             ap.error(f"{name} = {value}: must be {'> 0' if name != '--warmup' else '>= 0'}")
     for build in (args.a, args.b):
@@ -152,6 +157,8 @@ def main(argv: list[str] | None = None) -> int:
                 ap.error(f"{opt} {x!r}: expected CLASS.ATTR=VALUE")
     if args.concurrent is not None and not (0 < args.concurrent < float("inf")):
         ap.error(f"--concurrent = {args.concurrent}: must be > 0 s and finite")
+    if args.concurrent is not None and args.threads != 1:
+        ap.error(f"--threads {args.threads} with --concurrent: two windows of several threads would share one CPU")
     if args.concurrent is not None and (os.cpu_count() or 1) < 2:
         ap.error("--concurrent needs two CPUs")
     rows: list[dict] = []
@@ -177,13 +184,16 @@ def main(argv: list[str] | None = None) -> int:
                     print(f"round {k + 1}/{args.rounds} {state.name} (together): a {pair[0]['particle_steps_per_second']:.3g}, "
                           f"b {pair[1]['particle_steps_per_second']:.3g} p-steps/s", flush=True)
     else:
+        if args.threads > 1:
+            checks = [dict(window(build, state, args.steps, args.warmup, settings), build=label)
+                      for state in args.state for label, build, settings in (("a", args.a, args.a_set), ("b", args.b, args.b_set))]
         for k in range(args.rounds):
             for state in args.state:
                 # A then B in even rounds, B then A in odd ones: neither always runs first.
                 pair = (("a", args.a, args.a_set), ("b", args.b, args.b_set))
                 for label, build, settings in (pair if k % 2 == 0 else pair[::-1]):
-                    r = window(build, state, args.steps, args.warmup, settings)
-                    r.update(round=k, build=label)
+                    r = window(build, state, args.steps, args.warmup, settings, threads=args.threads)
+                    r.update(round=k, build=label, threads=args.threads)
                     rows.append(r)
                     print(f"round {k + 1}/{args.rounds} {state.name} {label}: {r['particle_steps_per_second']:.3g} p-steps/s",
                           flush=True)
@@ -195,7 +205,7 @@ def main(argv: list[str] | None = None) -> int:
     if args.out:
         atomic_write_json(args.out, dict(provenance(sys.argv), machine=cpu_model(), a=str(args.a), b=str(args.b),
                                          a_commit=commit_of(args.a), b_commit=commit_of(args.b), a_set=args.a_set, b_set=args.b_set,
-                                         steps=args.steps, warmup=args.warmup, concurrent=args.concurrent, windows=rows,
+                                         steps=args.steps, warmup=args.warmup, concurrent=args.concurrent, threads=args.threads, windows=rows,
                                          checks=checks, summary=summary))
     if not args.allow_differences and not all(s["same_trajectory"] for s in summary.values()):
         print("the builds' trajectories differ", file=sys.stderr)

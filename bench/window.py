@@ -78,7 +78,7 @@ for b in O.bodies:
     if b:
         s = b.state
         digest.update(repr((tuple(s.pos), tuple(s.vel), tuple(s.angVel), tuple(s.ori))).encode())
-print(json.dumps(dict(state=state, steps=steps, warmup=warmup, particles=spheres, wall=wall,
+print(json.dumps(dict(state=state, steps=steps, warmup=warmup, particles=spheres, wall=wall, omp_threads=O.numThreads,
                       collider_runs=sum(e.numAction for e in colliders) - runs0,
                       settings=[a for a in sys.argv[4:] if not a.startswith("--")],
                       particle_steps_per_second=spheres * steps / wall, digest=digest.hexdigest())), flush=True)

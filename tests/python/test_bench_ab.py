@@ -101,6 +101,23 @@ def test_one_build_against_itself_end_to_end(tiny_state, tmp_path):
         ab.main(base + ["--b-set", "GridCollider.maxSweepFactor=4"])
 
 
+def test_windows_on_two_threads_end_to_end(tiny_state, tmp_path, capsys):
+    """--threads 2: the timed windows run on two threads (as YADE reports them), the trajectories
+    are compared on separate one-thread windows (several threads' force sums differ in the last
+    bits); refused with --concurrent (four threads on two CPUs) and below 1."""
+    out = tmp_path / "ab.json"
+    base = ["--a", str(REPO), "--b", str(REPO), "--state", str(tiny_state), "--steps", "50", "--warmup", "0", "--rounds", "2"]
+    assert ab.main(base + ["--threads", "2", "--out", str(out)]) == 0
+    data = json.loads(out.read_text())
+    assert data["threads"] == 2 and [w["omp_threads"] for w in data["windows"]] == [2] * 4
+    assert [c["omp_threads"] for c in data["checks"]] == [1, 1] and data["summary"][str(tiny_state)]["same_trajectory"]
+    assert ab.main(base + ["--threads", "2", "--b-set", "NewtonIntegrator.gravity=(0, 0, -1)"]) == 1
+    for extra, message in ((["--threads", "2", "--concurrent", "1"], "--threads 2 with --concurrent"), (["--threads", "0"], "--threads = 0")):
+        with pytest.raises(SystemExit):
+            ab.main(base + extra)
+        assert message in capsys.readouterr().err
+
+
 def test_concurrent_windows_end_to_end(tiny_state, tmp_path):
     """--concurrent: A and B run at the same time on one CPU (the other one in the second round,
     where B is launched first), each for half a second from a common start, in one O.run each,

@@ -299,13 +299,14 @@ def test_interactions_created_from_python_between_runs(yade_case, count_every):
     assert r["verlet"]["nRebuilds"] > r["verlet"]["collider_runs"], (r["verlet"]["nRebuilds"], r["verlet"]["collider_runs"])
 
 
-def test_two_threads_agree_with_interaction_loop(tmp_path):
+def test_two_threads_agree_with_interaction_loop(tmp_path, yade_case):
     """With 2 OpenMP threads each thread sums its own forces (YADE's ForceContainer, and the
     fused pass's per-thread arrays, added to it after the loop), so the order of additions (and
     the last bits) may differ from InteractionLoop's; anything else would not. Tolerance 1e-12 m
     on positions after 300 steps of the periodic drum: summation-order differences start at
     ~1e-17 m (1e-16 of 0.1 m) and measured 2e-20 m here, whereas a contact missed or counted
-    twice for a single step moves its spheres by ~F dt^2 / m, of order 1e-9 m or more."""
+    twice for a single step moves its spheres by ~F dt^2 / m, of order 1e-9 m or more. The
+    lists are rebuilt by both threads, each over half of the container."""
     import json
 
     from conftest import CASES, run_yade_script
@@ -318,7 +319,16 @@ def test_two_threads_agree_with_interaction_loop(tmp_path):
     A, B = np.array(r["plain"]["bodies"]), np.array(r["verlet"]["bodies"])
     assert A.shape == B.shape and np.array_equal(A[:, 0], B[:, 0])
     assert float(np.abs(A[:, 1:4] - B[:, 1:4]).max()) < 1e-12
-    assert r["verlet"]["counters"]["fused"] > 0 and r["verlet"]["counters"]["checked"] > 0  # the Verlet path ran
+    c = r["verlet"]["counters"]
+    assert c["fused"] > 0 and c["checked"] > 0  # the Verlet path ran
+    # Its rebuilds split the container between the threads (VerletInteractionLoop::rebuild does
+    # from 1024 interactions on); the lists they join are those of one thread: the same entries
+    # fused, checked, visited and left out at every step as in a one-thread run (a potential
+    # contact lost from a range changes `checked` or `max_skipped` without moving a sphere). Exact:
+    # the trajectories differ by ~1e-20 m, and no pair of this run lies that close to its reach.
+    assert c["container"] / c["steps"] > 1024, c
+    one = runs(yade_case, "drum_periodic", ["verlet"])["verlet"]["counters"]
+    assert one == c
 
 
 # --- 6. quiet steps ----------------------------------------------------------------------------

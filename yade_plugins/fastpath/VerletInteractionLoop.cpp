@@ -234,7 +234,7 @@ int VerletInteractionLoop::shiftIndex(const Vector3i& cellDist, const Matrix3r& 
 	return static_cast<int>(shifts_.size() - 1);
 }
 
-void VerletInteractionLoop::rebuild(bool skipFar)
+void VerletInteractionLoop::rebuild(bool skipFar, int threads)
 {
 	// Between collider runs most interactions keep their place in the container: their shared
 	// pointers move from the last lists instead of being copied (an atomic add on a scattered
@@ -264,42 +264,67 @@ void VerletInteractionLoop::rebuild(bool skipFar)
 	entries_.reserve(size);
 	snapshot_.resize(size);
 	held_.resize(size);
-	gatherRebuildBodies();
+	// (below ~1000 interactions a parallel region costs about what it saves; tests/python/
+	// test_verlet_loop.py's two-thread drum lists ~1600, and so runs the parallel rebuild)
+	constexpr size_t parallelFrom = 1024;
+	if (size < parallelFrom) threads = 1;
+	gatherRebuildBodies(threads);
 	const auto known = [&](Body::id_t id) { return validId(id, rebuildBodies_.size()) ? rebuildBodies_[id] : RebuildBody(); };
-	for (size_t i = 0; i < size; i++) {
-		const shared_ptr<Interaction>& I = (*scene->interactions)[i];
-		// Each interaction object is a cache miss of its own: ask for one well ahead (every line
-		// read here: cellDist lies beyond the first two, and was the wait of shiftIndex).
-		if (i + 16 < size) {
-			const Interaction* ahead = (*scene->interactions)[i + 16].get();
-			__builtin_prefetch(ahead);
-			__builtin_prefetch(reinterpret_cast<const char*>(ahead) + 64);
-			__builtin_prefetch(&ahead->cellDist);
-			__builtin_prefetch(&ahead->functorCache);
-		}
-		const bool sameAsLast = i < lastSnapshot.size() && lastSnapshot[i].get() == I.get();
-		if (sameAsLast) snapshot_[i] = std::move(lastSnapshot[i]);
-		else
-			snapshot_[i] = I;
-		Entry e;
-		e.I     = I.get();
-		e.at    = static_cast<unsigned>(i);
-		e.id1   = I->getId1();
-		e.id2   = I->getId2();
-		e.shift = shiftIndex(I->cellDist, cellHsize);
-		if (!classify(e, *I, known(e.id1), known(e.id2), skipFar)) {
-			nSkipped++;
-			continue;
-		}
-		if (isFused(e.kind)) {
-			if (sameAsLast && i < lastHeld.size() && lastHeld[i].first.get() == e.geom && lastHeld[i].second.get() == e.phys)
-				held_[i] = std::move(lastHeld[i]);
+	// Each thread classifies one contiguous range of the container; the ranges' lists are then
+	// joined in order, so the lists are those of one thread.
+	rebuildParts_.resize(std::max(threads, 1));
+#ifdef YADE_OPENMP
+#pragma omp parallel for schedule(static) num_threads(threads)
+#endif
+	for (int t = 0; t < threads; t++) {
+		RebuildPart& part = rebuildParts_[t];
+		part.entries.clear();
+		part.candidates.clear();
+		part.skipped = 0;
+		Tables       tables(*this, threads > 1);
+		const size_t end = size * (t + 1) / threads;
+		for (size_t i = size * t / threads; i < end; i++) {
+			const shared_ptr<Interaction>& I = (*scene->interactions)[i];
+			// Each interaction object is a cache miss of its own: ask for one well ahead (every line
+			// read here: cellDist lies beyond the first two, and was the wait of shiftIndex).
+			if (i + 16 < end) {
+				const Interaction* ahead = (*scene->interactions)[i + 16].get();
+				__builtin_prefetch(ahead);
+				__builtin_prefetch(reinterpret_cast<const char*>(ahead) + 64);
+				__builtin_prefetch(&ahead->cellDist);
+				__builtin_prefetch(&ahead->functorCache);
+			}
+			const bool sameAsLast = i < lastSnapshot.size() && lastSnapshot[i].get() == I.get();
+			if (sameAsLast) snapshot_[i] = std::move(lastSnapshot[i]);
 			else
-				held_[i] = { I->geom, I->phys };
+				snapshot_[i] = I;
+			Entry e;
+			e.I   = I.get();
+			e.at  = static_cast<unsigned>(i);
+			e.id1 = I->getId1();
+			e.id2 = I->getId2();
+			Vector3r shift2;
+			e.shift = tables.shift(I->cellDist, cellHsize, shift2);
+			if (!classify(e, *I, known(e.id1), known(e.id2), shift2, skipFar, tables)) {
+				part.skipped++;
+				continue;
+			}
+			if (isFused(e.kind)) {
+				if (sameAsLast && i < lastHeld.size() && lastHeld[i].first.get() == e.geom && lastHeld[i].second.get() == e.phys)
+					held_[i] = std::move(lastHeld[i]);
+				else
+					held_[i] = { I->geom, I->phys };
+			}
+			if (e.kind == Kind::Candidate) part.candidates.push_back(candidateOf(e));
+			else
+				part.entries.push_back(e);
 		}
-		if (e.kind == Kind::Candidate) candidates_.push_back(candidateOf(e));
-		else
-			entries_.push_back(e);
+	}
+	for (int t = 0; t < threads; t++) {
+		const RebuildPart& part = rebuildParts_[t];
+		entries_.insert(entries_.end(), part.entries.begin(), part.entries.end());
+		candidates_.insert(candidates_.end(), part.candidates.begin(), part.candidates.end());
+		nSkipped += part.skipped;
 	}
 	if (compact) compactFused();
 	assignRecords();
@@ -316,19 +341,19 @@ void VerletInteractionLoop::rebuild(bool skipFar)
 
 // How the list takes one interaction (e's identity fields set): fused, candidate, facet or full;
 // false: a potential sphere contact out of reach until the next collider run (skipFar only).
-bool VerletInteractionLoop::classify(Entry& e, Interaction& I, const RebuildBody& b1, const RebuildBody& b2, bool skipFar)
+bool VerletInteractionLoop::classify(Entry& e, Interaction& I, const RebuildBody& b1, const RebuildBody& b2, const Vector3r& shift2, bool skipFar,
+                                     Tables& tables)
 {
-	const Vector3r& shift2 = shifts_[e.shift].shift2;
 	if (fuse && I.isReal() && b1.shaped && b2.shaped) {
 		const auto* ss  = exactly<const Ig2_Sphere_Sphere_ScGeom>(I.functorCache.geom.get());
 		const auto* fs  = exactly<const Ig2_Facet_Sphere_ScGeom>(I.functorCache.geom.get());
-		FusedLaw*   law = fusedLaw(I.functorCache.constLaw.get());
+		FusedLaw*   law = tables.law(I.functorCache.constLaw.get());
 		// A facet contact's interaction has the facet first (swapped when it was made real);
 		// the Hertzian variant's radius factor is private to the functor: left to it.
 		const bool facetPair = fs && !fs->hertzian && b1.facet && b2.sphere;
 		if ((ss || facetPair) && law && I.functorCache.phys && I.phys && exactly<ScGeom>(I.geom.get())
 		    && law->fuses(*I.phys, *I.functorCache.phys)) {
-			e.fusedFunctors = functorsIndex({ ss, ss ? nullptr : fs, law });
+			e.fusedFunctors = tables.functorsOf({ ss, ss ? nullptr : fs, law });
 			e.kind          = ss ? Kind::Fused : Kind::FusedFacet;
 			e.readsI        = true;
 			e.geom          = I.geom.get();
@@ -345,8 +370,7 @@ bool VerletInteractionLoop::classify(Entry& e, Interaction& I, const RebuildBody
 			const Real r1 = b1.radius, r2 = b2.radius;
 			// The functor squares factor * (r1 + r2): a negative factor (YADE scripts use -1) acts as its magnitude.
 			const Real reach = std::abs(ss->interactionDetectionFactor) * (r1 + r2);
-			if (std::none_of(detectionFactors_.begin(), detectionFactors_.end(), [ss](const auto& f) { return f.first == ss; }))
-				detectionFactors_.emplace_back(ss, ss->interactionDetectionFactor);
+			tables.detectionFactor(ss);
 			// Until the collider runs again each centre stays within sweepLength of refPos per axis.
 			const Real nearest = (b2.refPos + shift2 - b1.refPos).norm() - std::sqrt(Real(3)) * (b1.sweepLength + b2.sweepLength);
 			if (skipFar && nearest > reach * (1 + 1e-9)) return false;
@@ -357,7 +381,7 @@ bool VerletInteractionLoop::classify(Entry& e, Interaction& I, const RebuildBody
 		           fs && b1.facet && b2.sphere) {
 			e.kind          = Kind::Facet; // body 1 is the facet (the functor was found without swapping)
 			e.readsI        = true;
-			e.fusedFunctors = functorsIndex({ nullptr, fs, nullptr });
+			e.fusedFunctors = tables.functorsOf({ nullptr, fs, nullptr });
 		} else if (swap) {
 			I.functorCache.geom.reset(); // leave the swap to the visit, as InteractionLoop does it
 		}
@@ -393,7 +417,8 @@ VerletInteractionLoop::Entry VerletInteractionLoop::entryNow(unsigned at, const 
 	e.id1   = I.getId1(); // as a rebuild reads them: the visit may have swapped the bodies
 	e.id2   = I.getId2();
 	e.shift = shiftIndex(I.cellDist, cellHsize);
-	classify(e, I, known(e.id1), known(e.id2), /*skipFar*/ false);
+	Tables tables(*this, false);
+	classify(e, I, known(e.id1), known(e.id2), shifts_[e.shift].shift2, /*skipFar*/ false, tables);
 	if (isFused(e.kind)) {
 		held_[at] = { I.geom, I.phys };
 		e.record  = newRecord(e);
@@ -501,11 +526,15 @@ VerletInteractionLoop::RebuildBody VerletInteractionLoop::rebuildBody(const shar
 	return r;
 }
 
-void VerletInteractionLoop::gatherRebuildBodies()
+void VerletInteractionLoop::gatherRebuildBodies(int threads)
 {
 	const auto& bodies = *scene->bodies;
-	rebuildBodies_.resize(bodies.size());
-	for (size_t id = 0; id < bodies.size(); id++)
+	const long  nb     = static_cast<long>(bodies.size());
+	rebuildBodies_.resize(nb);
+#ifdef YADE_OPENMP
+#pragma omp parallel for schedule(static) num_threads(threads)
+#endif
+	for (long id = 0; id < nb; id++)
 		rebuildBodies_[id] = rebuildBody(bodies[id]);
 }
 
@@ -530,6 +559,53 @@ unsigned short VerletInteractionLoop::functorsIndex(const FusedFunctors& f)
 		if (f.law) physBytes_ = std::max(physBytes_, f.law->physBytes());
 	}
 	return static_cast<unsigned short>(k);
+}
+
+int VerletInteractionLoop::Tables::shift(const Vector3i& cellDist, const Matrix3r& cellHsize, Vector3r& shift2)
+{
+	for (const auto& [d, found] : shifts)
+		if (d == cellDist) {
+			shift2 = found.second;
+			return found.first;
+		}
+	std::unique_lock<std::mutex> lock(loop.tablesMutex_, std::defer_lock);
+	if (locked) lock.lock();
+	const int k = loop.shiftIndex(cellDist, cellHsize);
+	shift2      = loop.shifts_[k].shift2;
+	shifts.push_back({ cellDist, { k, shift2 } });
+	return k;
+}
+
+unsigned short VerletInteractionLoop::Tables::functorsOf(const FusedFunctors& f)
+{
+	for (const auto& [g, k] : functors)
+		if (g.ss == f.ss && g.fs == f.fs && g.law == f.law) return k;
+	std::unique_lock<std::mutex> lock(loop.tablesMutex_, std::defer_lock);
+	if (locked) lock.lock();
+	const unsigned short k = loop.functorsIndex(f);
+	functors.push_back({ f, k });
+	return k;
+}
+
+FusedLaw* VerletInteractionLoop::Tables::law(LawFunctor* f)
+{
+	for (const auto& [functor, fused] : laws)
+		if (functor == f) return fused;
+	std::unique_lock<std::mutex> lock(loop.tablesMutex_, std::defer_lock);
+	if (locked) lock.lock();
+	FusedLaw* fused = loop.fusedLaw(f);
+	laws.push_back({ f, fused });
+	return fused;
+}
+
+void VerletInteractionLoop::Tables::detectionFactor(const Ig2_Sphere_Sphere_ScGeom* ss)
+{
+	if (std::find(factors.begin(), factors.end(), ss) != factors.end()) return;
+	factors.push_back(ss);
+	std::unique_lock<std::mutex> lock(loop.tablesMutex_, std::defer_lock);
+	if (locked) lock.lock();
+	auto& all = loop.detectionFactors_;
+	if (std::none_of(all.begin(), all.end(), [ss](const auto& f) { return f.first == ss; })) all.emplace_back(ss, ss->interactionDetectionFactor);
 }
 
 // Ig2_Facet_Sphere_ScGeom::go up to the update of the geometry, with the same arithmetic in the
@@ -871,14 +947,14 @@ void VerletInteractionLoop::action()
 	// that step): the records are the state; the objects get it before anything reads them.
 	if (!quiet) flushAfterPause();
 	const long rebuildsBefore = nRebuilds;
-	if (stale) rebuild(true);
+	if (stale) rebuild(true, threads);
 	keyIter_ = scene->iter;
 	LeanNewtonIntegrator* const lean = leanIntegratorAfter(); // (a scan of the engines: once a step)
 	if (takeMotion(quiet && !stale, lean)) motionSteps++;
 	else {
 		const Gathered found = gatherBodies(stale, threads);
 		if (found.changed || (found.moved && nSkipped > 0)) {
-			rebuild(!found.moved); // a moved body: check every potential sphere pair this step
+			rebuild(!found.moved, threads); // a moved body: check every potential sphere pair this step
 			gatherBodies(true, threads);
 		}
 	}

@@ -4,6 +4,7 @@
 #include "fastpath/StepWatch.hpp"
 #include <core/InteractionLoop.hpp>
 #include <memory>
+#include <mutex>
 #include <vector>
 
 namespace yade {
@@ -113,8 +114,33 @@ private:
 	std::vector<RebuildBody> rebuildBodies_;
 	static RebuildBody       rebuildBody(const shared_ptr<Body>& b);
 	static bool              validId(Body::id_t id, size_t count) { return id >= 0 && static_cast<size_t>(id) < count; }
-	void                     gatherRebuildBodies();
-	bool classify(Entry& e, Interaction& I, const RebuildBody& b1, const RebuildBody& b2, bool skipFar);
+	void                     gatherRebuildBodies(int threads);
+	// What classify() registers in the lists' shared tables (shifts_, fusedFunctors_, fusedLaws_,
+	// detectionFactors_), through a cache of its own: a rebuild's threads find their few values
+	// there and take the lock only for one not seen yet (indices are then in first-seen order
+	// across threads: they name values, and no result depends on them).
+	struct Tables {
+		Tables(VerletInteractionLoop& l, bool lockShared) : loop(l), locked(lockShared) {}
+		VerletInteractionLoop& loop;
+		const bool             locked; // several threads: register under tablesMutex_
+		std::vector<std::pair<Vector3i, std::pair<int, Vector3r>>> shifts;
+		std::vector<std::pair<FusedFunctors, unsigned short>>     functors;
+		std::vector<std::pair<LawFunctor*, FusedLaw*>>             laws;
+		std::vector<const Ig2_Sphere_Sphere_ScGeom*>               factors;
+		int            shift(const Vector3i& cellDist, const Matrix3r& cellHsize, Vector3r& shift2); // index into shifts_
+		unsigned short functorsOf(const FusedFunctors& f);
+		FusedLaw*      law(LawFunctor* f);
+		void           detectionFactor(const Ig2_Sphere_Sphere_ScGeom* ss);
+	};
+	std::mutex tablesMutex_;
+	bool classify(Entry& e, Interaction& I, const RebuildBody& b1, const RebuildBody& b2, const Vector3r& shift2, bool skipFar, Tables& tables);
+	// A rebuild's share of one thread: the entries and candidates of its range of the container.
+	struct RebuildPart {
+		std::vector<Entry>         entries;
+		std::vector<CandidatePair> candidates;
+		long                       skipped = 0;
+	};
+	std::vector<RebuildPart> rebuildParts_;
 	// Per thread, the entries whose contact began or ended in the step (visited in full, or a
 	// fused contact that ended): at the start of the next step (unless the lists are rebuilt)
 	// they are classified again as a rebuild would then, so they are fused or candidates instead
@@ -171,7 +197,7 @@ private:
 	LeanNewtonIntegrator* leanIntegratorAfter() const;
 	bool sameDetectionFactors() const;
 	bool sameInteractions() const;
-	void rebuild(bool skipFar);
+	void rebuild(bool skipFar, int threads);
 	struct Gathered {
 		bool changed = false; // a body erased, replaced or resized since the rebuild
 		bool moved   = false; // a body beyond its sweep length from refPos (collider not triggered)
