@@ -345,7 +345,8 @@ bool VerletInteractionLoop::classify(Entry& e, Interaction& I, const RebuildBody
                                      Tables& tables)
 {
 	if (fuse && I.isReal() && b1.shaped && b2.shaped) {
-		const auto [ss, fs] = tables.geomFunctor(I.functorCache.geom.get());
+		const auto* ss  = exactly<const Ig2_Sphere_Sphere_ScGeom>(I.functorCache.geom.get());
+		const auto* fs  = exactly<const Ig2_Facet_Sphere_ScGeom>(I.functorCache.geom.get());
 		FusedLaw*   law = tables.law(I.functorCache.constLaw.get());
 		// A facet contact's interaction has the facet first (swapped when it was made real);
 		// the Hertzian variant's radius factor is private to the functor: left to it.
@@ -364,8 +365,7 @@ bool VerletInteractionLoop::classify(Entry& e, Interaction& I, const RebuildBody
 			I.functorCache.geom = geomDispatcher->getFunctor2D(Body::byId(e.id1, scene)->shape, Body::byId(e.id2, scene)->shape, swap);
 			if (!I.functorCache.geom) I.functorCache.geomExists = false;
 		}
-		const auto [ssKind, fsKind] = tables.geomFunctor(I.functorCache.geom.get());
-		const auto* ss              = swap ? nullptr : ssKind;
+		const auto* ss = swap ? nullptr : exactly<const Ig2_Sphere_Sphere_ScGeom>(I.functorCache.geom.get());
 		if (ss) {
 			const Real r1 = b1.radius, r2 = b2.radius;
 			// The functor squares factor * (r1 + r2): a negative factor (YADE scripts use -1) acts as its magnitude.
@@ -377,7 +377,8 @@ bool VerletInteractionLoop::classify(Entry& e, Interaction& I, const RebuildBody
 			// A hair wider than the functor's test: borderline pairs go to the functor, which decides.
 			e.reach2 = std::pow(ss->interactionDetectionFactor * (r1 + r2), 2) * (1 + 1e-12);
 			e.kind   = Kind::Candidate;
-		} else if (const auto* fs = swap ? nullptr : fsKind; fs && b1.facet && b2.sphere) {
+		} else if (const auto* fs = swap ? nullptr : exactly<const Ig2_Facet_Sphere_ScGeom>(I.functorCache.geom.get());
+		           fs && b1.facet && b2.sphere) {
 			e.kind          = Kind::Facet; // body 1 is the facet (the functor was found without swapping)
 			e.readsI        = true;
 			e.fusedFunctors = tables.functorsOf({ nullptr, fs, nullptr });
@@ -408,7 +409,7 @@ namespace {
 VerletInteractionLoop::Entry VerletInteractionLoop::entryNow(unsigned at, const Matrix3r& cellHsize)
 {
 	const auto&  bodies = *scene->bodies;
-	const auto   known  = [&](Body::id_t id) { return validId(id, bodies.size()) ? rebuildBody(bodies[id], shapeKinds_) : RebuildBody(); };
+	const auto   known  = [&](Body::id_t id) { return validId(id, bodies.size()) ? rebuildBody(bodies[id]) : RebuildBody(); };
 	Interaction& I      = *snapshot_[at];
 	Entry        e;
 	e.I     = &I;
@@ -508,21 +509,15 @@ void VerletInteractionLoop::mergeSide()
 }
 
 // What a rebuild reads of each body, read once per body rather than once per interaction.
-VerletInteractionLoop::RebuildBody VerletInteractionLoop::rebuildBody(const shared_ptr<Body>& b, std::vector<ShapeKind>& kinds)
+VerletInteractionLoop::RebuildBody VerletInteractionLoop::rebuildBody(const shared_ptr<Body>& b)
 {
 	RebuildBody r;
 	if (!b || !b->shape || b->isClump()) return r;
-	r.shaped                   = true;
-	const Shape*          sh   = b->shape.get();
-	const std::type_info* type = &typeid(*sh);
-	auto                  kind = std::find_if(kinds.begin(), kinds.end(), [type](const ShapeKind& k) { return k.type == type; });
-	if (kind == kinds.end())
-		kind = kinds.insert(kinds.end(), { type, exactly<const Facet>(sh) != nullptr, exactly<const Sphere>(sh) != nullptr,
-		                                   dynamic_cast<const Sphere*>(sh) != nullptr });
-	r.facet  = kind->facet;
-	r.sphere = kind->sphere;
+	r.shaped = true;
+	r.facet  = exactly<Facet>(b->shape.get()) != nullptr;
+	r.sphere = exactly<Sphere>(b->shape.get()) != nullptr;
 	// Any Sphere, as the sphere-sphere functor takes subclasses too.
-	if (kind->sphereKind) r.radius = (kind->sphere ? static_cast<const Sphere*>(sh) : dynamic_cast<const Sphere*>(sh))->radius;
+	if (const Sphere* sp = dynamic_cast<const Sphere*>(b->shape.get())) r.radius = sp->radius;
 	if (b->bound) {
 		r.bounded     = true;
 		r.refPos      = b->bound->refPos;
@@ -537,16 +532,10 @@ void VerletInteractionLoop::gatherRebuildBodies(int threads)
 	const long  nb     = static_cast<long>(bodies.size());
 	rebuildBodies_.resize(nb);
 #ifdef YADE_OPENMP
-#pragma omp parallel num_threads(threads)
+#pragma omp parallel for schedule(static) num_threads(threads)
 #endif
-	{
-		std::vector<ShapeKind> kinds;
-#ifdef YADE_OPENMP
-#pragma omp for schedule(static)
-#endif
-		for (long id = 0; id < nb; id++)
-			rebuildBodies_[id] = rebuildBody(bodies[id], kinds);
-	}
+	for (long id = 0; id < nb; id++)
+		rebuildBodies_[id] = rebuildBody(bodies[id]);
 }
 
 // The law functors are few: one cross-cast each per rebuild, not one per interaction.
@@ -607,15 +596,6 @@ FusedLaw* VerletInteractionLoop::Tables::law(LawFunctor* f)
 	FusedLaw* fused = loop.fusedLaw(f);
 	laws.push_back({ f, fused });
 	return fused;
-}
-
-std::pair<const Ig2_Sphere_Sphere_ScGeom*, const Ig2_Facet_Sphere_ScGeom*> VerletInteractionLoop::Tables::geomFunctor(const IGeomFunctor* f)
-{
-	// (the functor objects live as long as the dispatcher: no address is reused within a rebuild)
-	for (const auto& [g, kinds] : geomFunctors)
-		if (g == f) return kinds;
-	geomFunctors.push_back({ f, { exactly<const Ig2_Sphere_Sphere_ScGeom>(f), exactly<const Ig2_Facet_Sphere_ScGeom>(f) } });
-	return geomFunctors.back().second;
 }
 
 void VerletInteractionLoop::Tables::detectionFactor(const Ig2_Sphere_Sphere_ScGeom* ss)

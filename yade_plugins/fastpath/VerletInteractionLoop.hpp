@@ -5,7 +5,6 @@
 #include <core/InteractionLoop.hpp>
 #include <memory>
 #include <mutex>
-#include <typeinfo>
 #include <vector>
 
 namespace yade {
@@ -113,15 +112,7 @@ private:
 		Vector3r refPos = Vector3r::Zero();
 	};
 	std::vector<RebuildBody> rebuildBodies_;
-	// What rebuildBody asks of a shape's class (exactly Facet, exactly Sphere, a Sphere at all):
-	// found once per class met, by its type_info's address (a few classes; thousands of bodies,
-	// each test a string comparison or a dynamic_cast).
-	struct ShapeKind {
-		const std::type_info* type;
-		bool                  facet, sphere, sphereKind;
-	};
-	static RebuildBody       rebuildBody(const shared_ptr<Body>& b, std::vector<ShapeKind>& kinds);
-	std::vector<ShapeKind>   shapeKinds_; // rebuildBody's cache outside the rebuild (entryNow)
+	static RebuildBody       rebuildBody(const shared_ptr<Body>& b);
 	static bool              validId(Body::id_t id, size_t count) { return id >= 0 && static_cast<size_t>(id) < count; }
 	void                     gatherRebuildBodies(int threads);
 	// What classify() registers in the lists' shared tables (shifts_, fusedFunctors_, fusedLaws_,
@@ -136,9 +127,6 @@ private:
 		std::vector<std::pair<FusedFunctors, unsigned short>>     functors;
 		std::vector<std::pair<LawFunctor*, FusedLaw*>>             laws;
 		std::vector<const Ig2_Sphere_Sphere_ScGeom*>               factors;
-		// Each geometry functor met: exactly Ig2_Sphere_Sphere_ScGeom, exactly Ig2_Facet_Sphere_ScGeom.
-		std::vector<std::pair<const IGeomFunctor*, std::pair<const Ig2_Sphere_Sphere_ScGeom*, const Ig2_Facet_Sphere_ScGeom*>>> geomFunctors;
-		std::pair<const Ig2_Sphere_Sphere_ScGeom*, const Ig2_Facet_Sphere_ScGeom*> geomFunctor(const IGeomFunctor* f);
 		int            shift(const Vector3i& cellDist, const Matrix3r& cellHsize, Vector3r& shift2); // index into shifts_
 		unsigned short functorsOf(const FusedFunctors& f);
 		FusedLaw*      law(LawFunctor* f);
