@@ -53,8 +53,9 @@ def test_pairs_are_those_of_insertion_sort_collider(yade_case, scene, length):
 
 
 def test_same_container_order_for_one_and_two_threads(tmp_path):
-    """The grid is searched in parallel, but interactions are created in one order (per phase,
-    the threads' contiguous chunks of cells in turn): from the same saved state one run with one
+    """The grid is searched in parallel, but interactions are created in one order (the chunks
+    of cells, then those of large bodies, each in turn, whichever thread took them): from the
+    same saved state one run with one
     thread and one with two leave the container in the same order, so a drum run's results do
     not depend on the thread count through the collider."""
     state = tmp_path / "state.yade.gz"

@@ -325,11 +325,17 @@ void GridCollider::candidate(Body::id_t id1, Body::id_t id2, std::vector<NewPair
 
 void GridCollider::findNewPairs(int threads)
 {
-	// Per phase (binned pairs, then large bodies), per thread.
-	found_.resize(2 * static_cast<size_t>(threads));
+	// One list per chunk of cells, then one per chunk of large bodies, taken by the threads as
+	// they come (the bed fills only part of the grid, and the facets next to it have the most
+	// neighbours: an even split of either would leave one thread most of the work) and joined in
+	// chunk order, so the pairs come in the grid's order for any number of threads.
+	const int  nCells      = gridSize[0] * gridSize[1] * gridSize[2];
+	const long nl          = static_cast<long>(large_.size());
+	const int  cellChunks  = (nCells + cellsPerChunk - 1) / cellsPerChunk;
+	const long largeChunks = (nl + largePerChunk - 1) / largePerChunk;
+	found_.resize(static_cast<size_t>(cellChunks + largeChunks));
 	for (auto& f : found_)
 		f.clear();
-	const int nCells = gridSize[0] * gridSize[1] * gridSize[2];
 	// Neighbour offsets per axis: -1, 0, 1, fewer where they would name a cell twice (a periodic
 	// axis of 1 or 2 cells); the shift of a periodic image is then left to the exact test.
 	struct Offsets {
@@ -351,78 +357,85 @@ void GridCollider::findNewPairs(int threads)
 		for (int ax = 0; ax < 3; ax++)
 			slack[ax] = 4 * overlapTolerance * size_[ax] + 1e-12 * size_[ax];
 
-#pragma omp parallel for schedule(static) num_threads(threads)
-	for (int c = 0; c < nCells; c++) {
-		const int a0 = cellStart_[c], a1 = cellStart_[c + 1];
-		if (a0 == a1) continue;
-		auto& out = found_[omp_get_thread_num()];
-		// The neighbour cells along each axis, with the shift of their periodic image.
-		const int at[3] = { c % gridSize[0], (c / gridSize[0]) % gridSize[1], c / (gridSize[0] * gridSize[1]) };
-		int       nbr[3][3];
-		Real      shift[3][3];
-		int       count[3];
-		for (int ax = 0; ax < 3; ax++) {
-			count[ax] = 0;
-			for (int o = 0; o < offs[ax].count; o++) {
-				const int raw = at[ax] + offs[ax].d[o];
-				if (!periodic_ && (raw < 0 || raw >= gridSize[ax])) continue;
-				nbr[ax][count[ax]]   = periodic_ ? wrapCell(ax, raw) : raw;
-				shift[ax][count[ax]] = (periodic_ && offs[ax].filter) ? (raw < 0 ? -size_[ax] : raw >= gridSize[ax] ? size_[ax] : 0) : 0;
-				count[ax]++;
+#pragma omp parallel for schedule(dynamic, 1) num_threads(threads)
+	for (int k = 0; k < cellChunks; k++) {
+		for (int c = k * cellsPerChunk; c < std::min(nCells, (k + 1) * cellsPerChunk); c++) {
+			const int a0 = cellStart_[c], a1 = cellStart_[c + 1];
+			if (a0 == a1) continue;
+			auto& out = found_[k];
+			// The neighbour cells along each axis, with the shift of their periodic image.
+			const int at[3] = { c % gridSize[0], (c / gridSize[0]) % gridSize[1], c / (gridSize[0] * gridSize[1]) };
+			int       nbr[3][3];
+			Real      shift[3][3];
+			int       count[3];
+			for (int ax = 0; ax < 3; ax++) {
+				count[ax] = 0;
+				for (int o = 0; o < offs[ax].count; o++) {
+					const int raw = at[ax] + offs[ax].d[o];
+					if (!periodic_ && (raw < 0 || raw >= gridSize[ax])) continue;
+					nbr[ax][count[ax]]   = periodic_ ? wrapCell(ax, raw) : raw;
+					shift[ax][count[ax]] = (periodic_ && offs[ax].filter) ? (raw < 0 ? -size_[ax] : raw >= gridSize[ax] ? size_[ax] : 0) : 0;
+					count[ax]++;
+				}
 			}
-		}
-		for (int oz = 0; oz < count[2]; oz++)
-			for (int oy = 0; oy < count[1]; oy++)
-				for (int ox = 0; ox < count[0]; ox++) {
-					// Each pair of cells once, from the lower index (the neighbour lists are
-					// symmetric and name no cell twice); within a cell each pair of boxes once.
-					const int cell = (nbr[2][oz] * gridSize[1] + nbr[1][oy]) * gridSize[0] + nbr[0][ox];
-					if (cell < c) continue;
-					const int b0 = cellStart_[cell], b1 = cellStart_[cell + 1];
-					if (b0 == b1) continue;
-					// Box j's image next to box i; axes without a known shift always pass.
-					Vector3r jLo, jHi;
-					for (int ax = 0, o[3] = { ox, oy, oz }; ax < 3; ax++) {
-						const bool f = offs[ax].filter;
-						jLo[ax]      = f ? shift[ax][o[ax]] - slack[ax] : -std::numeric_limits<Real>::infinity();
-						jHi[ax]      = f ? shift[ax][o[ax]] + slack[ax] : std::numeric_limits<Real>::infinity();
-					}
-					for (int a = a0; a < a1; a++) {
-						const Box& bi = boxes_[a];
-						for (int b = (cell == c ? a + 1 : b0); b < b1; b++) {
-							const Box& bj = boxes_[b];
-							const bool near = (bi.lo[0] <= bj.hi[0] + jHi[0]) & (bi.hi[0] >= bj.lo[0] + jLo[0]) & (bi.lo[1] <= bj.hi[1] + jHi[1])
-							        & (bi.hi[1] >= bj.lo[1] + jLo[1]) & (bi.lo[2] <= bj.hi[2] + jHi[2]) & (bi.hi[2] >= bj.lo[2] + jLo[2]);
-							if (near) candidate(bi.id, bj.id, out);
+			for (int oz = 0; oz < count[2]; oz++)
+				for (int oy = 0; oy < count[1]; oy++)
+					for (int ox = 0; ox < count[0]; ox++) {
+						// Each pair of cells once, from the lower index (the neighbour lists are
+						// symmetric and name no cell twice); within a cell each pair of boxes once.
+						const int cell = (nbr[2][oz] * gridSize[1] + nbr[1][oy]) * gridSize[0] + nbr[0][ox];
+						if (cell < c) continue;
+						const int b0 = cellStart_[cell], b1 = cellStart_[cell + 1];
+						if (b0 == b1) continue;
+						// Box j's image next to box i; axes without a known shift always pass.
+						Vector3r jLo, jHi;
+						for (int ax = 0, o[3] = { ox, oy, oz }; ax < 3; ax++) {
+							const bool f = offs[ax].filter;
+							jLo[ax]      = f ? shift[ax][o[ax]] - slack[ax] : -std::numeric_limits<Real>::infinity();
+							jHi[ax]      = f ? shift[ax][o[ax]] + slack[ax] : std::numeric_limits<Real>::infinity();
+						}
+						for (int a = a0; a < a1; a++) {
+							const Box& bi = boxes_[a];
+							for (int b = (cell == c ? a + 1 : b0); b < b1; b++) {
+								const Box& bj = boxes_[b];
+								const bool near = (bi.lo[0] <= bj.hi[0] + jHi[0]) & (bi.hi[0] >= bj.lo[0] + jLo[0]) & (bi.lo[1] <= bj.hi[1] + jHi[1])
+								        & (bi.hi[1] >= bj.lo[1] + jLo[1]) & (bi.lo[2] <= bj.hi[2] + jHi[2]) & (bi.hi[2] >= bj.lo[2] + jLo[2]);
+								if (near) candidate(bi.id, bj.id, out);
+							}
 						}
 					}
-				}
-	}
-	// Large bodies: against the binned bodies of the cells they cover, then against each other.
-	const long nl = static_cast<long>(large_.size());
-#pragma omp parallel for schedule(static) num_threads(threads)
-	for (long l = 0; l < nl; l++) {
-		auto&            out = found_[threads + omp_get_thread_num()];
-		const Body::id_t id  = large_[l];
-		int              first[3], count[3];
-		std::vector<int> cells[3];
-		for (int ax = 0; ax < 3; ax++) {
-			cellRange(ax, minima_[3 * id + ax], maxima_[3 * id + ax], first[ax], count[ax]);
-			cells[ax].resize(count[ax]);
-			for (int i = 0; i < count[ax]; i++)
-				cells[ax][i] = periodic_ ? wrapCell(ax, first[ax] + i) : first[ax] + i;
 		}
-		for (const int cz : cells[2])
-			for (const int cy : cells[1])
-				for (const int cx : cells[0]) {
-					const int cell = (cz * gridSize[1] + cy) * gridSize[0] + cx;
-					for (int b = cellStart_[cell]; b < cellStart_[cell + 1]; b++)
-						candidate(id, boxes_[b].id, out);
-				}
-		const mask_t mask = mask_[id];
-		const bool   self = (mask & avoidSelfInteractionMask) != 0;
-		for (long m = l + 1; m < nl; m++)
-			if (!(self && mask_[large_[m]] == mask)) candidate(id, large_[m], out); // facets of one mesh: skipped here
+	}
+	// Large bodies: against the binned bodies of the cells they cover, then against each other
+	// (not at all when they share one mask that avoids itself: the facets of one drum).
+	bool oneSelfMask = true;
+	for (long l = 0; l < nl && oneSelfMask; l++)
+		oneSelfMask = mask_[large_[l]] == mask_[large_[0]] && (mask_[large_[l]] & avoidSelfInteractionMask) != 0;
+#pragma omp parallel for schedule(dynamic, 1) num_threads(threads)
+	for (long k = 0; k < largeChunks; k++) {
+		for (long l = k * largePerChunk; l < std::min(nl, (k + 1) * largePerChunk); l++) {
+			auto&            out = found_[cellChunks + k];
+			const Body::id_t id  = large_[l];
+			int              first[3], count[3];
+			std::vector<int> cells[3];
+			for (int ax = 0; ax < 3; ax++) {
+				cellRange(ax, minima_[3 * id + ax], maxima_[3 * id + ax], first[ax], count[ax]);
+				cells[ax].resize(count[ax]);
+				for (int i = 0; i < count[ax]; i++)
+					cells[ax][i] = periodic_ ? wrapCell(ax, first[ax] + i) : first[ax] + i;
+			}
+			for (const int cz : cells[2])
+				for (const int cy : cells[1])
+					for (const int cx : cells[0]) {
+						const int cell = (cz * gridSize[1] + cy) * gridSize[0] + cx;
+						for (int b = cellStart_[cell]; b < cellStart_[cell + 1]; b++)
+							candidate(id, boxes_[b].id, out);
+					}
+			const mask_t mask = mask_[id];
+			const bool   self = (mask & avoidSelfInteractionMask) != 0;
+			for (long m = oneSelfMask ? nl : l + 1; m < nl; m++)
+				if (!(self && mask_[large_[m]] == mask)) candidate(id, large_[m], out); // facets of one mesh: skipped here
+		}
 	}
 }
 
@@ -474,8 +487,8 @@ void GridCollider::action()
 	scanInteractions(threads);
 	buildGrid();
 	findNewPairs(threads);
-	// Created in the order found: per phase, thread 0's first, each thread's cells or large
-	// bodies in order (static schedule), so the same order for any number of threads.
+	// Created in the order found: the cells' chunks, then the large bodies', each in order, so
+	// the same order for any number of threads.
 	nNew = 0;
 	for (const auto& f : found_)
 		for (const NewPair& p : f) {

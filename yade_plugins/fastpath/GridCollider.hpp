@@ -32,7 +32,9 @@ private:
 	std::vector<Box>        boxes_;
 	std::vector<int>        cellStart_;   // boxes_ of cell c: [cellStart_[c], cellStart_[c+1])
 	std::vector<Body::id_t> large_;       // bounds larger than a cell
-	std::vector<std::vector<NewPair>> found_; // per phase and thread
+	std::vector<std::vector<NewPair>> found_; // per chunk of cells, then per chunk of large bodies
+	static constexpr int  cellsPerChunk = 64;
+	static constexpr long largePerChunk = 8;
 	struct PairIds {
 		Body::id_t id1, id2; // smaller id first
 		bool       erase;
