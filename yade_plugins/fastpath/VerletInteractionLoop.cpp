@@ -466,29 +466,20 @@ void VerletInteractionLoop::reclassifyCandidates()
 
 // The candidates within reach in this step (the functor's test, a hair wider), in list order:
 // each thread takes one contiguous share, so their hits concatenate in order.
-void VerletInteractionLoop::checkCandidates(int threads)
+// Thread t's share of the candidates (of `threads`), into threadHits_[t].
+void VerletInteractionLoop::checkCandidates(int t, int threads)
 {
-	hits_.clear();
-	const long nc = static_cast<long>(candidates_.size());
-	if (threadHits_.size() < static_cast<size_t>(threads)) threadHits_.resize(threads);
+	const long                 nc     = static_cast<long>(candidates_.size());
 	const Vector3r* const      pos    = positions_.data();
 	const Shift* const         shifts = shifts_.data();
 	const CandidatePair* const pairs  = candidates_.data();
-#ifdef YADE_OPENMP
-#pragma omp parallel for schedule(static) num_threads(threads)
-#endif
-	for (int t = 0; t < threads; t++) {
-		std::vector<unsigned>& hits = threadHits_[t];
-		hits.clear();
-		const long end = nc * (t + 1) / threads;
-		for (long c = nc * t / threads; c < end; c++) {
-			const CandidatePair& p = pairs[c];
-			if (withinReach(p.reach2, pos[p.id1], pos[p.id2], shifts[p.shift].shift2) && p.reach2 >= 0) // (< 0: retired)
-				hits.push_back(static_cast<unsigned>(c));
-		}
+	std::vector<unsigned>&     hits   = threadHits_[t];
+	const long end = nc * (t + 1) / threads;
+	for (long c = nc * t / threads; c < end; c++) {
+		const CandidatePair& p = pairs[c];
+		if (withinReach(p.reach2, pos[p.id1], pos[p.id2], shifts[p.shift].shift2) && p.reach2 >= 0) // (< 0: retired)
+			hits.push_back(static_cast<unsigned>(c));
 	}
-	for (int t = 0; t < threads; t++)
-		hits_.insert(hits_.end(), threadHits_[t].begin(), threadHits_[t].end());
 }
 
 // extra_ and the hits, merged by their position in the container.
@@ -973,28 +964,74 @@ void VerletInteractionLoop::action()
 	// full visit, as InteractionLoop sees them; in a quiet step nothing else has touched them.
 	const bool guard = !quiet;
 
-	// Each facet's rotation, as Ig2_Facet_Sphere_ScGeom computes it per contact, once a step: its
-	// potential contacts (several a facet) all read the same matrix (orientations do not change
-	// within the loop).
-	for (const Body::id_t id : facetIds_)
-		if (const State* s = state_[id]) {
-			facetAxisT_[id]     = s->se3.orientation.toRotationMatrix();
-			const Vector3r n    = facetAxisT_[id] * facet_[id]->normal;
-			facetPlanes_[id]    = { s->se3.position, n, n.cwiseAbs().sum() };
-		} else
-			facetPlanes_[id] = {}; // a zero normal: never apart (the exact test defers)
 	const Matrix3r cellHsize = scene->isPeriodic ? scene->cell->hSize : Matrix3r::Zero();
 	for (auto& sh : shifts_)
 		sh.shiftVel = scene->isPeriodic ? scene->cell->intrShiftVel(sh.cellDist) : Vector3r::Zero();
 	const long n = static_cast<long>(entries_.size());
 	long       visited = 0, checked = 0, nfused = 0, nfacets = 0;
-	// The candidates first (their hits are few), then one pass over the entries with the hits and
-	// extra_ visited at their places.
+	// A step ended by an exception (a functor's error; on one thread: OpenMP ends the run) leaves
+	// nothing of itself behind: the next step may be this iteration again, after Python changed
+	// the scene (the laws' prepared step and unapplied shares, this thread's sink).
+	struct Unwinding {
+		Scene*               scene;
+		const LawDispatcher& laws;
+		const int            before = std::uncaught_exceptions();
+		~Unwinding()
+		{
+			if (std::uncaught_exceptions() <= before) return;
+			FusedLaw::sink = {};
+			FusedLaw::finishSteps(scene, laws, nullptr);
+		}
+	} unwinding { scene, *lawDispatcher };
+	// The step's set-up, in one parallel region: the laws' (the facets' vertices) on one thread
+	// while the others take the loop's, then the candidates, which read the positions. Its parts
+	// are independent: each gives the same values on any thread.
 	const size_t nbPos = motion_.size();
 	positions_.resize(nbPos);
-	for (size_t id = 0; id < nbPos; id++)
-		positions_[id] = motion_[id].pos;
-	checkCandidates(threads);
+	if (threadHits_.size() < static_cast<size_t>(threads)) threadHits_.resize(threads);
+	for (int t = 0; t < threads; t++)
+		threadHits_[t].clear(); // (a team smaller than asked for leaves the rest empty)
+#ifdef YADE_OPENMP
+#pragma omp parallel num_threads(threads)
+#endif
+	{
+#ifdef YADE_OPENMP
+#pragma omp single nowait
+#endif
+		FusedLaw::beginSteps(scene, *lawDispatcher);
+		// Each facet's rotation, as Ig2_Facet_Sphere_ScGeom computes it per contact, once a step: its
+		// potential contacts (several a facet) all read the same matrix (orientations do not change
+		// within the loop).
+		const long nFacets = static_cast<long>(facetIds_.size());
+#ifdef YADE_OPENMP
+#pragma omp for schedule(dynamic, 128) nowait
+#endif
+		for (long k = 0; k < nFacets; k++) {
+			const Body::id_t id = facetIds_[k];
+			if (const State* s = state_[id]) {
+				facetAxisT_[id]  = s->se3.orientation.toRotationMatrix();
+				const Vector3r n = facetAxisT_[id] * facet_[id]->normal;
+				facetPlanes_[id] = { s->se3.position, n, n.cwiseAbs().sum() };
+			} else
+				facetPlanes_[id] = {}; // a zero normal: never apart (the exact test defers)
+		}
+		// The positions the candidates read, side by side.
+#ifdef YADE_OPENMP
+#pragma omp for schedule(dynamic, 1024)
+#endif
+		for (long id = 0; id < static_cast<long>(nbPos); id++)
+			positions_[id] = motion_[id].pos;
+#ifdef YADE_OPENMP
+		checkCandidates(omp_get_thread_num(), omp_get_num_threads());
+#else
+		checkCandidates(0, 1);
+#endif
+	}
+	// The candidates first (their hits are few), then one pass over the entries with the hits and
+	// extra_ visited at their places.
+	hits_.clear();
+	for (int t = 0; t < threads; t++)
+		hits_.insert(hits_.end(), threadHits_[t].begin(), threadHits_[t].end());
 	mergeSide();
 	checked += static_cast<long>(candidates_.size()) - retired_;
 	// Contacts of the cohesive law sum their forces and torques per thread (ForceContainer::addForce
@@ -1022,22 +1059,6 @@ void VerletInteractionLoop::action()
 	// visits whose position falls in its range.
 	constexpr long chunk  = 512;
 	const long     chunks = std::max<long>(1, (n + chunk - 1) / chunk);
-	// A step ended by an exception (a functor's error; on one thread: OpenMP ends the run) leaves
-	// nothing of itself behind: the next step may be this iteration again, after Python changed
-	// the scene (the laws' prepared step and unapplied shares, this thread's sink).
-	struct Unwinding {
-		Scene*               scene;
-		const LawDispatcher& laws;
-		const int            before = std::uncaught_exceptions();
-		~Unwinding()
-		{
-			if (std::uncaught_exceptions() <= before) return;
-			FusedLaw::sink = {};
-			FusedLaw::finishSteps(scene, laws, nullptr);
-		}
-	} unwinding { scene, *lawDispatcher };
-	// The laws' per-step set-up (the facets' vertices), on this thread before the pass.
-	FusedLaw::beginSteps(scene, *lawDispatcher);
 	const auto     sideFrom = [this](unsigned at) {
                 return std::lower_bound(side_.begin(), side_.end(), at, [](const Side& s, unsigned a) { return s.at < a; });
 	};

@@ -98,7 +98,7 @@ private:
 		int      index;
 	};
 	std::vector<Side> side_;
-	void              checkCandidates(int threads); // fills hits_
+	void              checkCandidates(int t, int threads); // thread t's share, into threadHits_[t] (within a parallel region)
 	void              mergeSide();
 	void              reclassifyCandidates();
 	std::vector<Shift>         shifts_;
