@@ -273,6 +273,9 @@ void VerletInteractionLoop::rebuild(bool skipFar, int threads)
 	// Each thread classifies one contiguous range of the container; the ranges' lists are then
 	// joined in order, so the lists are those of one thread.
 	rebuildParts_.resize(std::max(threads, 1));
+	// The first range's lists are the lists themselves (nothing to copy on one thread).
+	rebuildParts_[0].entries.swap(entries_);
+	rebuildParts_[0].candidates.swap(candidates_);
 #ifdef YADE_OPENMP
 #pragma omp parallel for schedule(static) num_threads(threads)
 #endif
@@ -320,7 +323,10 @@ void VerletInteractionLoop::rebuild(bool skipFar, int threads)
 				part.entries.push_back(e);
 		}
 	}
-	for (int t = 0; t < threads; t++) {
+	entries_.swap(rebuildParts_[0].entries);
+	candidates_.swap(rebuildParts_[0].candidates);
+	nSkipped = rebuildParts_[0].skipped;
+	for (int t = 1; t < threads; t++) {
 		const RebuildPart& part = rebuildParts_[t];
 		entries_.insert(entries_.end(), part.entries.begin(), part.entries.end());
 		candidates_.insert(candidates_.end(), part.candidates.begin(), part.candidates.end());
