@@ -48,7 +48,8 @@ public:
 
 	virtual ~FusedLaw() = default;
 	// Whether contact() takes an interaction with this physics, made by this Ip2 functor (the
-	// loop asks once per interaction at each of its rebuilds; the geometry is always a ScGeom).
+	// loop asks once per interaction at each of its rebuilds, from several threads at once: read
+	// only; the geometry is always a ScGeom).
 	virtual bool fuses(const IPhys& phys, const IPhysFunctor& ip2) const = 0;
 	// The law on an up-to-date ScGeom, exactly as go() computes it; false: the contact is over
 	// (the loop erases it).
