@@ -47,6 +47,36 @@ TEST(AabbOverlap, PeriodicMatchesBruteForceOverImages)
 	EXPECT_GT(apart, 10000);
 }
 
+// The plain test first, then the periodic one: the same decision as the periodic test alone on
+// every sample, exactly, with and without tolerance; the samples include intervals that touch
+// or nearly touch as they lie and across a period (bounds built from each other, where rounding
+// in the periodic arithmetic would show), and intervals up to 0.49 periods long.
+TEST(AabbOverlap, PlainFirstDecidesAsThePeriodicTest)
+{
+	const double     L = 0.06, inv = 1 / L;
+	std::mt19937_64  rng(11);
+	std::uniform_real_distribution<double> pos(-2 * L, 2 * L), len(0, 0.49 * L), tiny(-1e-15, 1e-15);
+	std::uniform_int_distribution<int>     kind(0, 3), periods(-2, 2);
+	long plainDecided = 0;
+	for (int n = 0; n < 400000; n++) {
+		const double a0 = pos(rng), a1 = a0 + len(rng);
+		double       b0 = 0, b1 = 0;
+		switch (kind(rng)) {
+			case 0: b0 = pos(rng), b1 = b0 + len(rng); break;                           // anywhere
+			case 1: b0 = a1 + tiny(rng), b1 = b0 + len(rng); break;                     // touching a1 as they lie
+			case 2: b1 = a0 + tiny(rng), b0 = b1 - len(rng); break;                     // touching a0 from below
+			default: b0 = a1 + periods(rng) * L + tiny(rng), b1 = b0 + len(rng); break; // touching across periods
+		}
+		for (const double tol : { 0.0, 1e-7 }) {
+			int        p        = 0;
+			const bool periodic = k::periodicIntervalsOverlap(a0, a1, b0, b1, inv, tol, p) == k::PeriodicOverlap::Apart;
+			ASSERT_EQ(k::periodicIntervalsApart(a0, a1, b0, b1, inv, tol), periodic) << a0 << " " << a1 << " " << b0 << " " << b1 << " " << tol;
+			plainDecided += k::intervalsOverlap(a0, a1, b0, b1);
+		}
+	}
+	EXPECT_GT(plainDecided, 100000); // the shortcut was taken on a good share of the samples
+}
+
 TEST(AabbOverlap, PeriodicToleranceAcceptsNearMisses)
 {
 	const double L = 1.0;

@@ -86,8 +86,16 @@ bool GridCollider::shouldBeErased(Body::id_t id1, Body::id_t id2, Scene*) const
 {
 	const Body::id_t n = static_cast<Body::id_t>(bounded_.size());
 	if (id1 < 0 || id2 < 0 || id1 >= n || id2 >= n || !bounded_[id1] || !bounded_[id2]) return true;
-	Vector3i cellDist;
-	return !overlap(id1, id2, cellDist);
+	// The same decision as overlap(), without the periods it also finds (see periodicIntervalsApart).
+	const Real* a0 = &minima_[3 * id1];
+	const Real* a1 = &maxima_[3 * id1];
+	const Real* b0 = &minima_[3 * id2];
+	const Real* b1 = &maxima_[3 * id2];
+	for (int ax = 0; ax < 3; ax++)
+		if (periodic_ ? k::periodicIntervalsApart(a0[ax], a1[ax], b0[ax], b1[ax], invSize_[ax], overlapTolerance)
+		              : !k::intervalsOverlap(a0[ax], a1[ax], b0[ax], b1[ax]))
+			return true;
+	return false;
 }
 
 void GridCollider::gatherBounds()

@@ -245,7 +245,7 @@ void LeanNewtonIntegrator::action()
 	ForceContainer& forces = scene->forces;
 	Real          maxDisp = 0;
 #ifdef YADE_OPENMP
-#pragma omp parallel for schedule(static) reduction(max : maxDisp)
+#pragma omp parallel for schedule(static, 256) reduction(max : maxDisp)
 #endif
 	for (long id = 0; id < nb; id++) {
 		// The states are apart on the heap: fetch them ahead (the lines of the motion).

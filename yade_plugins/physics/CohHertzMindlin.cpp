@@ -412,7 +412,7 @@ void Law2_ScGeom_CohHertzMindlinPhys_CohHertzMindlin::finishStep(Scene* s, const
 	const bool relative = rolling_ == Rolling::Relative;
 	Real       work     = 0;
 #ifdef YADE_OPENMP
-#pragma omp parallel for schedule(static) reduction(+ : work)
+#pragma omp parallel for schedule(static, 256) reduction(+ : work)
 #endif
 	for (long id = 0; id < nb; id++) {
 		// Without the arrays each body's objects are apart on the heap: fetch them a few bodies

@@ -37,6 +37,17 @@ PeriodicOverlap periodicIntervalsOverlap(Real min1, Real max1, Real min2, Real m
 	return PeriodicOverlap::Apart;
 }
 
+// Whether periodicIntervalsOverlap would say Apart (TooLarge counts as not apart), deciding
+// first with the plain test: intervals that overlap as they lie overlap for the period 0 image,
+// and the periodic arithmetic agrees to the last bit (its differences and scalings are monotonic
+// in the bounds). Most pairs a collider keeps still overlap as they lie: one comparison each.
+template <typename Real> bool periodicIntervalsApart(Real min1, Real max1, Real min2, Real max2, Real invSize, Real tolerance)
+{
+	if (intervalsOverlap(min1, max1, min2, max2)) return false;
+	int period = 0;
+	return periodicIntervalsOverlap(min1, max1, min2, max2, invSize, tolerance, period) == PeriodicOverlap::Apart;
+}
+
 // The grid cell (0..n-1) of coordinate x on an axis starting at lo with cells of width w; values
 // outside are clamped (rounding at the top edge, or a body outside an aperiodic grid's range).
 template <typename Real> int gridCell(Real x, Real lo, Real invWidth, int n)
