@@ -168,7 +168,7 @@ def test_differing_builds_fail_unless_allowed(monkeypatch, tmp_path):
     state.write_text("")
     order = []
 
-    def fake(build, st, steps, warmup, settings=None):
+    def fake(build, st, steps, warmup, settings=None, threads=1):
         order.append(build)
         return dict(state=str(st), particle_steps_per_second=1.0, digest=str(build))
 
