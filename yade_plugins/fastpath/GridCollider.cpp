@@ -60,7 +60,8 @@ bool GridCollider::isActivated()
 	return false;
 }
 
-bool GridCollider::overlap(Body::id_t id1, Body::id_t id2, Vector3i& cellDist) const
+// cellDist null: the decision only, without the periods (the plain test first: see periodicIntervalsApart).
+bool GridCollider::overlap(Body::id_t id1, Body::id_t id2, Vector3i* cellDist) const
 {
 	const Real* a0 = &minima_[3 * id1];
 	const Real* a1 = &maxima_[3 * id1];
@@ -69,14 +70,18 @@ bool GridCollider::overlap(Body::id_t id1, Body::id_t id2, Vector3i& cellDist) c
 	for (int ax = 0; ax < 3; ax++) {
 		if (!periodic_) {
 			if (!k::intervalsOverlap(a0[ax], a1[ax], b0[ax], b1[ax])) return false;
-			cellDist[ax] = 0;
+			if (cellDist) (*cellDist)[ax] = 0;
+			continue;
+		}
+		if (!cellDist) {
+			if (k::periodicIntervalsApart(a0[ax], a1[ax], b0[ax], b1[ax], invSize_[ax], overlapTolerance)) return false;
 			continue;
 		}
 		int p = 0;
 		switch (k::periodicIntervalsOverlap(a0[ax], a1[ax], b0[ax], b1[ax], invSize_[ax], overlapTolerance, p)) {
 			case k::PeriodicOverlap::Apart: return false;
-			case k::PeriodicOverlap::Overlap: cellDist[ax] = p; break;
-			case k::PeriodicOverlap::TooLarge: cellDist[ax] = 0; break; // allowBiggerThanPeriod (checked at gathering)
+			case k::PeriodicOverlap::Overlap: (*cellDist)[ax] = p; break;
+			case k::PeriodicOverlap::TooLarge: (*cellDist)[ax] = 0; break; // allowBiggerThanPeriod (checked at gathering)
 		}
 	}
 	return true;
@@ -86,16 +91,7 @@ bool GridCollider::shouldBeErased(Body::id_t id1, Body::id_t id2, Scene*) const
 {
 	const Body::id_t n = static_cast<Body::id_t>(bounded_.size());
 	if (id1 < 0 || id2 < 0 || id1 >= n || id2 >= n || !bounded_[id1] || !bounded_[id2]) return true;
-	// The same decision as overlap(), without the periods it also finds (see periodicIntervalsApart).
-	const Real* a0 = &minima_[3 * id1];
-	const Real* a1 = &maxima_[3 * id1];
-	const Real* b0 = &minima_[3 * id2];
-	const Real* b1 = &maxima_[3 * id2];
-	for (int ax = 0; ax < 3; ax++)
-		if (periodic_ ? k::periodicIntervalsApart(a0[ax], a1[ax], b0[ax], b1[ax], invSize_[ax], overlapTolerance)
-		              : !k::intervalsOverlap(a0[ax], a1[ax], b0[ax], b1[ax]))
-			return true;
-	return false;
+	return !overlap(id1, id2, nullptr);
 }
 
 void GridCollider::gatherBounds()
@@ -319,7 +315,7 @@ void GridCollider::candidate(Body::id_t id1, Body::id_t id2, std::vector<NewPair
 	// are independent, so the pairs found are the same.
 	if (exists(id1, id2)) return;
 	Vector3i cellDist;
-	if (!overlap(id1, id2, cellDist)) return;
+	if (!overlap(id1, id2, &cellDist)) return;
 	// For two standalone bodies the masks were all of mayCollide: no need to read the bodies.
 #ifndef YADE_MPI
 	if (!(standalone_[id1] && standalone_[id2]))
@@ -334,8 +330,8 @@ void GridCollider::candidate(Body::id_t id1, Body::id_t id2, std::vector<NewPair
 void GridCollider::findNewPairs(int threads)
 {
 	// One list per chunk of cells, then one per chunk of large bodies, taken by the threads as
-	// they come (the bed fills only part of the grid, and the facets next to it have the most
-	// neighbours: an even split of either would leave one thread most of the work) and joined in
+	// they come (the bed fills only part of the grid: an even split of the cells left one thread
+	// most of the search, under perf; the facets next to the bed have the most neighbours) and joined in
 	// chunk order, so the pairs come in the grid's order for any number of threads.
 	const int  nCells      = gridSize[0] * gridSize[1] * gridSize[2];
 	const long nl          = static_cast<long>(large_.size());

@@ -53,7 +53,7 @@ private:
 	bool     strideActive_ = false;
 	long     lastRunIter_  = -1; // iteration of this object's last run (-1: none yet)
 
-	bool overlap(Body::id_t id1, Body::id_t id2, Vector3i& cellDist) const;
+	bool overlap(Body::id_t id1, Body::id_t id2, Vector3i* cellDist) const; // null: the decision only
 	void gatherBounds();
 	void buildGrid();
 	void findNewPairs(int threads);

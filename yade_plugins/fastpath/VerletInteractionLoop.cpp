@@ -264,8 +264,9 @@ void VerletInteractionLoop::rebuild(bool skipFar, int threads)
 	entries_.reserve(size);
 	snapshot_.resize(size);
 	held_.resize(size);
-	// (below ~1000 interactions a parallel region costs about what it saves; tests/python/
-	// test_verlet_loop.py's two-thread drum lists ~1600, and so runs the parallel rebuild)
+	// (a small container on one thread: a guess, not measured, that a region costs more there
+	// than it saves; tests/python/test_verlet_loop.py's two-thread drum lists ~1600 interactions,
+	// and so runs the parallel rebuild)
 	constexpr size_t parallelFrom = 1024;
 	if (size < parallelFrom) threads = 1;
 	gatherRebuildBodies(threads);
