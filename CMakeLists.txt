@@ -57,6 +57,12 @@ target_compile_options(kernel_tests PRIVATE -Wall -Wextra -Wpedantic -Werror)
 include(GoogleTest)
 gtest_discover_tests(kernel_tests)
 
+# --- benchmarks that need no YADE (not tests: run by hand, see their headers) ---------
+find_package(OpenMP REQUIRED)
+add_executable(bench_coherence bench/coherence.cpp)
+target_link_libraries(bench_coherence PRIVATE OpenMP::OpenMP_CXX)
+target_compile_options(bench_coherence PRIVATE -O2 -Wall -Wextra -Wpedantic -Werror)
+
 # --- the YADE plugin ------------------------------------------------------------------
 if(YADE_BUILD_DIR)
   set(_flags_file "${YADE_BUILD_DIR}/CMakeFiles/pkg_common.dir/flags.make")
