@@ -124,27 +124,27 @@ def ours_result(out: Path, threads: int, duration: float, collider_options: dict
                 psps=s["particles"] * steps / s["wall_time_rotation"], bed=str(out / "states" / "state_00000.npz"))
 
 
-def run_liggghts(work: Path, procs: int, duration: float, dt: float, bed: Path, verlet_dist: float, factor: int = 1) -> dict:
+def run_liggghts(work: Path, procs: int, duration: float, dt: float, bed: Path, skin: float, factor: int = 1) -> dict:
     d = work / "liggghts"
-    deck, n = liggghts_deck(d, mesh_for(factor, work.parent), duration, dt, bed, verlet_dist, factor)
+    deck, n = liggghts_deck(d, mesh_for(factor, work.parent), duration, dt, bed, skin, factor)
     print(f"+ liggghts -in {deck} ({procs} rank{'s' if procs > 1 else ''})", flush=True)
-    return liggghts_result(liggghts.run(deck, procs, log=d / "log.lammps"), n, dt)
+    return liggghts_result(liggghts.run(deck, procs, log=d / "log.lammps"), n, dt, skin)
 
 
-def liggghts_result(t: liggghts.Timing, particles: int, dt: float) -> dict:
-    return dict(code="liggghts", threads=t.procs, particles=particles, atoms_at_end=t.atoms, steps=t.steps, dt=dt,
+def liggghts_result(t: liggghts.Timing, particles: int, dt: float, skin: float) -> dict:
+    return dict(code="liggghts", threads=t.procs, particles=particles, atoms_at_end=t.atoms, steps=t.steps, dt=dt, skin=skin,
                 rotation_seconds=t.loop_seconds, process_seconds=t.wall_seconds, psps=t.particle_steps_per_second,
                 sections=dict(t.sections), neighbour_builds=t.neighbour_builds)
 
 
-def liggghts_deck(d: Path, mesh: Path, duration: float, dt: float, bed: Path, verlet_dist: float, factor: int = 1) -> tuple[Path, int]:
+def liggghts_deck(d: Path, mesh: Path, duration: float, dt: float, bed: Path, skin: float, factor: int = 1) -> tuple[Path, int]:
     """A fresh folder `d` with the LIGGGHTS input of the benchmark's scene; its deck and atom count."""
     shutil.rmtree(d, ignore_errors=True)
     (d / "dumps").mkdir(parents=True)
     preset = scaled_preset(factor)
     n = liggghts.write_data(d / "bed.data", dict(np.load(bed)), preset, margin=0.05)
     liggghts.write_ascii_stl(mesh, d / "drum.stl")
-    deck = liggghts.Deck(duration=duration, dt=dt, skin=2 * verlet_dist, record_interval=0.1)
+    deck = liggghts.Deck(duration=duration, dt=dt, skin=skin, record_interval=0.1)
     liggghts.check_same_scene(preset, deck)
     (d / "drum.in").write_text(liggghts.input_deck(preset, deck, d / "bed.data", d / "drum.stl", d / "dumps"))
     return d / "drum.in", n
@@ -205,7 +205,7 @@ def coverage(rows: list[dict]) -> float:
     return min(1.0, covered / span) if span > 0 else 1.0
 
 
-def concurrent_rounds(work: Path, rounds: int, duration: float, verlet_dist: float, factor: int, options: dict) -> list[dict]:
+def concurrent_rounds(work: Path, rounds: int, duration: float, skin: float, factor: int, options: dict) -> list[dict]:
     """--concurrent: a short run of ours settles the bed both codes turn, then the rounds, as many
     side by side as there are CPUs (round k on the k-th CPU modulo their count)."""
     settle = run_ours(work / "settle", 1, min(duration, 0.2), options, factor)
@@ -216,7 +216,7 @@ def concurrent_rounds(work: Path, rounds: int, duration: float, verlet_dist: flo
     for first in range(0, rounds, len(cpus)):
         batch = range(first, min(rounds, first + len(cpus)))
         with concurrent.futures.ThreadPoolExecutor(len(cpus)) as pool:
-            futures = [pool.submit(concurrent_round, work, k, cpus[k % len(cpus)], duration, settle["dt"], bed, verlet_dist,
+            futures = [pool.submit(concurrent_round, work, k, cpus[k % len(cpus)], duration, settle["dt"], bed, skin,
                                    factor, options) for k in batch]
             for f in futures:
                 for r in f.result():
@@ -229,7 +229,7 @@ def pinned(cpu: int, cmd: list[str]) -> list[str]:
     return ["taskset", "-c", str(cpu), *cmd]
 
 
-def concurrent_round(work: Path, k: int, cpu: int, duration: float, dt: float, bed: Path, verlet_dist: float,
+def concurrent_round(work: Path, k: int, cpu: int, duration: float, dt: float, bed: Path, skin: float,
                      factor: int, options: dict) -> list[dict]:
     """Round k: ours and LIGGGHTS at once on one CPU (one thread, one rank), each repeated until
     both have finished a whole run."""
@@ -249,7 +249,7 @@ def concurrent_round(work: Path, k: int, cpu: int, duration: float, dt: float, b
     atoms: dict[int, int] = {}
 
     def start_liggghts(j: int) -> subprocess.Popen:
-        deck, atoms[j] = liggghts_deck(d / f"liggghts-{j}", mesh, duration, dt, bed, verlet_dist, factor)
+        deck, atoms[j] = liggghts_deck(d / f"liggghts-{j}", mesh, duration, dt, bed, skin, factor)
         out = open(deck.parent / "stdout.txt", "w")
         try:
             return subprocess.Popen(pinned(cpu, liggghts.command(deck, 1, deck.parent / "log.lammps")), cwd=deck.parent,
@@ -259,7 +259,7 @@ def concurrent_round(work: Path, k: int, cpu: int, duration: float, dt: float, b
 
     def finish_liggghts(j: int, proc: subprocess.Popen, wall: float) -> dict:
         text = (d / f"liggghts-{j}" / "stdout.txt").read_text(errors="replace")
-        return liggghts_result(liggghts.timing(text, proc.returncode, wall), atoms[j], dt)
+        return liggghts_result(liggghts.timing(text, proc.returncode, wall), atoms[j], dt, skin)
 
     print(f"+ round {k} on CPU {cpu}: ours and LIGGGHTS at once", flush=True)
     rows = co_run([Looper("drummix", start_ours, finish_ours), Looper("liggghts", start_liggghts, finish_liggghts)])
@@ -306,7 +306,7 @@ def options_text(options: dict) -> str:
 
 # The collider settings a table row names; rows measured before the benchmark recorded them
 # (035cad7) ran the scene's default of their commit: YADE's sweeps up to 917e8b0.
-SWEEP_SETTINGS = ("maxSweepFactor", "minSweepDistFactor", "targetInterv")
+SWEEP_SETTINGS = ("maxSweepFactor", "minSweepDistFactor", "targetInterv", "verletDist")
 UNRECORDED_DEFAULT = "maxSweepFactor=1, targetInterv=100 (scene default then)"
 
 
@@ -476,7 +476,7 @@ def main(argv: list[str] | None = None) -> int:
     ap.add_argument("--work", default=str(Path(os.environ.get("DRUMMIX_CACHE", Path.home() / ".cache" / "drummix")) / "bench-liggghts"),
                     help="folder for the runs' files (outside the repository)")
     ap.add_argument("--collider-option", action="append", default=None, metavar="NAME=VALUE",
-                    help="passed to our runs (bin/drummix run --collider-option); verletDist also sets LIGGGHTS' skin (2x)")
+                    help="passed to our runs (bin/drummix run --collider-option); LIGGGHTS keeps its skin (liggghts.SKIN_DIAMETERS)")
     ap.add_argument("--also-default", action="store_true",
                     help="with --collider-option: every round also runs ours with the default collider, so the setting "
                          "is compared with the default in the same rounds")
@@ -524,14 +524,14 @@ def main(argv: list[str] | None = None) -> int:
     prov = dict(provenance([sys.argv[0], *(argv if argv is not None else sys.argv[1:])]), parameters=vars(a))
     work = Path(a.work)
     work.mkdir(parents=True, exist_ok=True)
-    verlet_dist = chosen.get("verletDist", 0.25 * 0.5 * paper_preset().particle_diameter)  # scene.build's verletDist
+    skin = liggghts.SKIN_DIAMETERS * paper_preset().particle_diameter
     variants = [{}, chosen] if a.also_default else [chosen]
     results = []
     for n, factor in ((n, f) for n in counts for f in factors):
         rows: list[dict] = []
         bed = None
         if a.concurrent:
-            rows = concurrent_rounds(work / f"t1-x{factor}", a.rounds, a.duration, verlet_dist, factor, chosen)
+            rows = concurrent_rounds(work / f"t1-x{factor}", a.rounds, a.duration, skin, factor, chosen)
         for k in range(0 if not a.concurrent else a.rounds, a.rounds):
             # Alternate the order so that a drift of the VM's speed does not favour one run.
             order = [("ours", v) for v in variants] + [("liggghts", None)]
@@ -547,7 +547,7 @@ def main(argv: list[str] | None = None) -> int:
                         shutil.copy(r["bed"], bed)
                         dt = r["dt"]
                 else:
-                    r = run_liggghts(work / f"t{n}", n, a.duration, dt, bed, verlet_dist, factor)
+                    r = run_liggghts(work / f"t{n}", n, a.duration, dt, bed, skin, factor)
                 r["round"] = k
                 rows.append(r)
                 print(json.dumps(r), flush=True)

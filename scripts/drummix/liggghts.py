@@ -5,9 +5,9 @@ The contact model is LIGGGHTS' `hertz` + `tangential history` + `cohesion sjkr2`
 area law) + `rolling_friction cdt` (= our relative rolling model), with the same restitution,
 friction and rolling friction on particle-particle and particle-wall pairs. The bed is read from
 a drummix state (`states/state_*.npz`: centres in the drum frame), the drum from the STL a
-drummix run used (converted to ASCII, which LIGGGHTS reads). LIGGGHTS' neighbour skin is set to
-twice our `verletDist` (it is a gap between two spheres; ours enlarges each body's bounds), so
-both codes rebuild on the same displacement.
+drummix run used (converted to ASCII, which LIGGGHTS reads). LIGGGHTS' neighbour skin is its own
+setting (`SKIN_DIAMETERS`), not derived from our `verletDist`: each code runs at the list margin
+that suits it.
 
 No YADE needed: this module writes files and runs `liggghts` (Debian's package).
 """
@@ -27,6 +27,12 @@ from .geometry import read_stl, write_stl
 from .presets import DrumPreset
 
 LIGGGHTS = "liggghts"
+# The neighbour skin the benchmark and the validation give LIGGGHTS, in particle diameters: its
+# fastest of those tried on the paper drum (2 s of rotation, one rank, session 25; medians of the
+# trials, this VM drifting +-2 %): 0.125: 44.3 s, 0.157: 43.9 s, 0.1875: 42.0 s (41.9-43.4, 3
+# trials), 0.25: 42.6 s (42.5-43.0, 3; the skin of sessions 1-24, twice our verletDist then),
+# 0.375: 43.4 s (42.9-43.9, 2).
+SKIN_DIAMETERS = 0.1875
 PARTICLE_TYPE, WALL_TYPE = 1, 2
 
 
@@ -76,7 +82,7 @@ class Deck:
 
     duration: float  # simulated rotation [s]
     dt: float  # [s]
-    skin: float  # neighbour skin: twice drummix's verletDist [m]
+    skin: float  # neighbour skin [m] (the benchmarks': SKIN_DIAMETERS particle diameters)
     record_interval: float = 0.1  # simulated time between position dumps [s]; 0: none
     rolling: str = "cdt"
 

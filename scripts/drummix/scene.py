@@ -258,6 +258,13 @@ COLLIDER_CLASSES = {"grid": "GridCollider", "insertion": "InsertionSortCollider"
 # 34 runs in 1000 steps instead of 42; session 14, docs/fast-path.md). Physics unchanged: only
 # which pairs are checked.
 GRID_SWEEP = {"maxSweepFactor": 3.0, "targetInterv": 60, "minSweepDistFactor": 0.5}
+# verletDist with GridCollider, in particle diameters (InsertionSortCollider keeps YADE's usual
+# quarter radius, 0.125). Since the candidates are checked in a pass of their own (session 15) a
+# potential pair costs less than a collider run saves: 0.1875 ran 1.02-1.03x the speed of 0.125 on
+# 3000-step windows of the k = 4500 10 s and k = 0 6 s states (1.00-1.01x at 0.25; session 25,
+# results/fast-path-history.md).
+GRID_VERLET_DIAMETERS = 0.1875
+VERLET_DIAMETERS = 0.125
 COLLIDERS = tuple(COLLIDER_CLASSES)
 
 
@@ -311,9 +318,9 @@ def build(preset: DrumPreset, dt: float | None = None, settle: bool = True, coll
         rollingFriction=pair(preset.particle.rolling_friction, w.rolling_friction),
         cohesionEnergyDensity=pair(preset.particle.cohesion, w.cohesion))
     loop.physDispatcher.functors = [ip2]
-    opts = dict(verletDist=0.25 * 0.5 * preset.particle_diameter, avoidSelfInteractionMask=AVOID_SELF_MASK)
+    opts = dict(verletDist=VERLET_DIAMETERS * preset.particle_diameter, avoidSelfInteractionMask=AVOID_SELF_MASK)
     if collider == "grid":
-        opts.update(GRID_SWEEP)
+        opts.update(GRID_SWEEP, verletDist=GRID_VERLET_DIAMETERS * preset.particle_diameter)
     if preset.periodic and axial_segments == 1:
         opts["allowBiggerThanPeriod"] = True  # only on explicit request: see PERIODIC_AXIAL_SEGMENTS
     opts.update(collider_options or {})
