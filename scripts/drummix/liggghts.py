@@ -27,12 +27,11 @@ from .geometry import read_stl, write_stl
 from .presets import DrumPreset
 
 LIGGGHTS = "liggghts"
-# The neighbour skin the benchmark and the validation give LIGGGHTS, in particle diameters: its
-# fastest of those tried on the paper drum (2 s of rotation, one rank, session 25; medians of the
-# trials, this VM drifting +-2 %): 0.125: 44.3 s, 0.157: 43.9 s, 0.1875: 42.0 s (41.9-43.4, 3
-# trials), 0.25: 42.6 s (42.5-43.0, 3; the skin of sessions 1-24, twice our verletDist then),
-# 0.375: 43.4 s (42.9-43.9, 2).
-SKIN_DIAMETERS = 0.1875
+# The neighbour skin the benchmark gives LIGGGHTS, in particle diameters: its fastest on whole
+# 10 s runs of the paper drum (one rank, one run each, session 25): 0.1875: 272 s, 0.25: 263 s
+# (the skin of sessions 1-24), 0.375: 248 s, 0.5: 257 s, 0.75: 277 s. (Over the first 2 s of
+# rotation alone, a bed not yet thrown off the baffles, 0.1875 came first: whole runs decide.)
+SKIN_DIAMETERS = 0.375
 PARTICLE_TYPE, WALL_TYPE = 1, 2
 
 
