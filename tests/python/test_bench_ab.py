@@ -532,3 +532,39 @@ def test_order_cost_refuses_bad_counts(flag, value, capsys, tmp_path):
     with pytest.raises(SystemExit):
         order_cost.main(["--state", str(tmp_path / "none.yade"), flag, value])
     assert f"{flag} {value}: at least" in capsys.readouterr().err
+
+
+def test_liggghts_gets_its_own_skin_whatever_our_verlet_dist(tmp_path, monkeypatch):
+    """The benchmark's LIGGGHTS deck has `neighbor` at liggghts.SKIN_DIAMETERS particle diameters
+    (its fastest on whole runs), not twice our verletDist: a --collider-option verletDist changes
+    our runs only, and each LIGGGHTS row records the skin it ran with."""
+    import numpy as np
+    from drummix import liggghts as L
+    from drummix.presets import paper_preset
+    d = paper_preset().particle_diameter
+    xs = (np.arange(3) - 1) * 1.05 * d
+    x, y, z = np.meshgrid(xs, [0.015, 0.045], -0.18 + np.arange(3) * 1.05 * d, indexing="ij")
+    bed = tmp_path / "bed.npz"
+    np.savez(bed, x=x.ravel(), y=y.ravel(), z=z.ravel())
+    mesh = REPO / "meshes" / "periodic" / "drum_R200_L60_nb4_lb0.500.stl"
+    deck, n = vs.liggghts_deck(tmp_path / "lig", mesh, 0.01, 1e-4, bed, L.SKIN_DIAMETERS * d)
+    lines = [ln for ln in deck.read_text().splitlines() if ln.startswith("neighbor ")]
+    assert n == 18 and len(lines) == 1 and float(lines[0].split()[1]) == pytest.approx(L.SKIN_DIAMETERS * d), lines
+    assert L.SKIN_DIAMETERS == 0.375  # the measured best (scripts/drummix/liggghts.py); change both together
+    # main() takes the skin from the constant, never from our options: what it hands the LIGGGHTS
+    # run when ours ran with a verletDist option (both runs faked; the LIGGGHTS one stops main).
+    seen = []
+
+    def fake_liggghts(work, procs, duration, dt, bed, skin, factor=1):
+        seen.append(skin)
+        raise RuntimeError("stop")
+
+    monkeypatch.setattr(vs, "ensure_liggghts", lambda: None)
+    monkeypatch.setattr(vs, "run_ours", lambda *a, **k: dict(bed=str(bed), dt=1e-4, code="drummix"))
+    monkeypatch.setattr(vs, "run_liggghts", fake_liggghts)
+    with pytest.raises(RuntimeError, match="stop"):
+        vs.main(["--threads", "1", "--rounds", "1", "--duration", "0.1", "--work", str(tmp_path / "w"), "--out", str(tmp_path / "o"),
+                 "--no-render", "--collider-option", "verletDist=0.01"])
+    assert seen == [pytest.approx(L.SKIN_DIAMETERS * d)], seen
+    t = L.Timing(loop_seconds=1.0, wall_seconds=1.1, procs=1, steps=10, atoms=18)
+    assert vs.liggghts_result(t, 18, 1e-4, 0.5e-3)["skin"] == 0.5e-3

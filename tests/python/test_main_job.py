@@ -136,7 +136,9 @@ def test_collider_options_reach_the_collider(tmp_path):
     c = json.loads((out / "params.json").read_text())["collider"]
     assert c["class"] == "GridCollider" and c["maxSweepFactor"] == 2.5 and c["targetInterv"] == 40, c
     assert c["minSweepDistFactor"] == 0.5, c
-    assert c["verletDist"] > 0
+    # verletDist, not set here: GridCollider drum scenes' 0.1875 particle diameters (scene.GRID_VERLET_DIAMETERS).
+    d = json.loads((out / "params.json").read_text())["preset"]["particle_diameter"]
+    assert c["verletDist"] == pytest.approx(0.1875 * d, rel=1e-12), (c, d)
 
 
 def test_collider_option_parsing_and_its_flags():
