@@ -70,7 +70,7 @@ def run_theirs(work: Path, ours: Path, k: float, nb: int, lb: float, seed: int, 
     bed = dict(np.load(ours / "states" / "state_00000.npz"))
     liggghts.write_data(d / "bed.data", bed, preset, margin=0.05)
     liggghts.write_ascii_stl(REPO / "meshes" / "periodic" / paper_variant_name(nb, lb), d / "drum.stl")
-    deck = liggghts.Deck(duration=duration, dt=s["dt"], skin=2 * 0.25 * 0.5 * preset.particle_diameter, record_interval=0.1)
+    deck = liggghts.Deck(duration=duration, dt=s["dt"], skin=liggghts.VALIDATION_SKIN_DIAMETERS * preset.particle_diameter, record_interval=0.1)
     liggghts.check_same_scene(preset, deck)
     (d / "drum.in").write_text(liggghts.input_deck(preset, deck, d / "bed.data", d / "drum.stl", d / "dumps"))
     timing = liggghts.run(d / "drum.in", 1, log=d / "log.lammps")

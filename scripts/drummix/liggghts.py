@@ -32,6 +32,8 @@ LIGGGHTS = "liggghts"
 # (the skin of sessions 1-24), 0.375: 248 s, 0.5: 257 s, 0.75: 277 s. (Over the first 2 s of
 # rotation alone, a bed not yet thrown off the baffles, 0.1875 came first: whole runs decide.)
 SKIN_DIAMETERS = 0.375
+# The skin the cross-code validation (results/validation.md) was made with, kept so it reruns alike.
+VALIDATION_SKIN_DIAMETERS = 0.25
 PARTICLE_TYPE, WALL_TYPE = 1, 2
 
 
