@@ -306,7 +306,7 @@ def options_text(options: dict) -> str:
 
 # The collider settings a table row names; rows measured before the benchmark recorded them
 # (035cad7) ran the scene's default of their commit: YADE's sweeps up to 917e8b0.
-SWEEP_SETTINGS = ("maxSweepFactor", "minSweepDistFactor", "targetInterv", "verletDist")
+SWEEP_SETTINGS = ("maxSweepFactor", "minSweepDistFactor", "targetInterv", "verletDist", "sortInterval")
 UNRECORDED_DEFAULT = "maxSweepFactor=1, targetInterv=100 (scene default then)"
 
 

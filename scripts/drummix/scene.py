@@ -365,9 +365,10 @@ COLLIDER_ATTRIBUTES = ("verletDist", "avoidSelfInteractionMask", "allowBiggerTha
                        "updatingDispFactor", "minSweepDistFactor", "overlapTolerance", "newton", "label")
 
 
-# What --collider-option may set, with units; all numbers (targetInterv an integer).
+# What --collider-option may set, with units; all numbers (targetInterv and sortInterval whole).
 COLLIDER_OPTIONS = {"verletDist": "m", "targetInterv": "steps", "updatingDispFactor": "-", "minSweepDistFactor": "-",
-                    "maxSweepFactor": "-", "overlapTolerance": "-"}
+                    "maxSweepFactor": "-", "overlapTolerance": "-", "sortInterval": "runs"}
+WHOLE_COLLIDER_OPTIONS = ("targetInterv", "sortInterval")
 
 
 def collider_options(values: list[str] | None) -> dict[str, float | int]:
@@ -377,15 +378,16 @@ def collider_options(values: list[str] | None) -> dict[str, float | int]:
         name, sep, text = str(item).partition("=")
         if not sep or name not in COLLIDER_OPTIONS:
             raise ParameterError(f"collider_option={item!r} (allowed: NAME=VALUE with NAME one of {', '.join(COLLIDER_OPTIONS)})")
+        whole = name in WHOLE_COLLIDER_OPTIONS
         try:
-            value = int(text) if name == "targetInterv" else float(text)
+            value = int(text) if whole else float(text)
         except ValueError:
-            raise ParameterError(f"collider_option={item!r} (allowed: a {'whole ' if name == 'targetInterv' else ''}number after '=')") from None
+            raise ParameterError(f"collider_option={item!r} (allowed: a {'whole ' if whole else ''}number after '=')") from None
         check_range(f"collider_option {name}", value, math.isfinite(value), "a finite number")
         if name == "maxSweepFactor":
             check_range("collider_option maxSweepFactor", value, value >= 1, ">= 1")
-        if name == "verletDist":
-            check_range("collider_option verletDist", value, value >= 0, ">= 0 m")
+        if name in ("verletDist", "sortInterval"):
+            check_range(f"collider_option {name}", value, value >= 0, f">= 0 {COLLIDER_OPTIONS[name]}")
         out[name] = value
     return out
 

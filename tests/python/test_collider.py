@@ -132,6 +132,31 @@ def test_a_raised_sweep_cap_runs_the_collider_less_and_finds_the_same_contacts(y
     assert "maxSweepFactor=0.5" in r["error"] and "allowed" in r["error"], r["error"]
 
 
+def test_sorting_puts_the_container_in_the_grids_order(yade_case):
+    """With sortInterval 1 every run leaves O.interactions ordered by the cell of each pair's
+    sphere (the collider's arithmetic repeated from the bounds of its last run: exact, the same
+    double operations), facet-only pairs last; without sorting it is not (new pairs come last,
+    erased places take the last). The container stays consistent (each interaction found by its
+    ids, none twice) through runs that erased pairs after sorting, which move the last
+    interaction into the erased place by its back-reference. The trajectory agrees with the
+    unsorted run's to rounding (bound 1e-6 m, m/s, rad/s, as in the collider comparison above:
+    the same contacts summed in another order; a lost or duplicated contact moves a particle
+    far more) with the same real contacts. A negative interval is refused, naming it."""
+    r = yade_case("collider_cases", "sort", scene="drum_periodic", warm=WARM, steps=300)
+    s, u = r["1"], r["0"]
+    assert s["runs"] == s["sorts"] >= 3 and u["sorts"] == 0, (s["runs"], s["sorts"], u["sorts"])
+    assert s["erased"] > 0, s["erased"]
+    assert s["consistent"] and u["consistent"]
+    assert s["nLarge"] == s["large"] > 0, (s["nLarge"], s["large"])
+    keys = s["keys"]
+    assert len(keys) > 500 and keys == sorted(keys), [k for k, (a, b) in enumerate(zip(keys, keys[1:])) if b < a][:5]
+    assert u["keys"] != sorted(u["keys"])
+    d = float(np.abs(np.array(s["bodies"]) - np.array(u["bodies"])).max())
+    assert d < 1e-6, d
+    assert s["pairs"] == u["pairs"]
+    assert "sortInterval=-1" in r["error"] and "allowed" in r["error"], r["error"]
+
+
 def test_sheared_cell_is_refused(yade_case):
     """A sheared periodic cell is refused at the first run with a message naming what is allowed."""
     r = yade_case("collider_cases", "sheared", n=50)

@@ -146,8 +146,9 @@ def test_collider_option_parsing_and_its_flags():
     from drummix.presets import ParameterError
     from drummix.slurm import option_flags
     assert collider_options(["maxSweepFactor=3", "targetInterv=60"]) == {"maxSweepFactor": 3.0, "targetInterv": 60}
+    assert collider_options(["sortInterval=0"]) == {"sortInterval": 0}
     assert collider_options(None) == {}
-    for bad in ("targetInterv=6.5", "verletDist=-1", "maxSweepFactor", "overlapTolerance=inf"):
+    for bad in ("targetInterv=6.5", "verletDist=-1", "maxSweepFactor", "overlapTolerance=inf", "sortInterval=-1", "sortInterval=2.5"):
         with pytest.raises(ParameterError, match="collider_option"):
             collider_options([bad])
     # a sweep file's value (a list) becomes the flag once a value on a SLURM task's command line

@@ -98,6 +98,23 @@ def test_trajectory_is_bitwise_that_of_interaction_loop(yade_case, scene):
         assert v["pairs"].get("Facet-Facet", 0) > 0, v["pairs"]
 
 
+def test_trajectory_is_bitwise_that_of_interaction_loop_when_the_collider_sorts_every_run(yade_case):
+    """GridCollider reorders O.interactions at every run (sortInterval 1): both loops visit the
+    reordered container, so the Verlet path stays exactly InteractionLoop's. So does a run warmed
+    up and started without sorting (the container in the order pairs came and went, the loop's
+    block of contact objects in that order) that sorts from step 100 on: its lists follow the
+    reordered container, with the contacts' objects in the block of the old order until more
+    than an eighth are out of order (the values are exact copies either way)."""
+    r = runs(yade_case, "drum_periodic", ["plain+sort1", "verlet+sort1"])
+    plain, v = r["plain+sort1"], r["verlet+sort1"]
+    assert_identical(plain, v)
+    assert_verlet_path_used(v, plain)
+    assert v["sorts"] == v["collider_runs"] >= 3, (v["sorts"], v["collider_runs"])
+    unsorted = dict(collider_options={"sortInterval": 0})
+    late = runs(yade_case, "drum_periodic", ["plain", "verlet"], between=[[100, dict(sort_interval=1)]], **unsorted)
+    assert_identical(late["plain"], late["verlet"])
+    assert late["verlet"]["sorts"] >= 2, late["verlet"]["sorts"]
+
 # --- 2. energy ----------------------------------------------------------------------------------
 @pytest.mark.parametrize("scene", ["drum_periodic", "box"])
 def test_energy_ledger_is_bitwise_that_of_interaction_loop(yade_case, scene):
@@ -306,16 +323,20 @@ def test_two_threads_agree_with_interaction_loop(tmp_path, yade_case):
     on positions after 300 steps of the periodic drum: summation-order differences start at
     ~1e-17 m (1e-16 of 0.1 m) and measured 2e-20 m here, whereas a contact missed or counted
     twice for a single step moves its spheres by ~F dt^2 / m, of order 1e-9 m or more. The
-    lists are rebuilt by both threads, each over half of the container."""
+    lists are rebuilt by both threads, each over half of the container. Two runs of the Verlet
+    path from the same state are identical to the last bit: each thread takes the same
+    contiguous share of the entries at every step, so each body's sums are added in one order
+    (with shares handed out as the threads come, they would depend on timing)."""
     import json
 
     from conftest import CASES, run_yade_script
     out = tmp_path / "two.json"
     proc = run_yade_script(CASES / "verlet_cases.py", "runs", str(out),
-                           json.dumps(dict(scene="drum_periodic", warm=WARM, steps=STEPS, runs=["plain", "verlet"])),
+                           json.dumps(dict(scene="drum_periodic", warm=WARM, steps=STEPS, runs=["plain", "verlet", "verlet+again"])),
                            threads=2)
     assert proc.returncode == 0, proc.stderr[-3000:]
     r = json.loads(out.read_text())["runs"]
+    assert_identical(r["verlet"], r["verlet+again"])
     A, B = np.array(r["plain"]["bodies"]), np.array(r["verlet"]["bodies"])
     assert A.shape == B.shape and np.array_equal(A[:, 0], B[:, 0])
     assert float(np.abs(A[:, 1:4] - B[:, 1:4]).max()) < 1e-12

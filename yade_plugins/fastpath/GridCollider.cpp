@@ -48,6 +48,11 @@ namespace {
 	}
 }
 
+void GridCollider::postLoad(GridCollider&)
+{
+	if (sortInterval < 0) throw std::invalid_argument("GridCollider: sortInterval=" + std::to_string(sortInterval) + " (allowed: >= 0 runs; 0: never)");
+}
+
 // As InsertionSortCollider::isActivated; the bodies' count at the last run is bounded_'s size.
 bool GridCollider::isActivated()
 {
@@ -143,6 +148,7 @@ void GridCollider::buildGrid()
 	large_.clear();
 	boxes_.clear();
 	if (sorted.empty()) {
+		bodyCell_.assign(nb, -1);
 		gridSize = Vector3i::Ones();
 		cellStart_.assign(2, 0);
 		return;
@@ -199,6 +205,7 @@ void GridCollider::buildGrid()
 	// Bin by the low corner (wrapped into the cell on periodic axes), stably by id.
 	std::vector<int> cellOf;
 	std::vector<Box> unsorted;
+	bodyCell_.assign(nb, -1);
 	cellOf.reserve(binned);
 	unsorted.reserve(binned);
 	for (size_t id = 0; id < nb; id++) {
@@ -215,6 +222,7 @@ void GridCollider::buildGrid()
 			c[ax] = k::gridCell(b.lo[ax], lo_[ax], invWidth_[ax], gridSize[ax]);
 		}
 		cellOf.push_back((c[2] * gridSize[1] + c[1]) * gridSize[0] + c[0]);
+		bodyCell_[id] = cellOf.back();
 		unsorted.push_back(b);
 	}
 	bucket(cellOf, unsorted, gridSize[0] * gridSize[1] * gridSize[2], cellStart_, boxes_);
@@ -460,6 +468,7 @@ void GridCollider::action()
 		if (std::isinf(minR)) LOG_WARN("verletDist is set to 0 because no spheres were found; set a positive verletDist for strides.");
 		verletDist = std::isinf(minR) ? 0 : std::abs(verletDist) * minR;
 	}
+	postLoad(*this); // (an attribute set from C++, bypassing the check)
 	if (!(maxSweepFactor >= 1) || !std::isfinite(maxSweepFactor)) {
 		std::ostringstream msg;
 		msg << "GridCollider: maxSweepFactor=" << maxSweepFactor << " (allowed: >= 1, finite)";
@@ -505,9 +514,58 @@ void GridCollider::action()
 			}
 			nNew++;
 		}
+	if (sortInterval > 0 && numAction % sortInterval == 0) sortContainer();
 	scene->bodies->insertedBodies.clear();
 	scene->bodies->erasedBodies.clear();
 	scene->bodies->checkedByCollider = true;
+}
+
+// The container by the cell of each interaction's binned body, stably (see sortInterval): a
+// counting sort of the positions, then the interactions moved to their new places with their
+// back-references (Interaction::linIx, which erase() reads); seen_ follows.
+void GridCollider::sortContainer()
+{
+	InteractionContainer& ic = *scene->interactions;
+	const size_t          n  = ic.size();
+	if (seen_.size() != n) return; // (not mirrored: another engine inserted since; left as it is)
+	const int nCells = gridSize[0] * gridSize[1] * gridSize[2];
+	// The cells numbered with the axis of the most of them slowest (z on a tie): a stretch of the
+	// container is then a slice across the bed's longest extent (in a long drum, a slice of its
+	// length), the fewest bodies a cell row brings in.
+	int axes[3] = { 2, 1, 0 };
+	std::stable_sort(axes, axes + 3, [&](int a, int b) { return gridSize[a] > gridSize[b]; });
+	const auto cellOf = [&](Body::id_t id) {
+		const int c = id >= 0 && static_cast<size_t>(id) < bodyCell_.size() ? bodyCell_[id] : -1;
+		if (c < 0) return -1;
+		const int at[3] = { c % gridSize[0], (c / gridSize[0]) % gridSize[1], c / (gridSize[0] * gridSize[1]) };
+		return (at[axes[0]] * gridSize[axes[1]] + at[axes[1]]) * gridSize[axes[2]] + at[axes[2]];
+	};
+	std::vector<int> key(n), positions(n), start, order;
+	for (size_t pos = 0; pos < n; pos++)
+		if (seen_[pos].get() != ic[pos].get()) return;
+	for (size_t pos = 0; pos < n; pos++) {
+		const auto [a, b] = seenIds_[pos];
+		const int ca = cellOf(a), cb = cellOf(b);
+		key[pos]       = ca >= 0 ? ca : cb >= 0 ? cb : nCells; // neither binned: last
+		positions[pos] = static_cast<int>(pos);
+	}
+	bucket(key, positions, nCells + 1, start, order);
+	std::vector<shared_ptr<Interaction>>           moved(n);
+	std::vector<std::pair<Body::id_t, Body::id_t>> movedIds(n);
+	for (size_t k = 0; k < n; k++) {
+		moved[k]    = std::move(seen_[order[k]]);
+		movedIds[k] = seenIds_[order[k]];
+	}
+	{
+		const std::lock_guard<std::mutex> lock(ic.drawloopmutex); // as insert() and erase(): a renderer walks the container under it
+		for (size_t k = 0; k < n; k++) {
+			ic[k]        = moved[k];
+			ic[k]->linIx = static_cast<int>(k);
+		}
+	}
+	seen_.swap(moved);
+	seenIds_.swap(movedIds);
+	nSorts++;
 }
 
 } // namespace yade

@@ -13,6 +13,7 @@ public:
 	bool isActivated() override;
 	// Called (from several threads) by InteractionContainer::conditionalyEraseNonReal.
 	bool               shouldBeErased(Body::id_t id1, Body::id_t id2, Scene*) const;
+	void               postLoad(GridCollider&); // checks sortInterval
 
 private:
 	// A body whose bounds fit in one grid cell, in the grid's order (by cell, then id).
@@ -31,6 +32,7 @@ private:
 	std::vector<char>       standalone_;
 	std::vector<Box>        boxes_;
 	std::vector<int>        cellStart_;   // boxes_ of cell c: [cellStart_[c], cellStart_[c+1])
+	std::vector<int>        bodyCell_;    // by id: the cell a binned body is in at this run, -1 for the others
 	std::vector<Body::id_t> large_;       // bounds larger than a cell
 	std::vector<std::vector<NewPair>> found_; // per chunk of cells, then per chunk of large bodies
 	static constexpr int  cellsPerChunk = 64;
@@ -63,6 +65,7 @@ private:
 	void candidate(Body::id_t id1, Body::id_t id2, std::vector<NewPair>& out);
 	void scanInteractions(int threads);
 	bool exists(Body::id_t id1, Body::id_t id2) const; // id1 < id2
+	void sortContainer();
 
 	// clang-format off
 	YADE_CLASS_BASE_DOC_ATTRS_CTOR_PY(GridCollider, Collider,
@@ -95,6 +98,8 @@ private:
 		((Real, fastestBodyMaxDist, 0, Attr::noSave, "Normalised largest displacement since the last run, as :yref:`NewtonIntegrator` reported it (>= 1: a body may have left its bounds) [-]."))
 		((shared_ptr<NewtonIntegrator>, newton, shared_ptr<NewtonIntegrator>(), , "The :yref:`NewtonIntegrator` whose displacement report triggers the runs; found in :yref:`O.engines<Omega.engines>` at the first run if not set."))
 		((int, numAction, 0, , "Runs so far [count]."))
+		((int, sortInterval, 8, Attr::triggerPostLoad, "Every this many runs, put :yref:`O.interactions<Omega.interactions>` in the grid's order: each interaction by the cell of its binned body (the sphere of a facet contact), the cells numbered with the axis of the most cells slowest (in a long drum, slices along its length), stably (the order it had within a cell kept). An interaction loop then visits neighbouring bodies together, so the bodies it reads in a stretch of the container are those of a few cells, not of the whole bed (in a large bed, a cache miss a body otherwise). Between sorts new interactions come last and an erased one's place takes the last. The same container for any number of threads; the loop, InteractionLoop or VerletInteractionLoop, visits it in that order (so the two stay bit-identical), and forces are summed in another order than without sorting (trajectories then agree to rounding). 0: never [runs], >= 0."))
+		((long, nSorts, 0, (Attr::readonly | Attr::noSave), "Times the container was put in the grid's order (see :yref:`sortInterval<GridCollider.sortInterval>`) [count]."))
 		((long, nLarge, 0, (Attr::readonly | Attr::noSave), "Bodies at the last run with bounds larger than a grid cell, tested against the cells they cover [count]."))
 		((long, nNew, 0, (Attr::readonly | Attr::noSave), "Interactions created at the last run [count]."))
 		((long, nErased, 0, (Attr::readonly | Attr::noSave), "Potential interactions erased at the last run, as their bounds no longer overlap [count]."))

@@ -6,6 +6,7 @@ with polydisperse spheres); a scene is brought to a flowing state and saved, the
 starts from that same file."""
 import builtins
 import json
+import math
 import os
 import sys
 import tempfile
@@ -148,6 +149,84 @@ def case_sweep_cap(p):
         c.doSort = True
         try:
             O.step()
+            out["error"] = None
+        except Exception as e:  # noqa: BLE001 (the message is what is tested)
+            out["error"] = str(e)
+    return out
+
+
+def binned_bodies():
+    """The bodies GridCollider bins (the others are its large bodies), from the bounds of its last
+    run, by its rule: an extent (the largest side of the bounds) at most twice the lower
+    quartile's."""
+    ext = {b.id: max(b.bound.max[k] - b.bound.min[k] for k in range(3)) for b in O.bodies if b and b.bound}
+    values = sorted(ext.values())
+    limit = 2 * values[len(values) // 4]
+    return {i for i, e in ext.items() if e <= limit}
+
+
+def grid_key(i, c, binned):
+    """The key GridCollider sorts interaction i by: the cell of its first binned body, from the
+    bounds of the collider's last run, with its arithmetic (the periodic cell's origin at 0,
+    each low wrapped into the cell), numbered with the axis of the most cells slowest; the cell
+    count for neither."""
+    n = c.gridSize
+    for body in (O.bodies[i.id1], O.bodies[i.id2]):
+        if body.id not in binned:
+            continue
+        cell = []
+        for ax in range(3):
+            size = O.cell.size[ax]
+            x = body.bound.min[ax]
+            k = math.floor(x * (1 / size))
+            w = x - k * size
+            if w >= size:
+                w -= size
+            if w < 0:
+                w += size
+            f = math.floor(w * (1 / c.cellSize[ax]))
+            cell.append(0 if not f >= 0 else min(int(f), n[ax] - 1))
+        a = sorted((2, 1, 0), key=lambda ax: -n[ax])  # the axis with the most cells first (stable: z on a tie)
+        return (cell[a[0]] * n[a[1]] + cell[a[1]]) * n[a[2]] + cell[a[2]]
+    return n[0] * n[1] * n[2]
+
+
+def consistent():
+    """Every interaction of the container is the one its ids look up, no pair is listed twice,
+    and the bodies' own lists hold exactly the container's interactions (none left behind by an
+    erase that took the wrong place)."""
+    ids = [(i.id1, i.id2) for i in O.interactions.all(False)]
+    found = all(O.interactions.has(a, b) and O.interactions[a, b].id1 == a for a, b in ids)
+    listed = sum(len(O.interactions.withBodyAll(b.id)) for b in O.bodies if b)
+    return found and len(set(ids)) == len(ids) == len(O.interactions) and listed == 2 * len(ids)
+
+
+def case_sort(p):
+    """From one saved flowing state, p["steps"] steps with GridCollider.sortInterval 1 (every run
+    sorts) and with 0 (never): after the sorting runs the container's keys in order, its
+    consistency, runs, sorts and the pairs erased by runs after a sorting one; the count of the
+    grid's large bodies and of those the key takes as large; bodies and real pairs of both; then
+    the error for a negative interval."""
+    out = {}
+    with tempfile.TemporaryDirectory() as d:
+        path = saved(p, d)
+        for interval in (1, 0):
+            O.load(path)
+            c = collider()
+            c.sortInterval = interval
+            runs0, sorts0, erased = c.numAction, c.nSorts, 0
+            for _ in range(p["steps"]):
+                n = c.numAction
+                O.step()
+                erased += c.nErased if c.numAction > n > runs0 else 0  # erased by a run after a sorting one
+            binned = binned_bodies()
+            large = sum(1 for b in O.bodies if b and b.bound and b.id not in binned)
+            out[str(interval)] = dict(runs=c.numAction - runs0, sorts=c.nSorts - sorts0, erased=erased, consistent=consistent(),
+                                      nLarge=c.nLarge, large=large,
+                                      keys=[grid_key(i, c, binned) for i in O.interactions.all(False)], bodies=verlet_cases.body_state(),
+                                      pairs=sorted((i.id1, i.id2) for i in O.interactions if i.isReal))
+        try:
+            c.sortInterval = -1  # refused as it is set
             out["error"] = None
         except Exception as e:  # noqa: BLE001 (the message is what is tested)
             out["error"] = str(e)

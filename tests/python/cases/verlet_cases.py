@@ -86,7 +86,7 @@ def set_up(spec, count_every=1):
     objects, and BoundedRollingFriction after it), 'verlet' (the saved VerletInteractionLoop) or 'verlet_off' (it, with verlet=False);
     mods: 'collider_after', 'sorted' (loopOnSortedInteractions), 'callback' (SumIntrForcesCb),
     'nofuse' (fuse=False), 'nocompact' (compact=False), 'norecords' (compactState=False), 'sync5'
-    (syncInterval=5), 'again' (none: the same spec run twice).
+    (syncInterval=5), 'sort0' / 'sort1' (GridCollider.sortInterval 0 / 1), 'again' (none: the same spec run twice).
     The per-step counters are a PyRunner firing every count_every steps (0: none); a firing
     PyRunner is Python between two steps, so no step after it is quiet (StepWatch)."""
     kind, *mods = spec.split("+")
@@ -123,6 +123,8 @@ def set_up(spec, count_every=1):
             loop.compactState = False
         elif m == "sync5":
             loop.syncInterval = 5
+        elif m in ("sort0", "sort1"):  # GridCollider sorts the container never / at every run
+            engines[[j for j, e in enumerate(engines) if isinstance(e, COLLIDERS)][0]].sortInterval = int(m[-1])
         else:
             raise ValueError(m)
     # Counters after the integrator, once per step: what this step's loop visited and checked.
@@ -188,7 +190,8 @@ def between(plan):
     """Python-side changes between runs, chosen deterministically from the current state.
     plan: contacts (real sphere-sphere contacts to erase), facet_contacts (real sphere-facet),
     potential (non-real interactions), bodies (particles with the most real contacts);
-    grow (utils.growParticles factor), collider_dead (switch the collider off), teleport (move
+    grow (utils.growParticles factor), collider_dead (switch the collider off), sort_interval
+    (GridCollider.sortInterval from now on), teleport (move
     the first sphere this far along x [m]), create (utils.createInteraction on that many
     potential sphere pairs: the container keeps its size but not its order); hold (that many of
     the spheres with the most real contacts get their rotations about x and y blocked, as many more are made
@@ -226,6 +229,8 @@ def between(plan):
         utils.growParticles(plan["grow"], updateMass=False)
     if plan.get("collider_dead"):
         O.engines[collider_index()].dead = True
+    if "sort_interval" in plan:
+        O.engines[collider_index()].sortInterval = plan["sort_interval"]
     if plan.get("teleport"):
         j = min(b.id for b in O.bodies if b and b.shape.__class__.__name__ == "Sphere")
         O.bodies[j].state.pos = O.bodies[j].state.pos + Vector3(plan["teleport"], 0, 0)
@@ -352,6 +357,7 @@ def run_one(p, path, spec):
     end_real = {(r[0], r[1]) for r in rows}
     reformed = sum(1 for e in erased for a, b in e["interactions"] if (a, b) in end_real or (b, a) in end_real)
     out = dict(spec=spec, loop=type(O.engines[loop_index()]).__name__, bodies=body_state(), contacts=rows,
+               sorts=getattr(collider, "nSorts", 0), compactions=getattr(loop, "nCompactions", 0),
                fn_sum=fn_sum, fn_abs=fn_abs, n_real_start=len(start_real), n_real_end=len(end_real),
                formed=len(end_real - start_real), broken=len(start_real - end_real), collider_runs=collider.numAction - runs0,
                iter=O.iter, counters=c, erased=erased, reformed=reformed, pairs=shape_pairs(), time=O.time)
