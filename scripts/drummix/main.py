@@ -251,8 +251,9 @@ def save_checkpoint(out: Path, ds, state: dict) -> None:
         (out / old).unlink()
 
 
-def load_checkpoint(out: Path, preset):
-    """(scene, loop state) from out's checkpoint, or None when there is none."""
+def load_checkpoint(out: Path, preset, collider: dict | None = None):
+    """(scene, loop state) from out's checkpoint, or None when there is none; ``collider``: the
+    run's collider options, set again (unsaved ones come back as defaults)."""
     from yade import O
     from . import scene
     meta_path = out / CHECKPOINT_META
@@ -260,6 +261,7 @@ def load_checkpoint(out: Path, preset):
         return None
     m = json.loads(meta_path.read_text())
     O.load(str(out / m["file"]))
+    scene.apply_collider_options(collider)
     drum = scene.engine_named("DrumRotationEngine")
     geometry = scene.geometry_of(preset)
     ds = scene.DrumScene(preset, geometry, tuple(drum.center), m["particle_ids"], m["facet_ids"], m["baffle_ids"], drum,
@@ -292,7 +294,7 @@ def run(args: argparse.Namespace) -> dict:
     settings.validate()
     log = (lambda s: None) if args.quiet else (lambda s: print(s, flush=True))
     grid = Grid.covering(0.0, 0.0, preset.drum_radius, cell)
-    restored = load_checkpoint(out, preset) if args.resume else None
+    restored = load_checkpoint(out, preset, collider_options(args.collider_option)) if args.resume else None
     t_build = time.time()
     if restored:
         ds, loop = restored
@@ -392,6 +394,7 @@ def run(args: argparse.Namespace) -> dict:
             # killed-and-resumed run identical to an uninterrupted one (O.load rebuilds the
             # collider and interaction order, which changes round-off).
             O.load(str(out / json.loads((out / CHECKPOINT_META).read_text())["file"]))
+            scene.apply_collider_options(collider_options(args.collider_option))
             ds.engine = scene.engine_named("DrumRotationEngine")
     wall = time.time() - wall0
     runs0 = loop.get("collider_runs0")
@@ -414,6 +417,7 @@ def section_picture(path: Path, ds, s: dict, t: float, args) -> None:
 
 def finish(out: Path, args, meta: dict, wall: float, rate: float, build_wall: float, ds, stepping: float | None,
            steps: int | None = None, collider_runs: int | None = None, engines: dict[str, float] | None = None) -> dict:
+    from . import scene
     from .postprocess import summarise, write_figures
     rows = read_rows(out / "timeseries.csv")
     # Of the rotation's wall time: in the time steps, and in the recording between them (indices,
@@ -423,6 +427,8 @@ def finish(out: Path, args, meta: dict, wall: float, rate: float, build_wall: fl
                    wall_time_build_and_settle=build_wall, particle_steps_per_second=rate,
                    # the rotation's steps, and its collider runs (None: resumed from a checkpoint that did not count them)
                    steps=steps, collider_runs=collider_runs, engine_seconds=engines,
+                   # the collider's settings at the end (params.json has them at the start)
+                   collider_at_end=scene.collider_settings(COLLIDER_OPTIONS),
                    **summarise(rows, args.threshold, ds.preset.rpm / 60.0))
     s = ds.state()
     write_figures(out, rows, summary, args.threshold, ds.preset.rpm / 60.0, s, ds.radius, args.diameter)

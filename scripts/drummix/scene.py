@@ -396,6 +396,16 @@ def _collider_index(engines) -> int:
     return next(k for k, e in enumerate(engines) if e.__class__.__name__ in COLLIDER_CLASSES.values())
 
 
+def apply_collider_options(options: dict | None) -> None:
+    """Set ``options`` (``collider_options``' result) on the scene's collider again after an
+    O.load: settings that are not saved (GridCollider.sortInterval) come back as defaults."""
+    from yade import O
+    c = O.engines[_collider_index(O.engines)]
+    for name, value in (options or {}).items():
+        if hasattr(c, name):
+            setattr(c, name, value)
+
+
 def collider_settings(names) -> dict:
     """The scene's collider: its class and the named attributes it has (for a run's params.json)."""
     from yade import O

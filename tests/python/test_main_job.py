@@ -127,15 +127,21 @@ def test_bad_parameters_stop_before_running(tmp_path, args, name):
 
 def test_collider_options_reach_the_collider(tmp_path):
     """--collider-option NAME=VALUE sets the scene's GridCollider, and params.json records the
-    collider's settings (here two changed from the scene's defaults; the third of the drum
-    scenes' sweep settings, the sweep floor, stays the scene's: 0.5, not YADE's 0.1)."""
+    collider's settings (here two sweep settings changed from the scene's defaults; the third,
+    the sweep floor, stays the scene's: 0.5, not YADE's 0.1); the settings hold through the
+    run's checkpoints, which it reloads (summary.json's collider_at_end)."""
     out = tmp_path / "run"
-    p = run_yade_script(SCRIPT, *TINY, "--duration", "0.1", "--record-interval", "0.1", "--out", str(out),
-                        "--collider-option", "maxSweepFactor=2.5", "--collider-option", "targetInterv=40")
+    p = run_yade_script(SCRIPT, *TINY, "--duration", "0.2", "--record-interval", "0.05", "--checkpoint-interval", "0.05",
+                        "--out", str(out), "--collider-option", "maxSweepFactor=2.5", "--collider-option", "targetInterv=40",
+                        "--collider-option", "sortInterval=0")
     assert p.returncode == 0, p.stderr[-3000:]
     c = json.loads((out / "params.json").read_text())["collider"]
     assert c["class"] == "GridCollider" and c["maxSweepFactor"] == 2.5 and c["targetInterv"] == 40, c
     assert c["minSweepDistFactor"] == 0.5, c
+    # sortInterval is not saved with a scene: set again after each checkpoint's reload (the
+    # run continues from the file it wrote), it is still the option at the end, not the default 8
+    s = json.loads((out / "summary.json").read_text())["collider_at_end"]
+    assert s["sortInterval"] == 0 and s["maxSweepFactor"] == 2.5, s
     # verletDist, not set here: GridCollider drum scenes' 0.1875 particle diameters (scene.GRID_VERLET_DIAMETERS).
     d = json.loads((out / "params.json").read_text())["preset"]["particle_diameter"]
     assert c["verletDist"] == pytest.approx(0.1875 * d, rel=1e-12), (c, d)
