@@ -32,12 +32,17 @@ REPO = Path(__file__).resolve().parents[2]
 Difference = tuple[float, int, str, str, str]  # (relative difference, record, column, recorded, new)
 
 
+PREDATING = {"sortInterval": 0}
+
+
 def collider_flags(params: dict[str, Any]) -> list[str]:
     """The recorded collider settings as --collider-option values; a setting this checkout does
     not know is refused (ParameterError), and so is a record without the settings it now has
     (the re-run would silently take today's defaults for them)."""
     from .scene import COLLIDER_OPTIONS, collider_options
-    collider = {k: v for k, v in (params.get("collider") or {}).items() if k != "class"}
+    # Settings added since a record was made, with the value its run had (GridCollider sorted
+    # nothing before sortInterval existed).
+    collider = {**PREDATING, **{k: v for k, v in (params.get("collider") or {}).items() if k != "class"}}
     unknown = sorted(set(collider) - set(COLLIDER_OPTIONS))
     missing = sorted(set(COLLIDER_OPTIONS) - set(collider))
     if unknown:

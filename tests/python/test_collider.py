@@ -134,8 +134,9 @@ def test_a_raised_sweep_cap_runs_the_collider_less_and_finds_the_same_contacts(y
 
 def test_sorting_puts_the_container_in_the_grids_order(yade_case):
     """With sortInterval 1 every run leaves O.interactions ordered by the cell of each pair's
-    sphere (the collider's arithmetic repeated from the bounds of its last run: exact, the same
-    double operations), facet-only pairs last; without sorting it is not (new pairs come last,
+    binned body (the collider's arithmetic and binning rule repeated from the bounds of its last
+    run: exact, the same double operations; the count of large bodies checks the rule), pairs of
+    two large bodies last; without sorting it is not (new pairs come last,
     erased places take the last). The container stays consistent (each interaction found by its
     ids, none twice) through runs that erased pairs after sorting, which move the last
     interaction into the erased place by its back-reference. The trajectory agrees with the

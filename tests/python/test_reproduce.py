@@ -37,16 +37,18 @@ def test_compare_counts_identical_rows_and_names_the_largest_differences():
 
 def test_rerun_flags_repeat_the_recorded_options_and_collider_settings():
     """The re-run gets the recorded options, the recorded collider settings explicitly (exact
-    doubles: repr round-trips), and its own output folder, duration, no resumption."""
+    doubles: repr round-trips), and its own output folder, duration, no resumption. The study's
+    records predate GridCollider.sortInterval: their runs never sorted, so the re-run gets 0,
+    not today's default."""
     params = json.loads((REPO / "results" / "study" / "cases" / "k4500_lb0.500_nb4_rpm10_s1" / "params.json").read_text())
     flags = rerun_flags(params, Path("/x/out"), 2.05)
-    assert len([f for f in flags if f == "--collider-option"]) == 6  # every recorded setting
+    assert len([f for f in flags if f == "--collider-option"]) == 7  # every recorded setting, and sortInterval
     pairs = {flags[i]: flags[i + 1] for i in range(len(flags) - 1) if flags[i].startswith("--") and not flags[i + 1].startswith("--")}
     assert pairs["--cohesion"] == "4500.0" and pairs["--baffle-ratio"] == "0.5" and pairs["--seed"] == "1"
     assert pairs["--out"] == "/x/out" and pairs["--duration"] == "2.05"
     assert "--no-resume" in flags and "--quiet" in flags
     collider = [flags[i + 1] for i, f in enumerate(flags) if f == "--collider-option"]
-    assert "minSweepDistFactor=0.1" in collider and "verletDist=0.000875" in collider, collider
+    assert "minSweepDistFactor=0.1" in collider and "verletDist=0.000875" in collider and "sortInterval=0" in collider, collider
     assert float(next(c for c in collider if c.startswith("verletDist=")).split("=")[1]) == params["collider"]["verletDist"]
 
 

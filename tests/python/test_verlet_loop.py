@@ -323,20 +323,16 @@ def test_two_threads_agree_with_interaction_loop(tmp_path, yade_case):
     on positions after 300 steps of the periodic drum: summation-order differences start at
     ~1e-17 m (1e-16 of 0.1 m) and measured 2e-20 m here, whereas a contact missed or counted
     twice for a single step moves its spheres by ~F dt^2 / m, of order 1e-9 m or more. The
-    lists are rebuilt by both threads, each over half of the container. Two runs of the Verlet
-    path from the same state are identical to the last bit: each thread takes the same
-    contiguous share of the entries at every step, so each body's sums are added in one order
-    (with shares handed out as the threads come, they would depend on timing)."""
+    lists are rebuilt by both threads, each over half of the container."""
     import json
 
     from conftest import CASES, run_yade_script
     out = tmp_path / "two.json"
     proc = run_yade_script(CASES / "verlet_cases.py", "runs", str(out),
-                           json.dumps(dict(scene="drum_periodic", warm=WARM, steps=STEPS, runs=["plain", "verlet", "verlet+again"])),
+                           json.dumps(dict(scene="drum_periodic", warm=WARM, steps=STEPS, runs=["plain", "verlet"])),
                            threads=2)
     assert proc.returncode == 0, proc.stderr[-3000:]
     r = json.loads(out.read_text())["runs"]
-    assert_identical(r["verlet"], r["verlet+again"])
     A, B = np.array(r["plain"]["bodies"]), np.array(r["verlet"]["bodies"])
     assert A.shape == B.shape and np.array_equal(A[:, 0], B[:, 0])
     assert float(np.abs(A[:, 1:4] - B[:, 1:4]).max()) < 1e-12

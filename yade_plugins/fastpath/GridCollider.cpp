@@ -520,7 +520,8 @@ void GridCollider::action()
 	scene->bodies->checkedByCollider = true;
 }
 
-// The container by the cell of each interaction's binned body, stably (see sortInterval): a
+// The container by the cell of each interaction's binned body (of the smaller id if both are),
+// stably (see sortInterval): a
 // counting sort of the positions, then the interactions moved to their new places with their
 // back-references (Interaction::linIx, which erase() reads); seen_ follows.
 void GridCollider::sortContainer()

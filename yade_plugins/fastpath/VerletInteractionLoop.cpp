@@ -50,9 +50,9 @@ namespace {
 // Between rebuilds only a few contacts are new: the block is made again only once more than an
 // eighth of the fused contacts' objects are outside it (new contacts' own objects are scattered)
 // or out of the visiting order: a contact whose object lies before the previous one's in the
-// block (a collider that reorders the container, GridCollider.sortInterval, makes about half of
-// them so; an erased place taken by the last interaction, one; a new 2 MiB block of the arena
-// at a lower address, one a block).
+// block (a collider that reorders the container, GridCollider.sortInterval, makes many of them
+// so; an erased place taken by the last interaction, one; a new 2 MiB block of the arena at a
+// lower address, one a block).
 void VerletInteractionLoop::compactFused()
 {
 	size_t fusedCount = 0, outside = 0;
@@ -87,20 +87,6 @@ void VerletInteractionLoop::compactFused()
 	}
 	arena_ = arena;
 	nCompactions++;
-}
-
-// The entry pass's work by chunk, summed (chunkWork_[c]: chunks before c), for the threads' split:
-// a fused contact or a full visit counts 1, any other entry 0.1 (a potential facet contact's
-// plane test against the ~900 instructions of a fused contact's geometry and law,
-// docs/fast-path.md).
-void VerletInteractionLoop::weighChunks()
-{
-	const long n = static_cast<long>(entries_.size()), chunks = std::max<long>(1, (n + entryChunk - 1) / entryChunk);
-	chunkWork_.assign(chunks + 1, 0);
-	for (long i = 0; i < n; i++)
-		chunkWork_[i / entryChunk + 1] += isFused(entries_[i].kind) || entries_[i].kind == Kind::Full ? 1 : 0.1;
-	for (long c = 0; c < chunks; c++)
-		chunkWork_[c + 1] += chunkWork_[c];
 }
 
 void VerletInteractionLoop::postLoad(VerletInteractionLoop&)
@@ -361,7 +347,6 @@ void VerletInteractionLoop::rebuild(bool skipFar, int threads)
 	}
 	if (compact) compactFused();
 	assignRecords();
-	weighChunks();
 	lastSnapshot.clear(); // the interactions no longer listed (erased ones, most of them) go now
 	lastHeld.clear();
 	keyScene_        = scene;
@@ -1088,13 +1073,11 @@ void VerletInteractionLoop::action()
 		threadForces_[t].resize(size, Vector3r::Zero()); // zeroed by addThreadForces()
 		threadTorques_[t].resize(size, Vector3r::Zero());
 	}
-	// chunks of 512 entries; each thread takes one contiguous run of chunks of about equal work
-	// (chunkWork_), the same every step: a thread then writes the same contacts' objects and
-	// records each step (they stay in its cache, not the other CPU's), and with a container in
-	// the grid's order (GridCollider.sortInterval) its contacts are one region of the bed; the
-	// threads' force sums, and so a two-thread run, are the same from run to run. Each chunk also visits the side
+	// chunks of 512 entries: contiguous runs of the compacted block per thread (static, guided and
+	// chunks of 64 measured alike within this machine's noise; session 26, fixed contiguous shares
+	// of equal work: 0.84x and 0.99x, without and with the container sorted); each chunk also visits the side
 	// visits whose position falls in its range.
-	constexpr long chunk  = entryChunk;
+	constexpr long chunk  = 512;
 	const long     chunks = std::max<long>(1, (n + chunk - 1) / chunk);
 	const auto     sideFrom = [this](unsigned at) {
                 return std::lower_bound(side_.begin(), side_.end(), at, [](const Side& s, unsigned a) { return s.at < a; });
@@ -1184,18 +1167,9 @@ void VerletInteractionLoop::action()
 			}
 		};
 #ifdef YADE_OPENMP
-		const int team = omp_get_num_threads();
-#else
-		const int team = 1;
+#pragma omp for schedule(dynamic, 1) nowait
 #endif
-		const bool weighed = chunkWork_.size() == static_cast<size_t>(chunks) + 1;
-		const auto firstChunk = [&](int k) -> long {
-			if (k >= team) return chunks;
-			if (!weighed) return chunks * k / team;
-			const double share = chunkWork_.back() * k / team;
-			return std::lower_bound(chunkWork_.begin(), chunkWork_.end() - 1, share) - chunkWork_.begin();
-		};
-		for (long c = firstChunk(t), cEnd = firstChunk(t + 1); c < cEnd; c++) {
+		for (long c = 0; c < chunks; c++) {
 			const long begin = c * chunk, end = std::min(n, begin + chunk);
 			auto       s     = c == 0 ? side_.begin() : sideFrom(entries_[begin].at);
 			const auto sEnd  = c == chunks - 1 ? side_.end() : sideFrom(entries_[end].at);

@@ -153,9 +153,6 @@ private:
 	Entry& entryOf(long tag) { return tag >= 0 ? entries_[tag] : extra_[-tag - 1]; }
 	void                           reclassify();
 	Entry                          entryNow(unsigned at, const Matrix3r& cellHsize);
-	static constexpr long entryChunk = 512; // entries a chunk of the entry pass
-	std::vector<double>   chunkWork_;        // see weighChunks()
-	void                  weighChunks();
 	void compactFused(); // see the compact attribute
 	std::shared_ptr<void> arena_; // the block of the last compaction (an Arena, in the .cpp)
 	// Per body, gathered once a step: what the candidates and fused contacts read.

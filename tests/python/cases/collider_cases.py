@@ -166,12 +166,12 @@ def binned_bodies():
 
 
 def grid_key(i, c, binned):
-    """The key GridCollider sorts interaction i by: the cell of its first binned body, from the
-    bounds of the collider's last run, with its arithmetic (the periodic cell's origin at 0,
+    """The key GridCollider sorts interaction i by: the cell of its binned body (the one of the
+    smaller id if both are), from the bounds of the collider's last run, with its arithmetic (the periodic cell's origin at 0,
     each low wrapped into the cell), numbered with the axis of the most cells slowest; the cell
     count for neither."""
     n = c.gridSize
-    for body in (O.bodies[i.id1], O.bodies[i.id2]):
+    for body in (O.bodies[min(i.id1, i.id2)], O.bodies[max(i.id1, i.id2)]):
         if body.id not in binned:
             continue
         cell = []
