@@ -294,7 +294,8 @@ def run(args: argparse.Namespace) -> dict:
     settings.validate()
     log = (lambda s: None) if args.quiet else (lambda s: print(s, flush=True))
     grid = Grid.covering(0.0, 0.0, preset.drum_radius, cell)
-    restored = load_checkpoint(out, preset, collider_options(args.collider_option)) if args.resume else None
+    collider = collider_options(args.collider_option)  # (checked at parsing: cannot fail here)
+    restored = load_checkpoint(out, preset, collider) if args.resume else None
     t_build = time.time()
     if restored:
         ds, loop = restored
@@ -314,7 +315,7 @@ def run(args: argparse.Namespace) -> dict:
             stale.unlink()
         (out / "snapshots").mkdir(parents=True, exist_ok=True)
         ds = scene.build(preset, progress=log, mesh_file=args.mesh, mesh_scale=args.mesh_scale,
-                         measured_dt_limit=not args.dt_unchecked, collider_options=collider_options(args.collider_option))
+                         measured_dt_limit=not args.dt_unchecked, collider_options=collider)
         meta = dict(provenance(sys.argv), parameters=vars(args), preset=preset.to_dict(), dt=ds.dt,
                     particles=len(ds.particle_ids), facets=len(ds.facet_ids), fill_fraction=ds.fill_fraction,
                     settle_time=ds.settle_time, settle_ke_per_particle=ds.settle_ke, settled=ds.settled,
@@ -394,7 +395,7 @@ def run(args: argparse.Namespace) -> dict:
             # killed-and-resumed run identical to an uninterrupted one (O.load rebuilds the
             # collider and interaction order, which changes round-off).
             O.load(str(out / json.loads((out / CHECKPOINT_META).read_text())["file"]))
-            scene.apply_collider_options(collider_options(args.collider_option))
+            scene.apply_collider_options(collider)
             ds.engine = scene.engine_named("DrumRotationEngine")
     wall = time.time() - wall0
     runs0 = loop.get("collider_runs0")

@@ -535,15 +535,16 @@ void GridCollider::sortContainer()
 	// length), the fewest bodies a cell row brings in.
 	int axes[3] = { 2, 1, 0 };
 	std::stable_sort(axes, axes + 3, [&](int a, int b) { return gridSize[a] > gridSize[b]; });
-	const auto cellOf = [&](Body::id_t id) {
-		const int c = id >= 0 && static_cast<size_t>(id) < bodyCell_.size() ? bodyCell_[id] : -1;
-		if (c < 0) return -1;
-		const int at[3] = { c % gridSize[0], (c / gridSize[0]) % gridSize[1], c / (gridSize[0] * gridSize[1]) };
-		return (at[axes[0]] * gridSize[axes[1]] + at[axes[1]]) * gridSize[axes[2]] + at[axes[2]];
-	};
-	std::vector<int> key(n), positions(n), start, order;
 	for (size_t pos = 0; pos < n; pos++)
 		if (seen_[pos].get() != ic[pos].get()) return;
+	std::vector<int> bodyKey(bodyCell_.size(), -1); // once a body, not once an interaction
+	for (size_t id = 0; id < bodyCell_.size(); id++)
+		if (const int c = bodyCell_[id]; c >= 0) {
+			const int at[3] = { c % gridSize[0], (c / gridSize[0]) % gridSize[1], c / (gridSize[0] * gridSize[1]) };
+			bodyKey[id]     = (at[axes[0]] * gridSize[axes[1]] + at[axes[1]]) * gridSize[axes[2]] + at[axes[2]];
+		}
+	const auto cellOf = [&](Body::id_t id) { return id >= 0 && static_cast<size_t>(id) < bodyKey.size() ? bodyKey[id] : -1; };
+	std::vector<int> key(n), positions(n), start, order;
 	for (size_t pos = 0; pos < n; pos++) {
 		const auto [a, b] = seenIds_[pos];
 		const int ca = cellOf(a), cb = cellOf(b);
