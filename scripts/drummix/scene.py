@@ -363,6 +363,8 @@ def swap_integrator(cls, **attrs):
 # What both colliders take alike (GridCollider's strides and tolerances are InsertionSortCollider's).
 COLLIDER_ATTRIBUTES = ("verletDist", "avoidSelfInteractionMask", "allowBiggerThanPeriod", "targetInterv",
                        "updatingDispFactor", "minSweepDistFactor", "overlapTolerance", "newton", "label")
+# GridCollider's own settings, carried when a grid replaces a grid.
+GRID_ONLY_ATTRIBUTES = ("maxSweepFactor", "sortInterval")
 
 
 # What --collider-option may set, with units; all numbers (targetInterv and sortInterval whole).
@@ -415,7 +417,8 @@ def collider_settings(names) -> dict:
 
 def swap_collider(kind: str):
     """Replace the scene's collider by a new one of ``kind`` (one of ``COLLIDERS``) with the same
-    bound functors and settings (``COLLIDER_ATTRIBUTES``); return it. It finds every pair anew at
+    bound functors and settings (``COLLIDER_ATTRIBUTES``, and ``GRID_ONLY_ATTRIBUTES`` from a grid
+    to a grid); return it. It finds every pair anew at
     its first run."""
     check_collider(kind)
     from yade import O
@@ -425,6 +428,9 @@ def swap_collider(kind: str):
     old = engines[i]
     new = getattr(yade.wrapper, COLLIDER_CLASSES[kind])(list(old.boundDispatcher.functors),
                                                         **{a: getattr(old, a) for a in COLLIDER_ATTRIBUTES})
+    for a in GRID_ONLY_ATTRIBUTES:  # grid to grid: its own settings go along too
+        if hasattr(old, a) and hasattr(new, a):
+            setattr(new, a, getattr(old, a))
     engines[i] = new
     O.engines = engines
     return new

@@ -182,6 +182,17 @@ def test_bounds_over_half_the_period(yade_case):
     assert as_set(r["GridCollider"]["pairs"]) == as_set(r["InsertionSortCollider"]["pairs"]) and len(r["GridCollider"]["pairs"]) == 1, r
 
 
+def test_swap_collider_carries_the_grids_own_settings(yade_case):
+    """A grid replacing a grid keeps maxSweepFactor and sortInterval (before the fix it took the
+    defaults, 1 and 8, silently); a grid after an InsertionSortCollider, which has neither, takes
+    the defaults; the shared settings (verletDist) go along every time."""
+    r = yade_case("collider_cases", "swap", maxSweepFactor=2.5, sortInterval=3)
+    assert [x["cls"] for x in r] == ["GridCollider", "InsertionSortCollider", "GridCollider"], r
+    assert all(x["verletDist"] == 0.002 for x in r), r
+    assert (r[0]["maxSweepFactor"], r[0]["sortInterval"]) == (2.5, 3), r
+    assert (r[2]["maxSweepFactor"], r[2]["sortInterval"]) == (1.0, 8), r
+
+
 def test_scene_collider_choice_is_checked():
     """scene.build and scene.swap_collider refuse an unknown collider before anything runs."""
     from drummix import scene

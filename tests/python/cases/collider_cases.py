@@ -233,6 +233,20 @@ def case_sort(p):
     return out
 
 
+def case_swap(p):
+    """scene.swap_collider between kinds from a grid whose own settings are not the defaults:
+    the settings of each new collider, in turn grid, insertion, grid."""
+    O.reset()
+    O.bodies.append(utils.sphere((0, 0, 0), 0.01))
+    O.engines = [ForceResetter(), GridCollider([Bo1_Sphere_Aabb()], verletDist=0.002, maxSweepFactor=p["maxSweepFactor"],
+                                               sortInterval=p["sortInterval"]), NewtonIntegrator()]
+    out = []
+    for kind in ("grid", "insertion", "grid"):
+        c = scene.swap_collider(kind)
+        out.append(dict(cls=type(c).__name__, verletDist=c.verletDist, **{a: getattr(c, a, None) for a in scene.GRID_ONLY_ATTRIBUTES}))
+    return out
+
+
 def case_sheared(p):
     """A tiny periodic drum whose cell is then sheared: the first run's error."""
     verlet_cases.build_drum(dict(p, periodic=True))
