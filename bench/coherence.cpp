@@ -1,14 +1,19 @@
 // What sharing the bodies' arrays between threads costs on this machine (a benchmark, not a test).
 // The step's two kinds of pass over per-body data, on a model of the paper drum's sizes: a contact
 // pass that reads two bodies' motions (80 bytes each, as FusedLaw::Motion) per contact, and a
-// body pass that writes every body's motion (the integrator). Three ways to give the work to two
+// body pass that writes every body's motion (the integrator). Five ways to give the work to two
 // threads:
 //   shared      - contacts over all bodies at random (the loop today: container order, ids
 //                 spatially mixed), bodies in chunks of 256 ids per thread (the integrator today);
 //   first-owned - each thread's contacts have their first body among its own (chunks of 256 ids),
 //                 the second anywhere (contacts assigned by id1, ids left as they are);
 //   region      - each thread's bodies are one contiguous half of the array and its contacts lie
-//                 within it (bodies stored by region, as LIGGGHTS' ranks keep their atoms).
+//                 within it (bodies stored by region, as LIGGGHTS' ranks keep their atoms);
+//   mixed-owned - each body owned by a thread at random (a region of the bed, ids spatially
+//                 mixed) and each thread's contacts within its own bodies, the motions where
+//                 they are (80 bytes: a cache line may hold two owners' bodies);
+//   mixed-padded - the same with each motion on lines of its own (128 bytes): what ownership
+//                 without renumbering the bodies could give.
 // And the round trip of one cache line between the two CPUs (a flag handed back and forth).
 // Build: cmake target bench_coherence. Run: build/bench_coherence [--steps N] [--bodies N]
 // [--contacts N]; it prints one line per layout and thread count, then one JSON line.
@@ -38,8 +43,22 @@ struct Timing {
 	double contactUs, bodyUs; // per step
 };
 
-enum class Layout { Shared, FirstOwned, Region };
-const char* name(Layout l) { return l == Layout::Shared ? "shared" : l == Layout::FirstOwned ? "first-owned" : "region"; }
+struct alignas(128) PaddedMotion : Motion {}; // (128: the pair of lines the adjacent-line prefetcher fetches)
+static_assert(sizeof(PaddedMotion) == 128, "two lines of its own");
+
+enum class Layout { Shared, FirstOwned, Region, MixedOwned, MixedPadded };
+const char* name(Layout l)
+{
+	switch (l) {
+		case Layout::Shared: return "shared";
+		case Layout::FirstOwned: return "first-owned";
+		case Layout::Region: return "region";
+		case Layout::MixedOwned: return "mixed-owned";
+		case Layout::MixedPadded: return "mixed-padded";
+	}
+	return "?";
+}
+bool mixed(Layout l) { return l == Layout::MixedOwned || l == Layout::MixedPadded; }
 
 // The owner of each body and each thread's contacts (pairs of body indices), for two owners.
 struct Work {
@@ -54,7 +73,7 @@ Work makeWork(Layout layout, int bodies, int contacts)
 	std::mt19937 g(1);
 	w.owner.resize(bodies);
 	for (int i = 0; i < bodies; i++)
-		w.owner[i] = layout == Layout::Region ? (i < bodies / 2 ? 0 : 1) : (i >> 8) % 2;
+		w.owner[i] = layout == Layout::Region ? (i < bodies / 2 ? 0 : 1) : mixed(layout) ? static_cast<int>(g() % 2) : (i >> 8) % 2;
 	w.owned.resize(2);
 	for (int i = 0; i < bodies; i++)
 		w.owned[w.owner[i]].push_back(i);
@@ -71,10 +90,10 @@ Work makeWork(Layout layout, int bodies, int contacts)
 	return w;
 }
 
-Timing run(Layout layout, int threads, int bodies, int contacts, int steps)
+template <class M> Timing run(Layout layout, int threads, int bodies, int contacts, int steps)
 {
-	const Work          w = makeWork(layout, bodies, contacts);
-	std::vector<Motion> m(bodies);
+	const Work     w = makeWork(layout, bodies, contacts);
+	std::vector<M> m(bodies);
 	for (auto& x : m)
 		for (int k = 0; k < 3; k++)
 			x.pos[k] = x.vel[k] = x.angVel[k] = 1;
@@ -177,9 +196,10 @@ int main(int argc, char** argv)
 	std::string json = "{\"round_trip_ns\": " + std::to_string(rt) + ", \"steps\": " + std::to_string(steps)
 	        + ", \"bodies\": " + std::to_string(bodies) + ", \"contacts\": " + std::to_string(contacts) + ", \"rows\": [";
 	bool first = true;
-	for (const Layout l : { Layout::Shared, Layout::FirstOwned, Layout::Region })
+	for (const Layout l : { Layout::Shared, Layout::FirstOwned, Layout::Region, Layout::MixedOwned, Layout::MixedPadded })
 		for (const int threads : { 1, 2 }) {
-			const Timing t = run(l, threads, bodies, contacts, steps);
+			const Timing t = l == Layout::MixedPadded ? run<PaddedMotion>(l, threads, bodies, contacts, steps)
+			                                          : run<Motion>(l, threads, bodies, contacts, steps);
 			std::printf("%-12s %7d %14.1f %14.1f\n", name(l), threads, t.contactUs, t.bodyUs);
 			json += std::string(first ? "" : ", ") + "{\"layout\": \"" + name(l) + "\", \"threads\": " + std::to_string(threads)
 			        + ", \"contact_pass_us\": " + std::to_string(t.contactUs) + ", \"body_pass_us\": " + std::to_string(t.bodyUs) + "}";
