@@ -418,8 +418,7 @@ def collider_settings(names) -> dict:
 def swap_collider(kind: str):
     """Replace the scene's collider by a new one of ``kind`` (one of ``COLLIDERS``) with the same
     bound functors and settings (``COLLIDER_ATTRIBUTES``, and ``GRID_ONLY_ATTRIBUTES`` from a grid
-    to a grid); return it. It finds every pair anew at
-    its first run."""
+    to a grid); return it. It finds every pair anew at its first run."""
     check_collider(kind)
     from yade import O
     import yade.wrapper
