@@ -363,14 +363,14 @@ def swap_integrator(cls, **attrs):
 # What both colliders take alike (GridCollider's strides and tolerances are InsertionSortCollider's).
 COLLIDER_ATTRIBUTES = ("verletDist", "avoidSelfInteractionMask", "allowBiggerThanPeriod", "targetInterv",
                        "updatingDispFactor", "minSweepDistFactor", "overlapTolerance", "newton", "label")
-# GridCollider's own settings, carried when a grid replaces a grid.
-GRID_ONLY_ATTRIBUTES = ("maxSweepFactor", "sortInterval")
 
 
 # What --collider-option may set, with units; all numbers (targetInterv and sortInterval whole).
 COLLIDER_OPTIONS = {"verletDist": "m", "targetInterv": "steps", "updatingDispFactor": "-", "minSweepDistFactor": "-",
                     "maxSweepFactor": "-", "overlapTolerance": "-", "sortInterval": "runs"}
 WHOLE_COLLIDER_OPTIONS = ("targetInterv", "sortInterval")
+# GridCollider's own settings (the options the two colliders do not share), carried when a grid replaces a grid.
+GRID_ONLY_ATTRIBUTES = tuple(n for n in COLLIDER_OPTIONS if n not in COLLIDER_ATTRIBUTES)
 
 
 def collider_options(values: list[str] | None) -> dict[str, float | int]:
@@ -427,11 +427,9 @@ def swap_collider(kind: str):
     old = engines[i]
     new = getattr(yade.wrapper, COLLIDER_CLASSES[kind])(list(old.boundDispatcher.functors),
                                                         **{a: getattr(old, a) for a in COLLIDER_ATTRIBUTES})
-    for a in GRID_ONLY_ATTRIBUTES:  # grid to grid: its own settings go along too
-        if hasattr(old, a) and hasattr(new, a):
-            setattr(new, a, getattr(old, a))
     engines[i] = new
     O.engines = engines
+    apply_collider_options({a: getattr(old, a) for a in GRID_ONLY_ATTRIBUTES if hasattr(old, a)})  # (new may lack them)
     return new
 
 
